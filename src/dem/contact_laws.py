@@ -1,0 +1,119 @@
+"""Contact laws as small numba kernels over scalars (SI units).
+
+Each law is a separate function, composable like LAMMPS GRANULAR sub-models:
+
+* ``hertz_normal``                 - Hertz elastic normal force and the normal stiffness S_n
+* ``mindlin_tangential_stiffness`` - Mindlin (no-slip) tangential stiffness S_t
+* ``viscous_damping_coefficient``  - EDEM's damping coefficient 2 sqrt(5/6) |beta| sqrt(S m*)
+* ``damping_ratio_from_restitution`` - beta = ln e / sqrt(ln^2 e + pi^2)
+* ``tangential_force``             - history-dependent tangential force with Coulomb limit
+* ``rolling_friction_torque``      - EDEM's constant directional torque (CDT) model
+
+Sign conventions: the contact normal n points from particle i to particle j (from the wall to the
+particle for a wall contact); the overlap is positive in contact; forces returned are those acting
+on particle j.  Relative velocities are those of j with respect to i at the contact point.
+"""
+import math
+
+from numba import njit
+
+SQRT_5_OVER_6 = 0.9128709291752769  # sqrt(5/6); literal inside kernels (no globals in kernels)
+
+
+@njit(cache=True)
+def damping_ratio_from_restitution(restitution):
+    """EDEM's beta = ln e / sqrt(ln^2 e + pi^2) (<= 0); 0 for e >= 1."""
+    if restitution >= 1.0:
+        return 0.0
+    log_e = math.log(restitution)
+    return log_e / math.sqrt(log_e * log_e + math.pi * math.pi)
+
+
+@njit(cache=True)
+def hertz_normal(effective_youngs_modulus, effective_radius, overlap):
+    """Hertz normal force F = 4/3 E* sqrt(R*) d^1.5 and stiffness S_n = 2 E* sqrt(R* d).
+
+    Returns (elastic_force, normal_stiffness); both 0 for overlap <= 0.
+    """
+    if overlap <= 0.0:
+        return 0.0, 0.0
+    root = math.sqrt(effective_radius * overlap)
+    return (4.0 / 3.0) * effective_youngs_modulus * root * overlap, 2.0 * effective_youngs_modulus * root
+
+
+@njit(cache=True)
+def mindlin_tangential_stiffness(effective_shear_modulus, effective_radius, overlap):
+    """Mindlin no-slip tangential stiffness S_t = 8 G* sqrt(R* d)."""
+    if overlap <= 0.0:
+        return 0.0
+    return 8.0 * effective_shear_modulus * math.sqrt(effective_radius * overlap)
+
+
+@njit(cache=True)
+def viscous_damping_coefficient(damping_ratio, stiffness, effective_mass):
+    """EDEM's viscous damping coefficient -2 sqrt(5/6) beta sqrt(S m*) (>= 0 since beta <= 0).
+
+    The damping force is minus this coefficient times the relative velocity component.
+    """
+    return -2.0 * 0.9128709291752769 * damping_ratio * math.sqrt(stiffness * effective_mass)
+
+
+@njit(cache=True)
+def tangential_force(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dt,
+                     tangential_stiffness, tangential_damping, friction_limit):
+    """Mindlin tangential force with displacement history and Coulomb limit.
+
+    (hx, hy, hz): tangential displacement kept for this contact, first rotated into the current
+    tangent plane (normal component removed, length kept), then incremented by vt*dt.
+    Force on j: F = -S_t h - c_t vt; if |F| > friction_limit (= mu_s |F_n|) it is scaled down to the
+    limit and the history reset to h = -F/S_t (gross sliding: the spring carries the whole limit).
+    Returns (fx, fy, fz, hx, hy, hz).
+    """
+    hn = hx * nx + hy * ny + hz * nz
+    old2 = hx * hx + hy * hy + hz * hz
+    hx -= hn * nx
+    hy -= hn * ny
+    hz -= hn * nz
+    new2 = hx * hx + hy * hy + hz * hz
+    if new2 > 0.0:
+        scale = math.sqrt(old2 / new2)
+        hx *= scale
+        hy *= scale
+        hz *= scale
+    hx += vtx * dt
+    hy += vty * dt
+    hz += vtz * dt
+    fx = -tangential_stiffness * hx - tangential_damping * vtx
+    fy = -tangential_stiffness * hy - tangential_damping * vty
+    fz = -tangential_stiffness * hz - tangential_damping * vtz
+    f2 = fx * fx + fy * fy + fz * fz
+    if f2 > friction_limit * friction_limit:
+        scale = friction_limit / math.sqrt(f2)
+        fx *= scale
+        fy *= scale
+        fz *= scale
+        if tangential_stiffness > 0.0:
+            hx = -fx / tangential_stiffness
+            hy = -fy / tangential_stiffness
+            hz = -fz / tangential_stiffness
+    return fx, fy, fz, hx, hy, hz
+
+
+@njit(cache=True)
+def rolling_friction_torque(wx, wy, wz, rolling_friction, normal_force, lever_arm, inertia, dt):
+    """EDEM constant directional torque: tau = -mu_r |F_n| R_i w/|w| on the particle.
+
+    R_i is the distance from the particle centre to the contact point and w the particle's own
+    angular velocity.  The magnitude is capped at I |w| / dt so that the torque alone cannot
+    reverse the spin within one step (the model's chatter at rest is removed).
+    """
+    wm = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if wm == 0.0 or rolling_friction == 0.0:
+        return 0.0, 0.0, 0.0
+    magnitude = rolling_friction * abs(normal_force) * lever_arm
+    if dt > 0.0:
+        cap = inertia * wm / dt
+        if magnitude > cap:
+            magnitude = cap
+    s = -magnitude / wm
+    return s * wx, s * wy, s * wz

@@ -1,0 +1,259 @@
+"""The time loop: structure-of-arrays state, neighbour-list upkeep, and the numba step kernel.
+
+``advance`` (numba) runs up to n steps of kick-drift-force-kick and returns early when the Verlet
+list must be rebuilt (a particle moved more than half the skin since the last build), or when the
+state stops being finite.  ``Simulation`` (Python) owns the arrays, rebuilds the list, carries the
+tangential history over and records samples.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .bonds import bond_forces
+from .contacts import gather_pair_forces, sphere_contact_forces
+from .integrator import drift, half_kick, reset_forces
+from .neighbours import build_pair_list, carry_history, incident_lists, max_displacement_squared
+from .walls import move_walls, sum_wall_forces, wall_contact_forces
+
+STATUS_DONE = 0
+STATUS_REBUILD = 1
+STATUS_NOT_FINITE = 2
+STATUS_TOO_FAST = 3
+
+
+@njit(cache=True)
+def advance(n_steps, resume, forces_only, step0, dt, gravity,
+            x, v, w, force, torque, radius, mass, inv_mass, inertia, inv_inertia, material,
+            x_ref, half_skin_sq,
+            pair_i, pair_j, pair_start, pair_index, history, pair_f, pair_ti, pair_tj,
+            pair_overlap, pair_normal,
+            youngs_star, shear_star, damping_ratio, static_friction, rolling_friction,
+            bond_i, bond_j, bond_start, bond_index, intact, bond_fn, bond_ft, bond_mn, bond_mt,
+            bond_normal_stiffness, bond_shear_stiffness, bond_radius, bond_normal_strength,
+            bond_shear_strength, broken_at, bond_f, bond_ti, bond_tj,
+            wall_point, wall_normal, wall_velocity, wall_material, wall_history, wall_force,
+            wall_overlap, wall_fn, wall_total, wall_peak, wall_peak_step, work):
+    """Run up to n_steps steps.  Returns (steps_done, status, particle).
+
+    resume: the first step's half kick and drift were already done (after a rebuild).
+    forces_only: evaluate the forces at the current state without moving (history increments 0).
+    work[0] accumulates the work done by moving walls on the particles.
+    """
+    n_walls = wall_point.shape[0]
+    done = 0
+    dt_inc = 0.0 if forces_only else dt
+    while forces_only or done < n_steps:
+        step = step0 + done + 1
+        if not resume and not forces_only:
+            half_kick(v, w, force, torque, inv_mass, inv_inertia, 0.5 * dt)
+            drift(x, v, dt)
+            move_walls(wall_point, wall_velocity, dt)
+            if max_displacement_squared(x, x_ref) > half_skin_sq:
+                return done, STATUS_REBUILD, -1
+        resume = False
+        reset_forces(force, torque, mass, inv_mass, gravity)
+        if pair_i.shape[0] > 0:
+            sphere_contact_forces(x, v, w, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
+                                  history, youngs_star, shear_star, damping_ratio, static_friction,
+                                  rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
+                                  pair_normal)
+            gather_pair_forces(pair_start, pair_index, pair_i, pair_f, pair_ti, pair_tj, force, torque)
+        if bond_i.shape[0] > 0:
+            bond_forces(x, v, w, radius, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt,
+                        bond_normal_stiffness, bond_shear_stiffness, bond_radius,
+                        bond_normal_strength, bond_shear_strength, dt_inc, step, broken_at,
+                        bond_f, bond_ti, bond_tj)
+            gather_pair_forces(bond_start, bond_index, bond_i, bond_f, bond_ti, bond_tj, force, torque)
+        if n_walls > 0:
+            wall_contact_forces(x, v, w, radius, mass, inertia, material, wall_point, wall_normal,
+                                wall_velocity, wall_material, wall_history, youngs_star, shear_star,
+                                damping_ratio, static_friction, rolling_friction, dt_inc, force,
+                                torque, wall_force, wall_overlap, wall_fn)
+            sum_wall_forces(wall_force, wall_total)
+            for q in range(n_walls):
+                normal_load = -(wall_total[q, 0] * wall_normal[q, 0] + wall_total[q, 1] * wall_normal[q, 1]
+                                + wall_total[q, 2] * wall_normal[q, 2])
+                if normal_load > wall_peak[q]:
+                    wall_peak[q] = normal_load
+                    wall_peak_step[q] = step if not forces_only else 0
+                work[0] -= dt_inc * (wall_total[q, 0] * wall_velocity[q, 0] + wall_total[q, 1] * wall_velocity[q, 1]
+                                     + wall_total[q, 2] * wall_velocity[q, 2])
+        if forces_only:
+            return 0, STATUS_DONE, -1
+        half_kick(v, w, force, torque, inv_mass, inv_inertia, 0.5 * dt)
+        done += 1
+        for p in range(x.shape[0]):
+            s = 0.0
+            for c in range(3):
+                s += x[p, c] + v[p, c] + w[p, c]
+            if not math.isfinite(s):
+                return done, STATUS_NOT_FINITE, p
+            v2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
+            if v2 * dt * dt > radius[p] * radius[p]:
+                return done, STATUS_TOO_FAST, p
+    return done, STATUS_DONE, -1
+
+
+class Simulation:
+    """State and parameters of one run (SI units), advanced by :meth:`run_steps`.
+
+    Arrays (structure of arrays): position, velocity, angular_velocity (N,3); radius, mass,
+    inertia (N,); material (N,) int; fixed (N,) bool (velocity prescribed).
+    Material-pair tables (n_mat, n_mat): youngs_star, shear_star, damping_ratio, static_friction,
+    rolling_friction.  Walls: wall_point, wall_normal, wall_velocity (W,3); wall_material (W,).
+    Bonds: bond_i, bond_j and ``bond_params`` dict(normal_stiffness, shear_stiffness, radius,
+    normal_strength, shear_strength).
+    """
+
+    def __init__(self, position, velocity, angular_velocity, radius, mass, inertia, material, fixed,
+                 tables, dt, gravity=(0.0, 0.0, 0.0), walls=None, bonds=None, bond_params=None,
+                 skin=None):
+        f64 = np.float64
+        self.x = np.ascontiguousarray(position, dtype=f64).reshape(-1, 3).copy()
+        n = self.x.shape[0]
+        self.n = n
+        self.v = np.ascontiguousarray(velocity, dtype=f64).reshape(n, 3).copy()
+        self.w = np.ascontiguousarray(angular_velocity, dtype=f64).reshape(n, 3).copy()
+        self.radius = np.ascontiguousarray(radius, dtype=f64).copy()
+        self.mass = np.ascontiguousarray(mass, dtype=f64).copy()
+        self.inertia = np.ascontiguousarray(inertia, dtype=f64).copy()
+        self.material = np.ascontiguousarray(material, dtype=np.int64).copy()
+        self.fixed = np.zeros(n, bool) if fixed is None else np.asarray(fixed, bool).copy()
+        self.inv_mass = np.where(self.fixed, 0.0, 1.0 / self.mass)
+        self.inv_inertia = np.where(self.fixed, 0.0, 1.0 / self.inertia)
+        self.dt = float(dt)
+        self.gravity = np.asarray(gravity, dtype=f64).copy()
+        self.tables = {k: np.ascontiguousarray(tables[k], dtype=f64) for k in
+                       ("youngs_star", "shear_star", "damping_ratio", "static_friction", "rolling_friction")}
+        walls = walls or {}
+        n_walls = len(walls.get("point", []))
+        self.wall_point = np.asarray(walls.get("point", np.zeros((0, 3))), f64).reshape(n_walls, 3).copy()
+        normal = np.asarray(walls.get("normal", np.zeros((0, 3))), f64).reshape(n_walls, 3)
+        self.wall_normal = (normal / np.linalg.norm(normal, axis=1)[:, None]) if n_walls else normal.copy()
+        self.wall_velocity = np.asarray(walls.get("velocity", np.zeros((n_walls, 3))), f64).reshape(n_walls, 3).copy()
+        self.wall_material = np.asarray(walls.get("material", np.zeros(0)), np.int64).copy()
+        self.wall_history = np.zeros((n_walls, n, 3))
+        self.wall_force = np.zeros((n_walls, n, 3))
+        self.wall_overlap = np.zeros((n_walls, n))
+        self.wall_fn = np.zeros((n_walls, n))
+        self.wall_total = np.zeros((n_walls, 3))
+        self.wall_peak = np.full(n_walls, -np.inf)
+        self.wall_peak_step = np.zeros(n_walls, np.int64)
+        self.work = np.zeros(1)
+        # bonds
+        if bonds is None:
+            bonds = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+        self.bond_i = np.asarray(bonds[0], np.int64).copy()
+        self.bond_j = np.asarray(bonds[1], np.int64).copy()
+        nb = self.bond_i.shape[0]
+        bp = dict(normal_stiffness=0.0, shear_stiffness=0.0, radius=1.0,
+                  normal_strength=np.inf, shear_strength=np.inf)
+        if bond_params:
+            bp.update(bond_params)
+        self.bond_params = bp
+        self.bond_start, self.bond_index = incident_lists(n, self.bond_i, self.bond_j)
+        self.intact = np.ones(nb, np.uint8)
+        self.bond_fn = np.zeros(nb)
+        self.bond_ft = np.zeros((nb, 3))
+        self.bond_mn = np.zeros(nb)
+        self.bond_mt = np.zeros((nb, 3))
+        self.broken_at = np.full(nb, -1, np.int64)
+        self.bond_f = np.zeros((nb, 3))
+        self.bond_ti = np.zeros((nb, 3))
+        self.bond_tj = np.zeros((nb, 3))
+        # contacts
+        self.skin = float(skin) if skin is not None else 0.2 * float(np.mean(self.radius)) if n else 0.0
+        self.pair_i = np.zeros(0, np.int64)
+        self.pair_j = np.zeros(0, np.int64)
+        self.history = np.zeros((0, 3))
+        self.force = np.zeros((n, 3))
+        self.torque = np.zeros((n, 3))
+        self.step = 0
+        self.n_rebuilds = 0
+        self.n_distance_checks = 0
+        self.rebuild()
+        self._forces_ready = False
+
+    # ------------------------------------------------------------------ neighbour list
+    def rebuild(self):
+        new_i, new_j, checks = build_pair_list(self.x, self.radius, 1.0, self.skin)
+        self.history = carry_history(self.pair_i, self.pair_j, self.history, new_i, new_j)
+        self.pair_i, self.pair_j = new_i, new_j
+        self.pair_start, self.pair_index = incident_lists(self.n, new_i, new_j)
+        m = new_i.shape[0]
+        self.pair_f = np.zeros((m, 3))
+        self.pair_ti = np.zeros((m, 3))
+        self.pair_tj = np.zeros((m, 3))
+        self.pair_overlap = np.zeros(m)
+        self.pair_normal = np.zeros(m)
+        self.x_ref = self.x.copy()
+        self.n_rebuilds += 1
+        self.n_distance_checks += checks
+
+    # ------------------------------------------------------------------ stepping
+    def _advance(self, n_steps, resume=False, forces_only=False):
+        bp = self.bond_params
+        return advance(
+            n_steps, resume, forces_only, self.step, self.dt, self.gravity,
+            self.x, self.v, self.w, self.force, self.torque, self.radius, self.mass, self.inv_mass,
+            self.inertia, self.inv_inertia, self.material, self.x_ref, 0.25 * self.skin ** 2,
+            self.pair_i, self.pair_j, self.pair_start, self.pair_index, self.history, self.pair_f,
+            self.pair_ti, self.pair_tj, self.pair_overlap, self.pair_normal,
+            self.tables["youngs_star"], self.tables["shear_star"], self.tables["damping_ratio"],
+            self.tables["static_friction"], self.tables["rolling_friction"],
+            self.bond_i, self.bond_j, self.bond_start, self.bond_index, self.intact, self.bond_fn,
+            self.bond_ft, self.bond_mn, self.bond_mt, float(bp["normal_stiffness"]),
+            float(bp["shear_stiffness"]), float(bp["radius"]), float(bp["normal_strength"]),
+            float(bp["shear_strength"]), self.broken_at, self.bond_f, self.bond_ti, self.bond_tj,
+            self.wall_point, self.wall_normal, self.wall_velocity, self.wall_material,
+            self.wall_history, self.wall_force, self.wall_overlap, self.wall_fn, self.wall_total,
+            self.wall_peak, self.wall_peak_step, self.work)
+
+    def compute_initial_forces(self):
+        self._advance(0, forces_only=True)
+        self._forces_ready = True
+
+    def run_steps(self, n_steps):
+        """Advance n_steps; returns (status, particle) with status STATUS_DONE on success."""
+        if not self._forces_ready:
+            self.compute_initial_forces()
+        remaining = int(n_steps)
+        resume = False
+        while remaining > 0 or resume:
+            done, status, particle = self._advance(remaining, resume)
+            self.step += done
+            remaining -= done
+            if status == STATUS_REBUILD:
+                self.rebuild()
+                resume = True
+                continue
+            if status != STATUS_DONE:
+                return status, particle
+            resume = False
+        return STATUS_DONE, -1
+
+    # ------------------------------------------------------------------ observables
+    @property
+    def time(self):
+        return self.step * self.dt
+
+    def kinetic_energy(self):
+        free = ~self.fixed
+        return 0.5 * float(np.sum(self.mass[free] * np.einsum("ij,ij->i", self.v[free], self.v[free])))
+
+    def rotational_energy(self):
+        free = ~self.fixed
+        return 0.5 * float(np.sum(self.inertia[free] * np.einsum("ij,ij->i", self.w[free], self.w[free])))
+
+    def n_contacts(self):
+        return int(np.count_nonzero(self.pair_overlap > 0.0) + np.count_nonzero(self.wall_overlap > 0.0))
+
+    def n_intact_bonds(self):
+        return int(np.count_nonzero(self.intact))
+
+    def wall_forces(self):
+        """(W,3) force of the particles on each wall at the last force evaluation."""
+        return self.wall_total.copy()

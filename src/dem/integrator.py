@@ -1,0 +1,34 @@
+"""Velocity-Verlet (kick-drift-kick) integration of translation and rotation of spheres.
+
+A step is: half kick (v += F/m dt/2, w += T/I dt/2), drift (x += v dt), force evaluation with the
+new positions and half-step velocities, half kick.  Particles with prescribed velocity ("fixed")
+have inverse mass and inverse inertia 0, so their velocities never change.
+"""
+from numba import njit, prange
+
+
+@njit(cache=True, parallel=True)
+def half_kick(v, w, force, torque, inv_mass, inv_inertia, half_dt):
+    for p in prange(v.shape[0]):
+        a = inv_mass[p] * half_dt
+        b = inv_inertia[p] * half_dt
+        for c in range(3):
+            v[p, c] += force[p, c] * a
+            w[p, c] += torque[p, c] * b
+
+
+@njit(cache=True, parallel=True)
+def drift(x, v, dt):
+    for p in prange(x.shape[0]):
+        for c in range(3):
+            x[p, c] += v[p, c] * dt
+
+
+@njit(cache=True, parallel=True)
+def reset_forces(force, torque, mass, inv_mass, gravity):
+    """force = m g for free particles (0 for fixed ones), torque = 0."""
+    for p in prange(force.shape[0]):
+        g = mass[p] if inv_mass[p] > 0.0 else 0.0
+        for c in range(3):
+            force[p, c] = g * gravity[c]
+            torque[p, c] = 0.0

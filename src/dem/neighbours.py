@@ -1,0 +1,191 @@
+"""Neighbour search: a cell list feeding a Verlet (skin) pair list; cost linear in N.
+
+Particles are binned into cubic cells of edge >= the largest cut-off (counting sort); each particle
+is compared with the particles of its own and the 26 surrounding cells.  The list holds pairs
+(i < j) whose centre distance is below ``radius_factor * (r_i + r_j) + extra`` and is kept sorted
+by (i, j), so that contact history can be carried over to a rebuilt list by a linear merge.
+"""
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def build_pair_list(x, radius, radius_factor, extra):
+    """Pairs (i<j) with |x_j - x_i| < radius_factor*(r_i + r_j) + extra.
+
+    Returns (pair_i, pair_j, n_distance_checks); pairs sorted by (i, j).
+    """
+    n = x.shape[0]
+    if n < 2:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), 0
+    r_max = 0.0
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for c in range(3):
+        lo[c] = x[0, c]
+        hi[c] = x[0, c]
+    for p in range(n):
+        if radius[p] > r_max:
+            r_max = radius[p]
+        for c in range(3):
+            if x[p, c] < lo[c]:
+                lo[c] = x[p, c]
+            if x[p, c] > hi[c]:
+                hi[c] = x[p, c]
+    cell = 2.0 * radius_factor * r_max + extra
+    # limit the number of cells to a few per particle (a far-flung particle must not blow the grid)
+    max_cells = 4 * n + 64
+    dims = np.empty(3, np.int64)
+    while True:
+        total = 1
+        for c in range(3):
+            dims[c] = max(1, int((hi[c] - lo[c]) / cell))
+            total *= dims[c]
+        if total <= max_cells:
+            break
+        cell *= 1.26
+    # cells are at least `cell` wide: use dims cells spanning [lo, hi]
+    width = np.empty(3)
+    for c in range(3):
+        width[c] = max((hi[c] - lo[c]) / dims[c], cell) if dims[c] > 1 else (hi[c] - lo[c]) + cell
+    n_cells = dims[0] * dims[1] * dims[2]
+    cell_of = np.empty(n, np.int64)
+    count = np.zeros(n_cells + 1, np.int64)
+    for p in range(n):
+        cidx = 0
+        for c in range(3):
+            k = int((x[p, c] - lo[c]) / width[c])
+            if k >= dims[c]:
+                k = dims[c] - 1
+            cidx = cidx * dims[c] + k
+        cell_of[p] = cidx
+        count[cidx + 1] += 1
+    for cc in range(n_cells):
+        count[cc + 1] += count[cc]
+    start = count.copy()
+    members = np.empty(n, np.int64)
+    fill = count[:-1].copy()
+    for p in range(n):
+        members[fill[cell_of[p]]] = p
+        fill[cell_of[p]] += 1
+    # two passes: count pairs per particle, then fill
+    n_checks = 0
+    per = np.zeros(n + 1, np.int64)
+    pair_i = np.empty(0, np.int64)
+    pair_j = np.empty(0, np.int64)
+    cursor = np.zeros(n, np.int64)
+    for pass_no in range(2):
+        if pass_no == 1:
+            for p in range(n):
+                per[p + 1] += per[p]
+            pair_i = np.empty(per[n], np.int64)
+            pair_j = np.empty(per[n], np.int64)
+            cursor = per[:-1].copy()
+        for p in range(n):
+            cp = cell_of[p]
+            cz = cp % dims[2]
+            cy = (cp // dims[2]) % dims[1]
+            cx = cp // (dims[2] * dims[1])
+            for ax in range(max(cx - 1, 0), min(cx + 2, dims[0])):
+                for ay in range(max(cy - 1, 0), min(cy + 2, dims[1])):
+                    for az in range(max(cz - 1, 0), min(cz + 2, dims[2])):
+                        q = (ax * dims[1] + ay) * dims[2] + az
+                        for e in range(start[q], start[q + 1]):
+                            o = members[e]
+                            if o <= p:
+                                continue
+                            if pass_no == 0:
+                                n_checks += 1
+                            dx = x[o, 0] - x[p, 0]
+                            dy = x[o, 1] - x[p, 1]
+                            dz = x[o, 2] - x[p, 2]
+                            cut = radius_factor * (radius[p] + radius[o]) + extra
+                            if dx * dx + dy * dy + dz * dz < cut * cut:
+                                if pass_no == 0:
+                                    per[p + 1] += 1
+                                else:
+                                    pair_i[cursor[p]] = p
+                                    pair_j[cursor[p]] = o
+                                    cursor[p] += 1
+    # sort j within each i (short runs: insertion sort)
+    for p in range(n):
+        a = per[p]
+        b = per[p + 1]
+        for e in range(a + 1, b):
+            val = pair_j[e]
+            f = e - 1
+            while f >= a and pair_j[f] > val:
+                pair_j[f + 1] = pair_j[f]
+                f -= 1
+            pair_j[f + 1] = val
+    return pair_i, pair_j, n_checks
+
+
+@njit(cache=True)
+def incident_lists(n, pair_i, pair_j):
+    """CSR of the pairs touching each particle, in increasing pair index: (start[n+1], pair_index)."""
+    m = pair_i.shape[0]
+    start = np.zeros(n + 1, np.int64)
+    for k in range(m):
+        start[pair_i[k] + 1] += 1
+        start[pair_j[k] + 1] += 1
+    for p in range(n):
+        start[p + 1] += start[p]
+    cursor = start[:-1].copy()
+    index = np.empty(2 * m, np.int64)
+    for k in range(m):
+        index[cursor[pair_i[k]]] = k
+        cursor[pair_i[k]] += 1
+        index[cursor[pair_j[k]]] = k
+        cursor[pair_j[k]] += 1
+    return start, index
+
+
+@njit(cache=True)
+def carry_history(old_i, old_j, old_history, new_i, new_j):
+    """History of the new (sorted) pair list, copied from the old (sorted) list by a linear merge."""
+    m = new_i.shape[0]
+    width = old_history.shape[1]
+    out = np.zeros((m, width))
+    a = 0
+    n_old = old_i.shape[0]
+    for k in range(m):
+        while a < n_old and (old_i[a] < new_i[k] or (old_i[a] == new_i[k] and old_j[a] < new_j[k])):
+            a += 1
+        if a < n_old and old_i[a] == new_i[k] and old_j[a] == new_j[k]:
+            for c in range(width):
+                out[k, c] = old_history[a, c]
+    return out
+
+
+@njit(cache=True)
+def max_displacement_squared(x, x_ref):
+    best = 0.0
+    for p in range(x.shape[0]):
+        dx = x[p, 0] - x_ref[p, 0]
+        dy = x[p, 1] - x_ref[p, 1]
+        dz = x[p, 2] - x_ref[p, 2]
+        d2 = dx * dx + dy * dy + dz * dz
+        if d2 > best:
+            best = d2
+    return best
+
+
+def brute_force_pairs(x, radius, radius_factor, extra):
+    """O(N^2) reference for tests."""
+    n = len(x)
+    out = []
+    for i in range(n):
+        d = np.linalg.norm(x[i + 1:] - x[i], axis=1)
+        cut = radius_factor * (radius[i] + radius[i + 1:]) + extra
+        for j in np.nonzero(d < cut)[0]:
+            out.append((i, i + 1 + j))
+    return out
+
+
+def default_skin(radius):
+    """Default Verlet skin: 20 % of the mean radius."""
+    return 0.2 * float(np.mean(radius)) if len(radius) else 0.0
+
+

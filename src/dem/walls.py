@@ -1,0 +1,110 @@
+"""Plane walls: sphere-plane Hertz-Mindlin contact (a wall has infinite radius and mass).
+
+A wall is a point, an outward unit normal (pointing to the side where particles live), a material
+and a prescribed velocity.  The contact normal is the wall normal; the overlap is
+radius - (x - point).n.  The per-(wall, particle) tangential history is kept in ``history[w, p]``.
+"""
+import math
+
+from numba import njit, prange
+
+from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_friction_torque,
+                           tangential_force, viscous_damping_coefficient)
+
+
+@njit(cache=True, parallel=True)
+def wall_contact_forces(x, v, w, radius, mass, inertia, material, wall_point, wall_normal,
+                        wall_velocity, wall_material, history, youngs_star, shear_star,
+                        damping_ratio, static_friction, rolling_friction, dt, force, torque,
+                        wall_force, wall_overlap, wall_normal_force):
+    """Add wall forces to force/torque; per (wall, particle) force on the particle in wall_force."""
+    n = x.shape[0]
+    n_walls = wall_point.shape[0]
+    for p in prange(n):
+        for q in range(n_walls):
+            nx = wall_normal[q, 0]
+            ny = wall_normal[q, 1]
+            nz = wall_normal[q, 2]
+            dist = ((x[p, 0] - wall_point[q, 0]) * nx + (x[p, 1] - wall_point[q, 1]) * ny
+                    + (x[p, 2] - wall_point[q, 2]) * nz)
+            r = radius[p]
+            overlap = r - dist
+            if overlap <= 0.0:
+                history[q, p, 0] = 0.0
+                history[q, p, 1] = 0.0
+                history[q, p, 2] = 0.0
+                wall_force[q, p, 0] = 0.0
+                wall_force[q, p, 1] = 0.0
+                wall_force[q, p, 2] = 0.0
+                wall_overlap[q, p] = 0.0
+                wall_normal_force[q, p] = 0.0
+                continue
+            mp = material[p]
+            mw = wall_material[q]
+            lever = r - 0.5 * overlap
+            # particle velocity at the contact point: v + w x (-lever n), relative to the wall
+            vrx = v[p, 0] - lever * (w[p, 1] * nz - w[p, 2] * ny) - wall_velocity[q, 0]
+            vry = v[p, 1] - lever * (w[p, 2] * nx - w[p, 0] * nz) - wall_velocity[q, 1]
+            vrz = v[p, 2] - lever * (w[p, 0] * ny - w[p, 1] * nx) - wall_velocity[q, 2]
+            vn = vrx * nx + vry * ny + vrz * nz
+            vtx = vrx - vn * nx
+            vty = vry - vn * ny
+            vtz = vrz - vn * nz
+            m_star = mass[p]
+            beta = damping_ratio[mp, mw]
+            f_el, s_n = hertz_normal(youngs_star[mp, mw], r, overlap)
+            fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * vn
+            s_t = mindlin_tangential_stiffness(shear_star[mp, mw], r, overlap)
+            c_t = viscous_damping_coefficient(beta, s_t, m_star)
+            ftx, fty, ftz, hx, hy, hz = tangential_force(
+                nx, ny, nz, history[q, p, 0], history[q, p, 1], history[q, p, 2],
+                vtx, vty, vtz, dt, s_t, c_t, static_friction[mp, mw] * abs(fn))
+            history[q, p, 0] = hx
+            history[q, p, 1] = hy
+            history[q, p, 2] = hz
+            fx = fn * nx + ftx
+            fy = fn * ny + fty
+            fz = fn * nz + ftz
+            rx, ry, rz = rolling_friction_torque(w[p, 0], w[p, 1], w[p, 2], rolling_friction[mp, mw],
+                                                 f_el, lever, inertia[p], dt)
+            force[p, 0] += fx
+            force[p, 1] += fy
+            force[p, 2] += fz
+            torque[p, 0] += -lever * (ny * ftz - nz * fty) + rx
+            torque[p, 1] += -lever * (nz * ftx - nx * ftz) + ry
+            torque[p, 2] += -lever * (nx * fty - ny * ftx) + rz
+            wall_force[q, p, 0] = fx
+            wall_force[q, p, 1] = fy
+            wall_force[q, p, 2] = fz
+            wall_overlap[q, p] = overlap
+            wall_normal_force[q, p] = fn
+
+
+@njit(cache=True)
+def sum_wall_forces(wall_force, out):
+    """out[q] = force of the particles ON wall q = -sum of wall forces on the particles (fixed order)."""
+    n_walls = wall_force.shape[0]
+    n = wall_force.shape[1]
+    for q in range(n_walls):
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for p in range(n):
+            sx += wall_force[q, p, 0]
+            sy += wall_force[q, p, 1]
+            sz += wall_force[q, p, 2]
+        out[q, 0] = -sx
+        out[q, 1] = -sy
+        out[q, 2] = -sz
+
+
+@njit(cache=True)
+def move_walls(wall_point, wall_velocity, dt):
+    for q in range(wall_point.shape[0]):
+        for c in range(3):
+            wall_point[q, c] += wall_velocity[q, c] * dt
+
+
+def wall_contact_radius(radius, overlap):
+    """Hertz contact radius a = sqrt(R* overlap) for a sphere on a plane (R* = R)."""
+    return math.sqrt(radius * overlap) if overlap > 0 else 0.0
