@@ -1,0 +1,302 @@
+"""Running a scenario: set-up, time loop with sampling and blow-up checks, and atomic outputs.
+
+``run_scenario(scenario, outdir=None)`` takes a path to a YAML scenario or an already parsed dict
+(or a :class:`~dem.scenario.Scenario`) and returns a :class:`RunResult`.  With ``outdir`` it writes
+history.csv, final_particles.csv, summary.json (and wall_contacts.npz when
+``record_wall_contacts: true``), each atomically; if the run fails, those are removed and
+``run_failed.txt`` says why.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .bonds import form_bonds
+from .engine import STATUS_DONE, STATUS_NOT_FINITE, STATUS_TOO_FAST, Simulation
+from .errors import BlowUpError, ScenarioError, TimeStepError
+from .neighbours import build_pair_list
+from .scenario import Scenario, load_scenario
+from .stability import bond_time_step_limit, contact_time_step_limit
+
+OUTPUT_FILES = ("history.csv", "final_particles.csv", "summary.json", "wall_contacts.npz")
+FAILED_FILE = "run_failed.txt"
+ENERGY_GROWTH_FACTOR = 1.25
+
+
+@dataclass
+class RunResult:
+    scenario: Scenario
+    history: pd.DataFrame
+    final_particles: pd.DataFrame
+    summary: dict
+    simulation: Simulation
+    wall_contacts: dict | None = None
+    outdir: Path | None = None
+    extra: dict = field(default_factory=dict)
+
+
+# ----------------------------------------------------------------------------- set-up
+def build_simulation(sc: Scenario, check_time_step=True):
+    """Form bonds, check the time step and create the Simulation for a validated scenario."""
+    bonds = None
+    bond_params = None
+    if sc.bonds is not None:
+        b = sc.bonds
+        ci, cj, _ = build_pair_list(sc.position, sc.radius, 0.0, b["formation_distance"])
+        bi, bj = form_bonds(sc.position, sc.material, ci, cj, b["materials"], b["formation_distance"])
+        bonds = (bi, bj)
+        bond_params = {k: b[k] for k in ("normal_stiffness", "shear_stiffness", "normal_strength",
+                                         "shear_strength")}
+        bond_params["radius"] = b["radius"]
+    limit_c, what_c = contact_time_step_limit(sc)
+    limit_b, kb = (math.inf, -1)
+    if bonds is not None:
+        limit_b, kb = bond_time_step_limit(sc.radius, sc.mass, sc.inertia, bonds[0], bonds[1], bond_params)
+    limit = min(limit_c, limit_b)
+    if check_time_step and sc.time_step > limit:
+        if limit_b < limit_c:
+            what = (f"bond between {sc.particle_origin[bonds[0][kb]]} and "
+                    f"{sc.particle_origin[bonds[1][kb]]}")
+        else:
+            what = what_c
+        raise TimeStepError(
+            f"{sc.source}: time_step: {sc.time_step:.4g} s exceeds the stability limit "
+            f"{limit:.4g} s of the stiffest {what} (Rayleigh step {sc.rayleigh_time_step:.4g} s)")
+    walls = dict(point=sc.wall_point, normal=sc.wall_normal, velocity=sc.wall_velocity,
+                 material=sc.wall_material)
+    sim = Simulation(sc.position, sc.velocity, sc.angular_velocity, sc.radius, sc.mass, sc.inertia,
+                     sc.material, sc.fixed, sc.tables, sc.time_step, sc.gravity, walls=walls,
+                     bonds=bonds, bond_params=bond_params, skin=sc.neighbour_skin)
+    sim.stability_limit = limit
+    return sim
+
+
+def _elastic_energy(sim):
+    """Hertz elastic energy 8/15 E* sqrt(R*) d^2.5 of the current sphere and wall overlaps."""
+    e = 0.0
+    t = sim.tables["youngs_star"]
+    on = sim.pair_overlap > 0
+    if np.any(on):
+        i, j = sim.pair_i[on], sim.pair_j[on]
+        rs = sim.radius[i] * sim.radius[j] / (sim.radius[i] + sim.radius[j])
+        e += float(np.sum(8.0 / 15.0 * t[sim.material[i], sim.material[j]] * np.sqrt(rs)
+                          * sim.pair_overlap[on] ** 2.5))
+    for q in range(sim.wall_point.shape[0]):
+        onw = sim.wall_overlap[q] > 0
+        if np.any(onw):
+            e += float(np.sum(8.0 / 15.0 * t[sim.material[onw], sim.wall_material[q]]
+                              * np.sqrt(sim.radius[onw]) * sim.wall_overlap[q][onw] ** 2.5))
+    return e
+
+
+# ----------------------------------------------------------------------------- running
+def run_scenario(scenario, outdir=None, *, base_dir=None, threads=None, check_time_step=True):
+    """Run a scenario (path, parsed dict or Scenario); write outputs to outdir if given."""
+    outdir = Path(outdir) if outdir is not None else None
+    try:
+        sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, base_dir)
+        result = _run(sc, threads=threads, check_time_step=check_time_step)
+    except (ScenarioError, BlowUpError) as exc:
+        if outdir is not None:
+            _write_failure(outdir, exc)
+        raise
+    if outdir is not None:
+        write_outputs(result, outdir)
+        result.outdir = outdir
+    return result
+
+
+def _set_threads(requested):
+    import numba
+    available = numba.config.NUMBA_NUM_THREADS
+    used = max(1, min(int(requested), available))
+    numba.set_num_threads(used)
+    return used
+
+
+def _run(sc: Scenario, threads=None, check_time_step=True):
+    t_setup = time.perf_counter()
+    threads_used = _set_threads(threads if threads is not None else sc.threads)
+    sim = build_simulation(sc, check_time_step=check_time_step)
+    dt = sc.time_step
+    n_steps = max(1, int(math.ceil(sc.duration / dt - 1e-9)))
+    every = max(1, int(round(sc.output_interval / dt)))
+    sim.compute_initial_forces()  # compiles (or loads) the kernels
+    setup_seconds = time.perf_counter() - t_setup
+
+    n_walls = len(sc.wall_names)
+    free = ~sc.fixed
+    x0 = sim.x.copy()
+    energy_check = not np.any(np.linalg.norm(sc.velocity[sc.fixed], axis=1) > 0) if np.any(sc.fixed) else True
+    e_start = sim.kinetic_energy() + sim.rotational_energy() + _elastic_energy(sim)
+    rows = []
+    contacts = [] if sc.record_wall_contacts else None
+
+    def sample():
+        ke = sim.kinetic_energy()
+        re = sim.rotational_energy()
+        row = [sim.time]
+        for q in range(n_walls):
+            row.extend(sim.wall_total[q].tolist())
+        row.extend([ke, re, sim.n_contacts(), sim.n_intact_bonds()])
+        rows.append(row)
+        if contacts is not None:
+            recs = []
+            for q in range(n_walls):
+                on = np.nonzero(sim.wall_overlap[q] > 0)[0]
+                ov = sim.wall_overlap[q][on]
+                dist = sim.radius[on] - ov
+                point = sim.x[on] - dist[:, None] * sim.wall_normal[q]
+                recs.append((np.full(on.size, q), on, point, sim.wall_fn[q][on],
+                             np.sqrt(sim.radius[on] * ov), ov))
+            contacts.append((sim.time, recs))
+        return ke + re
+
+    sample()
+    t_loop = time.perf_counter()
+    done = 0
+    while done < n_steps:
+        chunk = min(every - (sim.step % every), n_steps - done)
+        status, particle = sim.run_steps(chunk)
+        done = sim.step
+        if status != STATUS_DONE:
+            raise BlowUpError(_blow_up_message(sc, sim, status, particle))
+        if sim.step % every == 0 or done == n_steps:
+            energy = sample()
+            if energy_check:
+                work_gravity = float(np.sum(sim.mass[free] * ((sim.x[free] - x0[free]) @ sc.gravity)))
+                budget = e_start + max(work_gravity, 0.0) + max(float(sim.work[0]), 0.0)
+                if energy > ENERGY_GROWTH_FACTOR * budget + 1e-300:
+                    p = int(np.argmax(sim.mass * np.einsum("ij,ij->i", sim.v, sim.v)))
+                    raise BlowUpError(
+                        f"{sc.source}: run unstable at step {sim.step} (t = {sim.time:.6g} s): kinetic "
+                        f"energy {energy:.4g} J exceeds the {budget:.4g} J available from the start and "
+                        f"external work (energy growing without a source); fastest: "
+                        f"{sc.particle_origin[p]}, speed {np.linalg.norm(sim.v[p]):.4g} m/s. "
+                        f"Reduce time_step (now {dt:.4g} s, stability estimate {sim.stability_limit:.4g} s).")
+    loop_seconds = time.perf_counter() - t_loop
+
+    cols = ["t"]
+    for name in sc.wall_names:
+        cols += [f"{name}_fx", f"{name}_fy", f"{name}_fz"]
+    cols += ["kinetic_energy", "rotational_energy", "n_contacts", "n_bonds"]
+    history = pd.DataFrame(rows, columns=cols)
+    history["n_contacts"] = history["n_contacts"].astype(int)
+    history["n_bonds"] = history["n_bonds"].astype(int)
+    final = pd.DataFrame({
+        "x": sim.x[:, 0], "y": sim.x[:, 1], "z": sim.x[:, 2],
+        "vx": sim.v[:, 0], "vy": sim.v[:, 1], "vz": sim.v[:, 2],
+        "wx": sim.w[:, 0], "wy": sim.w[:, 1], "wz": sim.w[:, 2],
+        "radius": sim.radius, "material": [sc.material_names[m] for m in sim.material]})
+    peaks = {}
+    for q, name in enumerate(sc.wall_names):
+        peaks[name] = {"peak_normal_force": float(max(sim.wall_peak[q], 0.0)),
+                       "peak_time": float(sim.wall_peak_step[q] * dt)}
+    n_bonds = int(sim.bond_i.shape[0])
+    summary = {
+        "steps": int(sim.step),
+        "time_step": dt,
+        "duration": sim.time,
+        "n_particles": int(sim.n),
+        "threads": threads_used,
+        "wall_seconds": setup_seconds + loop_seconds,
+        "setup_seconds": setup_seconds,
+        "loop_seconds": loop_seconds,
+        "particle_steps_per_second": (sim.n * sim.step / loop_seconds) if loop_seconds > 0 else None,
+        "peak_force": peaks,
+        "bonds_formed": n_bonds,
+        "bonds_broken": int(n_bonds - sim.n_intact_bonds()),
+        "rayleigh_time_step": sc.rayleigh_time_step,
+        "stability_limit": sim.stability_limit,
+        "neighbour_rebuilds": int(sim.n_rebuilds),
+    }
+    wc = _pack_wall_contacts(contacts, sc.wall_names) if contacts is not None else None
+    return RunResult(scenario=sc, history=history, final_particles=final, summary=summary,
+                     simulation=sim, wall_contacts=wc)
+
+
+def _blow_up_message(sc, sim, status, particle):
+    who = sc.particle_origin[particle] if 0 <= particle < len(sc.particle_origin) else f"particle {particle}"
+    if status == STATUS_NOT_FINITE:
+        what = "has a non-finite position or velocity (NaN/inf)"
+    elif status == STATUS_TOO_FAST:
+        what = (f"moved more than its radius in one step (speed {np.linalg.norm(sim.v[particle]):.4g} m/s)")
+    else:
+        what = f"failed with status {status}"
+    return (f"{sc.source}: run unstable at step {sim.step} (t = {sim.time:.6g} s): {who} {what}. "
+            f"Reduce time_step (now {sim.dt:.4g} s, stability estimate {sim.stability_limit:.4g} s).")
+
+
+def _pack_wall_contacts(contacts, wall_names):
+    """Per output sample, the particle-wall contacts, as flat arrays with sample offsets."""
+    times = np.array([t for t, _ in contacts])
+    parts = {k: [] for k in ("wall", "particle", "x", "y", "z", "normal_force", "contact_radius", "overlap")}
+    offsets = [0]
+    for _, recs in contacts:
+        count = 0
+        for wall, part, point, fn, a, ov in recs:
+            parts["wall"].append(wall)
+            parts["particle"].append(part)
+            parts["x"].append(point[:, 0])
+            parts["y"].append(point[:, 1])
+            parts["z"].append(point[:, 2])
+            parts["normal_force"].append(fn)
+            parts["contact_radius"].append(a)
+            parts["overlap"].append(ov)
+            count += part.size
+        offsets.append(offsets[-1] + count)
+    out = {"time": times, "offsets": np.array(offsets, np.int64), "wall_names": np.array(wall_names)}
+    for k, v in parts.items():
+        out[k] = np.concatenate(v) if v else np.zeros(0)
+    out["wall"] = out["wall"].astype(np.int64)
+    out["particle"] = out["particle"].astype(np.int64)
+    return out
+
+
+# ----------------------------------------------------------------------------- outputs
+def _atomic_write(path: Path, write):
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_outputs(result: RunResult, outdir):
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    for name in OUTPUT_FILES + (FAILED_FILE,):
+        p = outdir / name
+        if p.exists():
+            p.unlink()
+    _atomic_write(outdir / "history.csv",
+                  lambda p: result.history.to_csv(p, index=False, float_format="%.12g"))
+    _atomic_write(outdir / "final_particles.csv",
+                  lambda p: result.final_particles.to_csv(p, index=False, float_format="%.12g"))
+    if result.wall_contacts is not None:
+        def write_npz(p):
+            with open(p, "wb") as fh:
+                np.savez_compressed(fh, **result.wall_contacts)
+        _atomic_write(outdir / "wall_contacts.npz", write_npz)
+    _atomic_write(outdir / "summary.json",
+                  lambda p: p.write_text(json.dumps(result.summary, indent=2) + "\n"))
+
+
+def _write_failure(outdir: Path, exc: Exception):
+    outdir.mkdir(parents=True, exist_ok=True)
+    for name in OUTPUT_FILES:
+        p = outdir / name
+        if p.exists():
+            p.unlink()
+    kind = "bad input" if isinstance(exc, ScenarioError) else "unstable run"
+    _atomic_write(outdir / FAILED_FILE,
+                  lambda p: p.write_text(f"run failed ({kind}): {exc}\n"))

@@ -1,0 +1,483 @@
+"""Scenario file: reading, validation and conversion to arrays (SI units).
+
+Every error is a :class:`ScenarioError` whose message names the key (dotted path), the source line
+where known, or the particle (index, and line of the particle file).
+"""
+from __future__ import annotations
+
+import csv
+import difflib
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ScenarioError
+from .materials import (effective_shear_modulus, effective_youngs_modulus, edem_damping_ratio,
+                        rayleigh_time_step, shear_from_youngs, sphere_inertia, sphere_mass,
+                        youngs_from_shear)
+from .yaml12 import load_yaml
+
+TOP_REQUIRED = ("time_step", "duration", "gravity", "output_interval", "materials", "interactions",
+                "particles")
+TOP_OPTIONAL = ("threads", "walls", "bonds", "record_wall_contacts", "neighbour_skin", "name",
+                "description")
+MATERIAL_KEYS = ("density", "youngs_modulus", "shear_modulus", "poisson")
+INTERACTION_KEYS = ("materials", "restitution", "static_friction", "rolling_friction")
+PARTICLE_KEYS = ("position", "radius", "material", "velocity", "angular_velocity", "fixed")
+WALL_KEYS = ("name", "point", "normal", "material", "velocity")
+BOND_KEYS = ("materials", "radius", "formation_distance", "normal_stiffness", "shear_stiffness",
+             "normal_strength", "shear_strength")
+PARTICLE_COLUMNS = ("x", "y", "z", "radius", "material", "vx", "vy", "vz", "wx", "wy", "wz")
+
+# plausible magnitudes for SI input (a value outside is almost surely in the wrong unit)
+RANGES = {
+    "density": (1.0, 1.0e5, "kg/m^3"),
+    "youngs_modulus": (1.0e3, 1.0e13, "Pa"),
+    "shear_modulus": (1.0e2, 1.0e13, "Pa"),
+    "radius": (1.0e-6, 1.0, "m"),
+    "bond_radius": (1.0e-7, 1.0, "m"),
+    "bond_stiffness": (1.0e-3, 1.0e20, "N/m^3"),
+    "bond_strength": (1.0e-3, 1.0e12, "Pa"),
+}
+MAX_INITIAL_OVERLAP = 0.01  # fraction of the (smaller) radius
+
+
+@dataclass
+class Scenario:
+    """A validated scenario, in SI units and arrays."""
+    source: str
+    time_step: float
+    time_step_spec: object
+    duration: float
+    gravity: np.ndarray
+    output_interval: float
+    threads: int
+    material_names: list
+    density: np.ndarray
+    youngs_modulus: np.ndarray
+    shear_modulus: np.ndarray
+    poisson: np.ndarray
+    tables: dict
+    position: np.ndarray
+    velocity: np.ndarray
+    angular_velocity: np.ndarray
+    radius: np.ndarray
+    material: np.ndarray
+    fixed: np.ndarray
+    mass: np.ndarray
+    inertia: np.ndarray
+    particle_origin: list              # per particle: "particles[3] (line 12)" / "p.csv line 5"
+    wall_names: list = field(default_factory=list)
+    wall_point: np.ndarray = None
+    wall_normal: np.ndarray = None
+    wall_velocity: np.ndarray = None
+    wall_material: np.ndarray = None
+    bonds: dict | None = None
+    record_wall_contacts: bool = False
+    neighbour_skin: float | None = None
+    rayleigh_time_step: float = math.nan
+
+
+# ----------------------------------------------------------------------------- helpers
+class _Ctx:
+    def __init__(self, source):
+        self.source = source
+
+    def fail(self, path, message, node=None, key=None):
+        line = None
+        if node is not None:
+            lines = getattr(node, "lines", None)
+            if key is not None and isinstance(lines, dict):
+                line = lines.get(key)
+            elif key is not None and isinstance(lines, list) and isinstance(key, int) and key < len(lines):
+                line = lines[key]
+            if line is None:
+                line = getattr(node, "line", None)
+        where = f"{self.source} line {line}" if line else self.source
+        raise ScenarioError(f"{where}: {path}: {message}")
+
+
+def _check_keys(ctx, node, path, allowed, required=()):
+    if not isinstance(node, dict):
+        ctx.fail(path, f"expected a mapping, got {type(node).__name__} {node!r}")
+    for k in node:
+        if k not in allowed:
+            hint = difflib.get_close_matches(str(k), allowed, n=1)
+            extra = f" (did you mean '{hint[0]}'?)" if hint else f" (allowed: {', '.join(allowed)})"
+            ctx.fail(f"{path}.{k}" if path else str(k), f"unknown key{extra}", node, k)
+    for k in required:
+        if k not in node:
+            ctx.fail(f"{path}.{k}" if path else k, "missing required key", node)
+
+
+def _number(ctx, node, key, path, lo=None, hi=None, lo_open=False, hi_open=False, unit="",
+            plausible=None, integer=False):
+    value = node[key]
+    full = f"{path}.{key}" if path else key
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        ctx.fail(full, f"expected a number, got {value!r}", node, key)
+    value = float(value)
+    if not math.isfinite(value):
+        ctx.fail(full, f"must be finite, got {value!r}", node, key)
+    if integer and value != int(value):
+        ctx.fail(full, f"must be an integer, got {value!r}", node, key)
+    u = f" {unit}" if unit else ""
+    if lo is not None and (value < lo or (lo_open and value == lo)):
+        ctx.fail(full, f"{value:g}{u} is out of range (must be {'>' if lo_open else '>='} {lo:g})", node, key)
+    if hi is not None and (value > hi or (hi_open and value == hi)):
+        ctx.fail(full, f"{value:g}{u} is out of range (must be {'<' if hi_open else '<='} {hi:g})", node, key)
+    if plausible is not None:
+        plo, phi, punit = RANGES[plausible]
+        if not (plo <= value <= phi):
+            ctx.fail(full, f"{value:g} {punit} is an implausible magnitude for SI units "
+                           f"(expected {plo:g} to {phi:g} {punit})", node, key)
+    return value
+
+
+def _vector(ctx, node, key, path, nonzero=False):
+    value = node[key]
+    full = f"{path}.{key}" if path else key
+    if not isinstance(value, list) or len(value) != 3 or any(
+            isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c) for c in value):
+        ctx.fail(full, f"expected a list of 3 finite numbers, got {value!r}", node, key)
+    vec = np.array(value, dtype=float)
+    if nonzero and not np.any(vec):
+        ctx.fail(full, "must not be the zero vector", node, key)
+    return vec
+
+
+# ----------------------------------------------------------------------------- loading
+def load_scenario(spec, base_dir=None) -> Scenario:
+    """Read and validate a scenario from a path or an already parsed dict."""
+    if isinstance(spec, (str, os.PathLike)):
+        path = Path(spec)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise ScenarioError(f"{path}: cannot read scenario file: {exc.strerror or exc}") from None
+        data = load_yaml(text, str(path))
+        source = str(path)
+        base = path.parent if base_dir is None else Path(base_dir)
+    else:
+        data = spec
+        source = "scenario"
+        base = Path(base_dir) if base_dir is not None else Path.cwd()
+    return parse_scenario(data, source, base)
+
+
+def parse_scenario(data, source="scenario", base_dir=".") -> Scenario:
+    ctx = _Ctx(source)
+    if not isinstance(data, dict):
+        ctx.fail("(top level)", "a scenario is a mapping of keys such as time_step, duration, materials")
+    _check_keys(ctx, data, "", TOP_REQUIRED + TOP_OPTIONAL, TOP_REQUIRED)
+
+    duration = _number(ctx, data, "duration", "", lo=0.0, lo_open=True, unit="s")
+    output_interval = _number(ctx, data, "output_interval", "", lo=0.0, lo_open=True, unit="s")
+    gravity = _vector(ctx, data, "gravity", "")
+    if np.linalg.norm(gravity) > 1.0e3:
+        ctx.fail("gravity", f"|g| = {np.linalg.norm(gravity):g} m/s^2 is implausible for SI", data, "gravity")
+    threads = 1
+    if "threads" in data:
+        threads = int(_number(ctx, data, "threads", "", lo=1, integer=True))
+    record = data.get("record_wall_contacts", False)
+    if not isinstance(record, bool):
+        ctx.fail("record_wall_contacts", f"expected true or false, got {record!r}", data, "record_wall_contacts")
+
+    # materials
+    mats = data["materials"]
+    if not isinstance(mats, dict) or not mats:
+        ctx.fail("materials", "expected a non-empty mapping of material name to properties", data, "materials")
+    names = list(mats)
+    dens, ym, sm, nu = [], [], [], []
+    for name in names:
+        props = mats[name]
+        path = f"materials.{name}"
+        _check_keys(ctx, props, path, MATERIAL_KEYS, ("density", "poisson"))
+        if ("youngs_modulus" in props) == ("shear_modulus" in props):
+            ctx.fail(path, "give exactly one of youngs_modulus and shear_modulus", mats, name)
+        d = _number(ctx, props, "density", path, plausible="density")
+        p = _number(ctx, props, "poisson", path, lo=0.0, hi=0.5, hi_open=True)
+        if "youngs_modulus" in props:
+            e = _number(ctx, props, "youngs_modulus", path, plausible="youngs_modulus")
+            g = shear_from_youngs(e, p)
+        else:
+            g = _number(ctx, props, "shear_modulus", path, plausible="shear_modulus")
+            e = youngs_from_shear(g, p)
+        dens.append(d)
+        ym.append(e)
+        sm.append(g)
+        nu.append(p)
+    index = {n: k for k, n in enumerate(names)}
+
+    def material_index(value, path, node, key):
+        if value not in index:
+            hint = difflib.get_close_matches(str(value), names, n=1)
+            extra = f" (did you mean '{hint[0]}'?)" if hint else f" (defined: {', '.join(names)})"
+            ctx.fail(path, f"unknown material {value!r}{extra}", node, key)
+        return index[value]
+
+    # particles
+    particles = _read_particles(ctx, data, base_dir, material_index)
+    position, velocity, omega, radius, material, fixed, origin = particles
+    n = len(radius)
+    density = np.array(dens)
+    mass = sphere_mass(radius, density[material]) if n else np.zeros(0)
+    inertia = sphere_inertia(mass, radius) if n else np.zeros(0)
+
+    # walls
+    walls = data.get("walls", []) or []
+    if not isinstance(walls, list):
+        ctx.fail("walls", "expected a list of walls", data, "walls")
+    w_names, w_point, w_normal, w_vel, w_mat = [], [], [], [], []
+    for k, wall in enumerate(walls):
+        path = f"walls[{k}]"
+        _check_keys(ctx, wall, path, WALL_KEYS, ("name", "point", "normal", "material"))
+        wname = wall["name"]
+        if not isinstance(wname, str) or not wname.isidentifier():
+            ctx.fail(f"{path}.name", f"expected a simple name (letters, digits, _), got {wname!r}", wall, "name")
+        if wname in w_names:
+            ctx.fail(f"{path}.name", f"duplicate wall name {wname!r}", wall, "name")
+        w_names.append(wname)
+        w_point.append(_vector(ctx, wall, "point", path))
+        nrm = _vector(ctx, wall, "normal", path, nonzero=True)
+        w_normal.append(nrm / np.linalg.norm(nrm))
+        w_vel.append(_vector(ctx, wall, "velocity", path) if "velocity" in wall else np.zeros(3))
+        w_mat.append(material_index(wall["material"], f"{path}.material", wall, "material"))
+
+    # interactions
+    inter = data["interactions"]
+    if not isinstance(inter, list):
+        ctx.fail("interactions", "expected a list of material-pair entries", data, "interactions")
+    nm = len(names)
+    given = {}
+    for k, entry in enumerate(inter):
+        path = f"interactions[{k}]"
+        _check_keys(ctx, entry, path, INTERACTION_KEYS, INTERACTION_KEYS)
+        pair = entry["materials"]
+        if not isinstance(pair, list) or len(pair) != 2:
+            ctx.fail(f"{path}.materials", f"expected two material names, got {pair!r}", entry, "materials")
+        a = material_index(pair[0], f"{path}.materials", entry, "materials")
+        b = material_index(pair[1], f"{path}.materials", entry, "materials")
+        key = (min(a, b), max(a, b))
+        if key in given:
+            ctx.fail(f"{path}.materials", f"pair {names[a]}-{names[b]} given twice", entry, "materials")
+        e = _number(ctx, entry, "restitution", path, lo=0.0, hi=1.0, lo_open=True)
+        mu = _number(ctx, entry, "static_friction", path, lo=0.0, hi=5.0)
+        mur = _number(ctx, entry, "rolling_friction", path, lo=0.0, hi=1.0)
+        given[key] = (e, mu, mur)
+
+    used = sorted(set(material.tolist()))
+    needed = set()
+    counts = np.bincount(material, minlength=len(names))
+    for a in used:
+        for b in used:
+            if a != b or counts[a] > 1:
+                needed.add((min(a, b), max(a, b)))
+        for wm in w_mat:
+            needed.add((min(a, wm), max(a, wm)))
+    for key in sorted(needed):
+        if key not in given:
+            ctx.fail("interactions", f"no interaction given for the material pair "
+                                     f"[{names[key[0]]}, {names[key[1]]}], which can touch", data, "interactions")
+    tables = {k: np.zeros((nm, nm)) for k in
+              ("youngs_star", "shear_star", "damping_ratio", "static_friction", "rolling_friction",
+               "restitution")}
+    for a in range(nm):
+        for b in range(nm):
+            tables["youngs_star"][a, b] = effective_youngs_modulus(ym[a], nu[a], ym[b], nu[b])
+            tables["shear_star"][a, b] = effective_shear_modulus(sm[a], nu[a], sm[b], nu[b])
+            e, mu, mur = given.get((min(a, b), max(a, b)), (1.0, 0.0, 0.0))
+            tables["restitution"][a, b] = e
+            tables["damping_ratio"][a, b] = edem_damping_ratio(e)
+            tables["static_friction"][a, b] = mu
+            tables["rolling_friction"][a, b] = mur
+
+    # bonds
+    bonds = None
+    if data.get("bonds") is not None:
+        bnode = data["bonds"]
+        path = "bonds"
+        _check_keys(ctx, bnode, path, BOND_KEYS, tuple(k for k in BOND_KEYS if k != "formation_distance"))
+        pair = bnode["materials"]
+        if not isinstance(pair, list) or len(pair) != 2:
+            ctx.fail("bonds.materials", f"expected two material names, got {pair!r}", bnode, "materials")
+        ba = material_index(pair[0], "bonds.materials", bnode, "materials")
+        bb = material_index(pair[1], "bonds.materials", bnode, "materials")
+        br = _number(ctx, bnode, "radius", path, plausible="bond_radius")
+        fd = (_number(ctx, bnode, "formation_distance", path, lo=0.0, lo_open=True, plausible="radius")
+              if "formation_distance" in bnode else 2.0 * br)
+        bonds = dict(
+            materials=(ba, bb), radius=br, formation_distance=fd,
+            normal_stiffness=_number(ctx, bnode, "normal_stiffness", path, plausible="bond_stiffness"),
+            shear_stiffness=_number(ctx, bnode, "shear_stiffness", path, plausible="bond_stiffness"),
+            normal_strength=_number(ctx, bnode, "normal_strength", path, plausible="bond_strength"),
+            shear_strength=_number(ctx, bnode, "shear_strength", path, plausible="bond_strength"),
+        )
+
+    skin = None
+    if "neighbour_skin" in data:
+        skin = _number(ctx, data, "neighbour_skin", "", lo=0.0, lo_open=True, plausible="radius")
+
+    # time step
+    shear = np.array(sm)
+    poisson = np.array(nu)
+    if n:
+        tr = np.pi * radius * np.sqrt(density[material] / shear[material]) / (0.1631 * poisson[material] + 0.8766)
+        t_rayleigh = float(np.min(tr))
+    else:
+        t_rayleigh = math.nan
+    ts = data["time_step"]
+    if isinstance(ts, dict):
+        _check_keys(ctx, ts, "time_step", ("rayleigh_fraction",), ("rayleigh_fraction",))
+        frac = _number(ctx, ts, "rayleigh_fraction", "time_step", lo=0.0, hi=1.0, lo_open=True)
+        if not n:
+            ctx.fail("time_step", "rayleigh_fraction needs at least one particle", data, "time_step")
+        dt = frac * t_rayleigh
+    else:
+        dt = _number(ctx, data, "time_step", "", lo=0.0, hi=1.0, lo_open=True, unit="s")
+    if output_interval < dt:
+        ctx.fail("output_interval", f"{output_interval:g} s is shorter than the time step {dt:g} s",
+                 data, "output_interval")
+
+    sc = Scenario(
+        source=source, time_step=dt, time_step_spec=ts, duration=duration, gravity=gravity,
+        output_interval=output_interval, threads=threads, material_names=names,
+        density=density, youngs_modulus=np.array(ym), shear_modulus=shear, poisson=poisson,
+        tables=tables, position=position, velocity=velocity, angular_velocity=omega, radius=radius,
+        material=material, fixed=fixed, mass=mass, inertia=inertia, particle_origin=origin,
+        wall_names=w_names, wall_point=np.array(w_point).reshape(-1, 3),
+        wall_normal=np.array(w_normal).reshape(-1, 3), wall_velocity=np.array(w_vel).reshape(-1, 3),
+        wall_material=np.array(w_mat, dtype=np.int64), bonds=bonds, record_wall_contacts=record,
+        neighbour_skin=skin, rayleigh_time_step=t_rayleigh)
+    check_initial_overlaps(sc)
+    return sc
+
+
+def _read_particles(ctx, data, base_dir, material_index):
+    node = data["particles"]
+    pos, vel, om, rad, mat, fix, origin = [], [], [], [], [], [], []
+    if isinstance(node, dict):
+        _check_keys(ctx, node, "particles", ("file",), ("file",))
+        fname = node["file"]
+        if not isinstance(fname, str):
+            ctx.fail("particles.file", f"expected a file name, got {fname!r}", node, "file")
+        fpath = Path(fname)
+        if not fpath.is_absolute():
+            fpath = Path(base_dir) / fpath
+        try:
+            fh = open(fpath, newline="")
+        except OSError as exc:
+            ctx.fail("particles.file", f"cannot read particle file {fpath}: {exc.strerror or exc}", node, "file")
+        with fh:
+            try:
+                reader = csv.reader(fh)
+                header = next(reader, None)
+                if header is None:
+                    raise ScenarioError(f"{fpath} line 1: empty particle file (expected a header "
+                                        f"{','.join(PARTICLE_COLUMNS)}[,fixed])")
+                header = [h.strip() for h in header]
+                missing = [c for c in PARTICLE_COLUMNS if c not in header]
+                unknown = [c for c in header if c not in PARTICLE_COLUMNS + ("fixed",)]
+                if missing or unknown:
+                    raise ScenarioError(
+                        f"{fpath} line 1: header must have columns {','.join(PARTICLE_COLUMNS)} and "
+                        f"optionally fixed; missing {missing}, unknown {unknown}")
+                col = {c: header.index(c) for c in header}
+                for row in reader:
+                    line = reader.line_num
+                    if not row or all(not c.strip() for c in row):
+                        continue
+                    where = f"{fpath} line {line}"
+                    if len(row) != len(header):
+                        raise ScenarioError(f"{where}: expected {len(header)} fields, got {len(row)}")
+                    vals = {}
+                    for c in PARTICLE_COLUMNS + (("fixed",) if "fixed" in col else ()):
+                        if c == "material":
+                            continue
+                        s = row[col[c]].strip()
+                        try:
+                            vals[c] = float(s)
+                        except ValueError:
+                            raise ScenarioError(f"{where}: column {c}: {s!r} is not a number") from None
+                        if not math.isfinite(vals[c]):
+                            raise ScenarioError(f"{where}: column {c}: {s!r} is not finite")
+                    mname = row[col["material"]].strip()
+                    try:
+                        m = material_index(mname, "material", None, None)
+                    except ScenarioError as exc:
+                        raise ScenarioError(f"{where}: {str(exc).split(': ', 2)[-1]}") from None
+                    r = vals["radius"]
+                    lo, hi, unit = RANGES["radius"]
+                    if not lo <= r <= hi:
+                        raise ScenarioError(f"{where}: radius {r:g} {unit} is an implausible magnitude "
+                                            f"for SI units (expected {lo:g} to {hi:g} {unit})")
+                    fx = vals.get("fixed", 0.0)
+                    if fx not in (0.0, 1.0):
+                        raise ScenarioError(f"{where}: column fixed must be 0 or 1, got {fx:g}")
+                    pos.append([vals["x"], vals["y"], vals["z"]])
+                    vel.append([vals["vx"], vals["vy"], vals["vz"]])
+                    om.append([vals["wx"], vals["wy"], vals["wz"]])
+                    rad.append(r)
+                    mat.append(m)
+                    fix.append(bool(fx))
+                    origin.append(f"particle {len(rad) - 1} ({fpath} line {line})")
+            except UnicodeDecodeError:
+                raise ScenarioError(f"{fpath}: unreadable particle file (not text)") from None
+            except csv.Error as exc:
+                raise ScenarioError(f"{fpath}: unreadable particle file: {exc}") from None
+    elif isinstance(node, list):
+        for k, p in enumerate(node):
+            path = f"particles[{k}]"
+            _check_keys(ctx, p, path, PARTICLE_KEYS, ("position", "radius", "material"))
+            pos.append(_vector(ctx, p, "position", path))
+            rad.append(_number(ctx, p, "radius", path, plausible="radius"))
+            mat.append(material_index(p["material"], f"{path}.material", p, "material"))
+            vel.append(_vector(ctx, p, "velocity", path) if "velocity" in p else np.zeros(3))
+            om.append(_vector(ctx, p, "angular_velocity", path) if "angular_velocity" in p else np.zeros(3))
+            f = p.get("fixed", False)
+            if not isinstance(f, bool):
+                ctx.fail(f"{path}.fixed", f"expected true or false, got {f!r}", p, "fixed")
+            fix.append(f)
+            line = node.lines[k] if hasattr(node, "lines") else None
+            origin.append(f"particle {k} (particles[{k}]" + (f", line {line})" if line else ")"))
+    else:
+        ctx.fail("particles", "expected a list of particles or {file: particles.csv}", data, "particles")
+    if not rad:
+        ctx.fail("particles", "no particles given", data, "particles")
+    return (np.array(pos, float).reshape(-1, 3), np.array(vel, float).reshape(-1, 3),
+            np.array(om, float).reshape(-1, 3), np.array(rad, float), np.array(mat, np.int64),
+            np.array(fix, bool), origin)
+
+
+def check_initial_overlaps(sc: Scenario):
+    """Refuse initial overlaps deeper than 1 % of the smaller radius (sphere-sphere and sphere-wall)."""
+    from .neighbours import build_pair_list
+
+    x, r = sc.position, sc.radius
+    if len(r) > 1:
+        pi, pj, _ = build_pair_list(x, r, 1.0, 0.0)
+        if len(pi):
+            d = np.linalg.norm(x[pj] - x[pi], axis=1)
+            depth = r[pi] + r[pj] - d
+            rel = depth / np.minimum(r[pi], r[pj])
+            k = int(np.argmax(rel))
+            if rel[k] > MAX_INITIAL_OVERLAP:
+                raise ScenarioError(
+                    f"{sc.source}: particles: {sc.particle_origin[pi[k]]} and {sc.particle_origin[pj[k]]} "
+                    f"overlap by {depth[k]:.3g} m = {100 * rel[k]:.3g} % of the smaller radius "
+                    f"(at most {100 * MAX_INITIAL_OVERLAP:g} % allowed at the start)")
+    for q, name in enumerate(sc.wall_names):
+        dist = (x - sc.wall_point[q]) @ sc.wall_normal[q]
+        rel = (r - dist) / r
+        k = int(np.argmax(rel))
+        if rel[k] > MAX_INITIAL_OVERLAP:
+            raise ScenarioError(
+                f"{sc.source}: particles: {sc.particle_origin[k]} overlaps wall '{name}' by "
+                f"{r[k] - dist[k]:.3g} m = {100 * rel[k]:.3g} % of its radius "
+                f"(at most {100 * MAX_INITIAL_OVERLAP:g} % allowed at the start)")
+
+
+_ = rayleigh_time_step  # re-exported for users of this module
