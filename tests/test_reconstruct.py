@@ -21,7 +21,10 @@ HEIGHTS = [50, 150, 250, 350]
 
 
 def r2(x):
-    return round(float(x), 2)
+    """Round half up to 2 decimals, as the paper's tables are printed (float noise below 1e-9 removed)."""
+    from decimal import ROUND_HALF_UP, Decimal
+
+    return float(Decimal(repr(round(float(x), 9))).quantize(Decimal("0.01"), rounding=ROUND_HALF_UP))
 
 
 @pytest.fixture(scope="module")

@@ -162,20 +162,24 @@ WATER_CONTENT_RANGE_PCT = (58.78, 62.47)
 TABLE1 = {"top_side": 40, "bottom_side": 20, "height": 45, "volume": 42, "mass": 15, "density": 357}
 
 
-def paper_impact_means() -> dict[tuple[str, int], float]:
-    """Unrounded cell means consistent with *both* Table 2 rows.
+def _r(x: float, nd: int) -> float:
+    """Round half up, as printed tables do (after removing float noise below 1e-9)."""
+    from decimal import ROUND_HALF_UP, Decimal
 
-    The seedling means are the printed values; each pot mean is chosen so that the
-    relative error computed from unrounded means is exactly the printed one
-    (printed pot forces alone give e.g. 10.9375 % at 350 mm, a rounding tie).
+    return float(Decimal(repr(round(float(x), 9))).quantize(Decimal(1).scaleb(-nd), rounding=ROUND_HALF_UP))
+
+
+def paper_impact_means() -> dict[tuple[str, int], float]:
+    """Cell means equal to Table 2's printed forces.
+
+    The paper's text and Table 6 use the printed pot force (6.84 N) as the target, so the pot
+    means are the printed values themselves; the relative errors computed from them round
+    (half up) to Table 2's printed row (at 350 mm: 10.9375 % -> 10.94 %).
     """
-    out = {}
-    for (spec, h), f in TABLE2_FORCE_N.items():
-        if spec == "seedling":
-            out[(spec, h)] = f
-        else:
-            out[(spec, h)] = TABLE2_FORCE_N[("seedling", h)] * (1.0 - TABLE2_REL_ERROR_PCT[h] / 100.0)
-            assert round(out[(spec, h)], 2) == f, (spec, h, out[(spec, h)])
+    out = dict(TABLE2_FORCE_N)
+    for h, r in TABLE2_REL_ERROR_PCT.items():
+        rel = (out[("seedling", h)] - out[("pot", h)]) / out[("seedling", h)] * 100.0
+        assert _r(rel, 2) == r, (h, rel)
     return out
 
 
@@ -399,8 +403,6 @@ def write_sheets(sheets: dict[str, pd.DataFrame], out: str | Path) -> list[Path]
 
 
 # --------------------------------------------------------------------------- checks
-def _r(x: float, nd: int) -> float:
-    return round(float(x), nd)
 
 
 def paper_summary(sheets: dict[str, pd.DataFrame]) -> dict:
