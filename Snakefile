@@ -1,0 +1,15 @@
+# Calibration of a bonded-particle DEM model of a plug-seedling pot (Zeng et al. 2022, INMATEH 68).
+# Run: snakemake --cores 2        (see README.md)
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/properties.smk"
+include: "workflow/rules/designs.smk"
+include: "workflow/rules/responses.smk"
+include: "workflow/rules/analysis.smk"
+include: "workflow/rules/report.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        all_outputs(),

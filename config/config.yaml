@@ -1,0 +1,53 @@
+# The study's science. Threads and resources live in the rules and in profiles, not here.
+# Every key is described, with its default, in workflow/schemas/config.schema.yaml.
+
+raw_dir: data/raw            # measurement sheets (pots.csv, bounce.csv, tilt.csv, impacts.csv)
+results_dir: results         # output root
+paper_dir: data/raw/paper    # the paper's tables (replay mode and side-by-side comparison)
+responses: paper             # paper: replay the paper's Tables 4, 6, 8; dem: run our DEM (later issue)
+
+target:
+  specimen: pot
+  drop_height_mm: 350
+  confidence: 0.95
+
+# Table 3: the Plackett-Burman factors and their levels (paper's units).
+# `measured` names the properties.json entry whose mean is "the average value" used when the factor is
+# held fixed; without it the mid-range is used (the paper's literature values).
+factors:
+  - {symbol: X1, name: pot_poisson_ratio, unit: "-", low: 0.30, high: 0.44}
+  - {symbol: X2, name: pot_shear_modulus, unit: MPa, low: 1.04, high: 1.76}
+  - {symbol: X3, name: restitution_pot_pot, unit: "-", low: 0.26, high: 0.48, measured: restitution.pot_pot}
+  - {symbol: X4, name: static_friction_pot_pot, unit: "-", low: 0.75, high: 0.92, measured: static_friction.pot_pot}
+  - {symbol: X5, name: rolling_friction_pot_pot, unit: "-", low: 0.35, high: 0.43}
+  - {symbol: X6, name: restitution_pot_steel, unit: "-", low: 0.17, high: 0.24, measured: restitution.pot_steel}
+  - {symbol: X7, name: static_friction_pot_steel, unit: "-", low: 0.70, high: 0.88, measured: static_friction.pot_steel}
+  - {symbol: X8, name: rolling_friction_pot_steel, unit: "-", low: 0.26, high: 0.30}
+  - {symbol: X9, name: bond_stiffness, unit: MN/m3, low: 0.2, high: 1.2}
+  - {symbol: X10, name: ultimate_stress, unit: MPa, low: 0.06, high: 0.16}
+  - {symbol: X11, name: bond_radius, unit: mm, low: 1.56, high: 2.60}
+
+screening:
+  alpha: 0.05
+  max_factors: 3
+  pin_factors: []
+
+steepest_ascent:
+  rule: full_range          # the paper's Table 6: each factor across its range in equal steps
+  n_steps: 6
+  direction: {}             # per factor: up | down | effect; unlisted factors go `up` (the paper's path)
+  step_coded: 0.4
+  decimals: 2               # round the path to what is entered in the DEM code (Table 6 has 2)
+  physical_bounds: {}
+  pin_interval: {}
+
+box_behnken:
+  centre_points: 5
+
+optimisation:
+  grid_points_per_axis: 41
+  named_points:
+    - label: "paper optimum (English abstract and text)"
+      values: {X5: 0.35, X9: 0.53, X11: 1.97}
+    - label: "paper optimum (Chinese abstract)"
+      values: {X5: 0.36, X9: 0.22, X11: 1.66}

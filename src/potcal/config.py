@@ -1,0 +1,39 @@
+"""Checks on the configuration beyond the JSON schema (cross-key rules), with the key in the message."""
+
+from __future__ import annotations
+
+from .errors import InputError
+
+MEASURABLE = {"restitution.pot_pot", "restitution.pot_steel", "static_friction.pot_pot", "static_friction.pot_steel"}
+
+
+def check_config(cfg: dict, source="config") -> None:
+    factors = cfg.get("factors") or []
+    if len(factors) < 2:
+        raise InputError(source, "at least two screening factors", key="factors", got=len(factors))
+    seen = set()
+    for i, f in enumerate(factors):
+        key = f"factors[{i}]"
+        if f["symbol"] in seen:
+            raise InputError(source, "unique factor symbols", key=f"{key}.symbol", got=f["symbol"])
+        seen.add(f["symbol"])
+        if not float(f["low"]) < float(f["high"]):
+            raise InputError(source, f"low < high for {f['symbol']}", key=f"{key}.low", got=(f["low"], f["high"]))
+        if f.get("measured") and f["measured"] not in MEASURABLE:
+            raise InputError(source, "one of " + ", ".join(sorted(MEASURABLE)), key=f"{key}.measured",
+                             got=f["measured"])
+    for k in cfg["screening"].get("pin_factors") or []:
+        if k not in seen:
+            raise InputError(source, "symbols of configured factors", key="screening.pin_factors", got=k)
+    sa = cfg["steepest_ascent"]
+    for name in ("direction", "physical_bounds", "pin_interval"):
+        for k, v in (sa.get(name) or {}).items():
+            if k not in seen:
+                raise InputError(source, "symbols of configured factors", key=f"steepest_ascent.{name}", got=k)
+            if name != "direction" and not v[0] < v[1]:
+                raise InputError(source, "[low, high] with low < high", key=f"steepest_ascent.{name}.{k}", got=v)
+    for i, p in enumerate(cfg["optimisation"].get("named_points") or []):
+        for k in p["values"]:
+            if k not in seen:
+                raise InputError(source, "symbols of configured factors",
+                                 key=f"optimisation.named_points[{i}].values", got=k)

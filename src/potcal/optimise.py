@@ -1,0 +1,114 @@
+"""Optimisation to a measured target: the target is a level set of the surface, not a point.
+
+The surface is a prediction; the measured force has an uncertainty (the confidence half-width of its
+mean). Every factor combination whose prediction lies within that band reaches the target equally well.
+We report the whole band (a grid over the coded cube) and, as one representative solution, the point
+on the target contour closest to the design centre (the least extrapolating choice). A solution with a
+factor at the edge of the design's range is flagged: the target may lie outside the design region.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pandas as pd
+from scipy import optimize
+
+EDGE_TOL = 1e-3
+
+
+def grid(n_factors: int, points_per_axis: int = 41) -> np.ndarray:
+    axis = np.linspace(-1.0, 1.0, points_per_axis)
+    return np.array(list(itertools.product(axis, repeat=n_factors)))
+
+
+def level_set(fit, target: float, half_width: float, points_per_axis: int = 41) -> tuple[pd.DataFrame, dict]:
+    """Grid points whose prediction is within +/- half_width of target, and a summary."""
+    X = grid(len(fit.factors), points_per_axis)
+    yhat = fit.predict(X)
+    inside = np.abs(yhat - target) <= half_width
+    df = pd.DataFrame(X[inside], columns=[f"{f}_coded" for f in fit.factors])
+    df["predicted_force_N"] = yhat[inside]
+    summary = {
+        "target_N": target,
+        "half_width_N": half_width,
+        "grid_points_per_axis": points_per_axis,
+        "fraction_of_design_region": float(inside.mean()),
+        "reachable_min_N": float(yhat.min()),
+        "reachable_max_N": float(yhat.max()),
+        "target_reachable": bool(yhat.min() <= target <= yhat.max()),
+        "extent_coded": {f: [float(df[f"{f}_coded"].min()), float(df[f"{f}_coded"].max())] if inside.any() else None
+                         for f in fit.factors},
+    }
+    return df, summary
+
+
+def central_solution(fit, target: float, starts: np.ndarray | None = None) -> dict:
+    """Point with prediction == target minimising the coded distance to the centre, within [-1, 1]^k.
+
+    If the target is not reachable inside the cube, returns the point whose prediction is nearest to the
+    target, with ``reached = False``.
+    """
+    k = len(fit.factors)
+    bounds = [(-1.0, 1.0)] * k
+    if starts is None:
+        starts = grid(k, 5)
+    best = None
+    cons = {"type": "eq", "fun": lambda x: float(fit.predict(x)[0] - target)}
+    for x0 in starts:
+        r = optimize.minimize(lambda x: float(np.dot(x, x)), x0, method="SLSQP", bounds=bounds,
+                              constraints=[cons], options={"ftol": 1e-12, "maxiter": 200})
+        if not r.success or abs(fit.predict(r.x)[0] - target) > 1e-6:
+            continue
+        if best is None or r.fun < best.fun - 1e-12:
+            best = r
+    if best is not None:
+        x = np.clip(best.x, -1, 1)
+        return {"coded": x, "predicted": float(fit.predict(x)[0]), "reached": True}
+    # unreachable: minimise |yhat - target|
+    X = grid(k, 21)
+    i = int(np.argmin(np.abs(fit.predict(X) - target)))
+    r = optimize.minimize(lambda x: float((fit.predict(x)[0] - target) ** 2), X[i], method="L-BFGS-B", bounds=bounds)
+    return {"coded": np.clip(r.x, -1, 1), "predicted": float(fit.predict(r.x)[0]), "reached": False}
+
+
+def solutions_table(fit, factors, target: float, half_width: float, named_points: dict) -> pd.DataFrame:
+    """One row per reported solution: ours and each named physical point (e.g. the paper's optima).
+
+    ``factors`` are the :class:`potcal.designs.Factor` objects of the response-surface design (their
+    low/high are the coded -1/+1); ``named_points`` maps a label to {symbol: physical value}.
+    """
+    rows = []
+    sol = central_solution(fit, target)
+    rows.append(_row("ours: target contour point nearest the design centre", sol["coded"], fit, factors, target,
+                     half_width, reached=sol["reached"]))
+    for label, phys in named_points.items():
+        coded = np.array([factors[j].to_coded(phys[f.symbol]) for j, f in enumerate(factors)])
+        rows.append(_row(label, coded, fit, factors, target, half_width))
+    return pd.DataFrame(rows)
+
+
+def _row(label, coded, fit, factors, target, half_width, reached=None):
+    coded = np.asarray(coded, float)
+    pred = float(fit.predict(coded)[0])
+    row = {"solution": label}
+    for f, c in zip(factors, coded):
+        row[f.symbol] = float(f.to_physical(c))
+    for f, c in zip(factors, coded):
+        row[f"{f.symbol}_coded"] = float(c)
+    at_edge = bool(np.any(np.abs(np.abs(coded) - 1.0) <= EDGE_TOL) or np.any(np.abs(coded) > 1.0))
+    outside = bool(np.any(np.abs(coded) > 1.0 + EDGE_TOL))
+    within = abs(pred - target) <= half_width
+    row.update({
+        "predicted_force_N": pred,
+        "target_N": target,
+        "deviation_N": pred - target,
+        "relative_deviation_pct": (pred - target) / target * 100.0,
+        "within_uncertainty": bool(within),
+        "at_range_edge": at_edge,
+        "outside_design_region": outside,
+        # a solution on the edge of the region is never reported as a match: the target may lie beyond it
+        "match": bool(within and not at_edge and (reached is not False)),
+    })
+    return row

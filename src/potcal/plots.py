@@ -1,0 +1,115 @@
+"""Figures of the report. Each takes tables the workflow wrote and returns a matplotlib Figure."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from .screening import half_normal_scores  # noqa: E402
+
+
+def pareto(effects: pd.DataFrame, selected, title="Screening effects (Pareto chart)"):
+    d = effects.assign(a=effects.effect.abs()).sort_values("a")
+    fig, ax = plt.subplots(figsize=(6, 4))
+    colours = ["tab:red" if f in selected else ("tab:blue" if e > 0 else "tab:gray")
+               for f, e in zip(d.factor, d.effect)]
+    ax.barh(d.factor, d.a, color=colours)
+    for y, (a, p) in enumerate(zip(d.a, d.lenth_p)):
+        ax.text(a, y, f"  p={p:.3f}", va="center", fontsize=8)
+    ax.set_xlabel("|effect| on impact force [N]")
+    ax.set_title(title)
+    ax.margins(x=0.25)
+    fig.tight_layout()
+    return fig
+
+
+def half_normal(effects: pd.DataFrame, pse: float, selected):
+    hn = half_normal_scores(effects.effect)
+    order = effects.assign(a=effects.effect.abs()).sort_values("a").factor.tolist()
+    fig, ax = plt.subplots(figsize=(5, 4))
+    ax.scatter(hn.half_normal_quantile, hn.abs_effect, color=["tab:red" if f in selected else "k" for f in order])
+    for q, a, f in zip(hn.half_normal_quantile, hn.abs_effect, order):
+        ax.annotate(f, (q, a), textcoords="offset points", xytext=(4, 2), fontsize=8)
+    qq = np.linspace(0, hn.half_normal_quantile.max() * 1.05, 10)
+    ax.plot(qq, pse * qq, "--", color="tab:gray", label=f"Lenth PSE = {pse:.3f} N")
+    ax.set_xlabel("half-normal quantile")
+    ax.set_ylabel("|effect| [N]")
+    ax.legend()
+    ax.set_title("Half-normal plot of the screening effects")
+    fig.tight_layout()
+    return fig
+
+
+def steepest_curve(path: pd.DataFrame, responses, target, interval: dict, paper=None):
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(path.step, responses, "o-", label="response")
+    if paper is not None:
+        ax.plot(paper.step, paper.impact_force_N, "s--", mfc="none", color="tab:gray", label="paper (Table 6)")
+    ax.axhline(target, color="tab:red", lw=1, label=f"target {target:.2f} N")
+    ax.axvspan(interval["low_step"], interval["high_step"], color="tab:green", alpha=0.15, label="selected interval")
+    ax.set_xlabel("step of the steepest-ascent path")
+    ax.set_ylabel("impact force [N]")
+    ax.legend(fontsize=8)
+    ax.set_title("Steepest-ascent path")
+    fig.tight_layout()
+    return fig
+
+
+def contours(fit, factors, target, half_width, fixed_coded=None):
+    """One panel per factor pair, the third factor at ``fixed_coded`` (default 0), target band shaded."""
+    from itertools import combinations
+
+    k = len(fit.factors)
+    pairs = list(combinations(range(k), 2))
+    fixed_coded = np.zeros(k) if fixed_coded is None else np.asarray(fixed_coded, float)
+    fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 3.8), squeeze=False)
+    g = np.linspace(-1, 1, 81)
+    for ax, (i, j) in zip(axes[0], pairs):
+        A, B = np.meshgrid(g, g)
+        X = np.tile(fixed_coded, (A.size, 1))
+        X[:, i], X[:, j] = A.ravel(), B.ravel()
+        Z = fit.predict(X).reshape(A.shape)
+        pa, pb = factors[i].to_physical(A), factors[j].to_physical(B)
+        cs = ax.contour(pa, pb, Z, levels=12, cmap="viridis")
+        ax.clabel(cs, fontsize=7, fmt="%.1f")
+        ax.contourf(pa, pb, np.abs(Z - target) <= half_width, levels=[0.5, 1.5], colors=["tab:red"], alpha=0.25)
+        ax.contour(pa, pb, Z, levels=[target], colors="tab:red", linewidths=1.5)
+        ax.set_xlabel(f"{factors[i].symbol} {factors[i].name} [{factors[i].unit}]", fontsize=8)
+        ax.set_ylabel(f"{factors[j].symbol} {factors[j].name} [{factors[j].unit}]", fontsize=8)
+        others = [f"{factors[m].symbol}={factors[m].to_physical(fixed_coded[m]):.3g}" for m in range(k) if m not in (i, j)]
+        ax.set_title(", ".join(others) + f"; red: {target:.2f}±{half_width:.2f} N", fontsize=8)
+    fig.suptitle("Response surface of the impact force [N]")
+    fig.tight_layout()
+    return fig
+
+
+def predicted_vs_actual(fitted, observed):
+    fig, ax = plt.subplots(figsize=(4.5, 4.5))
+    ax.scatter(observed, fitted)
+    lo, hi = min(np.min(fitted), np.min(observed)), max(np.max(fitted), np.max(observed))
+    ax.plot([lo, hi], [lo, hi], "k--", lw=1)
+    ax.set_xlabel("actual impact force [N]")
+    ax.set_ylabel("predicted impact force [N]")
+    ax.set_title("Quadratic model: predicted vs actual")
+    fig.tight_layout()
+    return fig
+
+
+def force_by_height(summary: pd.DataFrame, trials: pd.DataFrame):
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for spec, colour in (("pot", "tab:blue"), ("seedling", "tab:orange")):
+        t = trials[trials.specimen == spec]
+        s = summary[summary.specimen == spec]
+        ax.scatter(t.drop_height_mm, t.impact_force_N, s=12, alpha=0.5, color=colour)
+        ax.errorbar(s.drop_height_mm, s["mean"], yerr=s.ci_half_width, fmt="o-", color=colour, capsize=3,
+                    label=f"{spec} (mean ± 95 % CI)")
+    ax.set_xlabel("drop height [mm]")
+    ax.set_ylabel("impact force F = P·A [N]")
+    ax.legend()
+    ax.set_title("Measured drop-impact force")
+    fig.tight_layout()
+    return fig

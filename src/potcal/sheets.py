@@ -1,0 +1,246 @@
+"""The raw measurement sheets: their columns, and reading them with errors that point at the cell.
+
+Each sheet is one row per trial. Units are the laboratory's (mm, g, kPa, mm^2, degrees) and are
+converted to SI once, in :mod:`potcal.properties`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from .errors import InputError
+
+
+@dataclass(frozen=True)
+class Column:
+    name: str
+    kind: str  # "id", "float", "int", "choice"
+    description: str
+    unit: str = "-"
+    choices: tuple = ()
+    min_exclusive: float | None = None
+    max_exclusive: float | None = None
+    min_inclusive: float | None = None
+    max_inclusive: float | None = None
+
+    def expectation(self) -> str:
+        if self.kind == "choice":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "id":
+            return "a non-empty identifier"
+        base = "an integer" if self.kind == "int" else "a number"
+        bounds = []
+        if self.min_exclusive is not None:
+            bounds.append(f"> {self.min_exclusive:g}")
+        if self.min_inclusive is not None:
+            bounds.append(f">= {self.min_inclusive:g}")
+        if self.max_exclusive is not None:
+            bounds.append(f"< {self.max_exclusive:g}")
+        if self.max_inclusive is not None:
+            bounds.append(f"<= {self.max_inclusive:g}")
+        if bounds:
+            base += " " + " and ".join(bounds)
+        if self.unit not in ("-", ""):
+            base += f" (in {self.unit})"
+        return base
+
+
+@dataclass(frozen=True)
+class Sheet:
+    name: str
+    filename: str
+    description: str
+    columns: tuple
+    optional: tuple = ()
+    row_label_column: str = "trial"
+    checks: tuple = field(default_factory=tuple)  # callables (df, path) -> None, raising InputError
+
+
+def _positive(name, unit, description):
+    return Column(name, "float", description, unit, min_exclusive=0.0)
+
+
+def _check_rebound_below_drop(df, path):
+    bad = df["rebound_height_mm"] > df["drop_height_mm"]
+    _raise_first(df, path, bad, "rebound_height_mm",
+                 lambda r: f"a rebound height not above the drop height ({r['drop_height_mm']:g} mm)",
+                 lambda r: r["rebound_height_mm"])
+
+
+def _check_dry_below_wet(df, path):
+    bad = df["dry_mass_g"] > df["wet_mass_g"]
+    _raise_first(df, path, bad, "dry_mass_g",
+                 lambda r: f"a dry mass not above the wet mass ({r['wet_mass_g']:g} g)",
+                 lambda r: r["dry_mass_g"])
+
+
+def _check_frustum(df, path):
+    bad = df["bottom_side_mm"] > df["top_side_mm"]
+    _raise_first(df, path, bad, "bottom_side_mm",
+                 lambda r: f"a bottom side not above the top side ({r['top_side_mm']:g} mm) of the inverted frustum",
+                 lambda r: r["bottom_side_mm"])
+
+
+def _raise_first(df, path, mask, column, expected, got):
+    if mask.any():
+        i = int(mask.to_numpy().nonzero()[0][0])
+        r = df.iloc[i]
+        raise InputError(path, expected(r), line=int(df["_line"].iloc[i]), column=column, got=got(r),
+                         row_label=_label(df, i))
+
+
+def _label(df, i):
+    lab = df.attrs.get("row_label_column")
+    if lab and lab in df.columns:
+        return f"{lab} {df[lab].iloc[i]}"
+    return None
+
+
+POTS = Sheet(
+    "pots", "pots.csv", "Pot geometry (inverted square frustum) and masses before and after oven drying.",
+    (
+        Column("pot_id", "id", "pot identifier"),
+        _positive("top_side_mm", "mm", "side of the square top face (the wide, open face of the cell)"),
+        _positive("bottom_side_mm", "mm", "side of the square bottom face"),
+        _positive("height_mm", "mm", "height of the pot"),
+        _positive("wet_mass_g", "g", "mass as tested"),
+        _positive("dry_mass_g", "g", "mass after oven drying (drying method)"),
+    ),
+    row_label_column="pot_id",
+    checks=(_check_dry_below_wet, _check_frustum),
+)
+
+BOUNCE = Sheet(
+    "bounce", "bounce.csv", "Free-fall rebound trials filmed by high-speed camera.",
+    (
+        Column("trial", "id", "trial identifier"),
+        Column("pair", "choice", "material pair", choices=("pot-steel", "pot-pot")),
+        _positive("drop_height_mm", "mm", "release height h1 of the pot bottom above the surface"),
+        Column("rebound_height_mm", "float", "maximum rebound height h2", "mm", min_inclusive=0.0),
+    ),
+    checks=(_check_rebound_below_drop,),
+)
+
+TILT = Sheet(
+    "tilt", "tilt.csv", "Inclinometer (tilting plane) trials: the angle at which the pot block starts to slide.",
+    (
+        Column("trial", "id", "trial identifier"),
+        Column("pair", "choice", "material pair", choices=("pot-pot", "pot-steel")),
+        Column("angle_deg", "float", "sliding angle phi", "degree", min_exclusive=0.0, max_exclusive=90.0),
+    ),
+)
+
+IMPACTS = Sheet(
+    "impacts", "impacts.csv", "Drop-impact trials on the steel plate read by the Tekscan pressure sensor.",
+    (
+        Column("trial", "id", "trial identifier"),
+        Column("specimen", "choice", "what was dropped", choices=("pot", "seedling")),
+        _positive("drop_height_mm", "mm", "height of the pot bottom above the plate"),
+        _positive("mean_pressure_kPa", "kPa", "average contact stress P reported by the I-Scan software"),
+        _positive("contact_area_mm2", "mm^2", "contact area A reported by the I-Scan software"),
+    ),
+    optional=(
+        Column("pot_id", "id", "pot identifier (links to pots.csv)"),
+        Column("water_content_pct", "float", "water content of the pot (wet basis)", "%",
+               min_inclusive=0.0, max_exclusive=100.0),
+        Column("order", "int", "sequence in which the trials were run", min_inclusive=1),
+        Column("shoot_mass_g", "float", "above-ground mass of a whole seedling", "g", min_inclusive=0.0),
+    ),
+)
+
+SHEETS = {s.name: s for s in (POTS, BOUNCE, TILT, IMPACTS)}
+
+
+def read_sheet(path, sheet: Sheet | str) -> pd.DataFrame:
+    """Read and validate one sheet. Returns a DataFrame with typed columns and a ``_line`` column.
+
+    Raises :class:`InputError` naming the file, the line and the column for the first problem.
+    """
+    if isinstance(sheet, str):
+        sheet = SHEETS[sheet]
+    path = Path(path)
+    if not path.exists():
+        raise InputError(path, f"the {sheet.name} sheet ({sheet.filename}) to exist")
+    text = path.read_text()
+    if not text.strip():
+        raise InputError(path, "a header row with the columns " + ", ".join(c.name for c in sheet.columns),
+                         got="an empty file")
+    try:
+        raw = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
+    except Exception as exc:  # malformed CSV (ragged rows, bad quoting)
+        raise InputError(path, "a comma-separated table", got=str(exc).strip()) from None
+    raw.columns = [c.strip() for c in raw.columns]
+    missing = [c.name for c in sheet.columns if c.name not in raw.columns]
+    if missing:
+        raise InputError(path, "the columns " + ", ".join(c.name for c in sheet.columns),
+                         line=1, column=missing[0], got="no such column (header: " + ", ".join(raw.columns) + ")")
+    if len(raw) == 0:
+        raise InputError(path, "at least one data row below the header", got="a header only")
+    out = pd.DataFrame(index=raw.index)
+    out["_line"] = raw.index.to_numpy() + 2  # header is line 1
+    out.attrs["row_label_column"] = sheet.row_label_column
+    present = list(sheet.columns) + [c for c in sheet.optional if c.name in raw.columns]
+    label_values = raw[sheet.row_label_column] if sheet.row_label_column in raw.columns else None
+    for col in present:
+        out[col.name] = _parse_column(path, raw[col.name], col, label_values, sheet.row_label_column)
+    for extra in raw.columns:
+        if extra not in out.columns:
+            out[extra] = raw[extra]
+    idcol = sheet.row_label_column
+    dup = out[idcol].duplicated()
+    if dup.any():
+        i = int(dup.to_numpy().nonzero()[0][0])
+        raise InputError(path, f"each {idcol} to appear once", line=int(out["_line"].iloc[i]), column=idcol,
+                         got=out[idcol].iloc[i])
+    for check in sheet.checks:
+        check(out, path)
+    return out
+
+
+def _parse_column(path, series, col: Column, labels, label_name):
+    values = []
+    for i, cell in enumerate(series.tolist()):
+        cell = cell.strip()
+        line = i + 2
+        lab = f"{label_name} {labels.iloc[i]}" if labels is not None and col.name != label_name else None
+        if col.kind == "id":
+            if cell == "":
+                raise InputError(path, col.expectation(), line=line, column=col.name, got=cell, row_label=lab)
+            values.append(cell)
+            continue
+        if col.kind == "choice":
+            if cell not in col.choices:
+                raise InputError(path, col.expectation(), line=line, column=col.name, got=cell, row_label=lab)
+            values.append(cell)
+            continue
+        try:
+            v = float(cell)
+        except ValueError:
+            raise InputError(path, col.expectation(), line=line, column=col.name, got=cell, row_label=lab) from None
+        if not math.isfinite(v):
+            raise InputError(path, col.expectation(), line=line, column=col.name, got=cell, row_label=lab)
+        if col.kind == "int":
+            if v != int(v):
+                raise InputError(path, col.expectation(), line=line, column=col.name, got=cell, row_label=lab)
+            v = int(v)
+        if ((col.min_exclusive is not None and not v > col.min_exclusive)
+                or (col.min_inclusive is not None and not v >= col.min_inclusive)
+                or (col.max_exclusive is not None and not v < col.max_exclusive)
+                or (col.max_inclusive is not None and not v <= col.max_inclusive)):
+            raise InputError(path, col.expectation(), line=line, column=col.name, got=v, row_label=lab)
+        values.append(v)
+    if col.kind == "int":
+        return pd.Series(values, index=series.index, dtype="int64")
+    if col.kind == "float":
+        return pd.Series(values, index=series.index, dtype="float64")
+    return pd.Series(values, index=series.index, dtype=object)
+
+
+def read_raw_dir(raw_dir) -> dict[str, pd.DataFrame]:
+    """Read and validate all four sheets of a measurement folder."""
+    raw_dir = Path(raw_dir)
+    return {name: read_sheet(raw_dir / s.filename, s) for name, s in SHEETS.items()}

@@ -1,0 +1,57 @@
+# Figures (from files the workflow wrote) and the papermill report rendered to HTML.
+
+rule figures:
+    input:
+        effects=TABLE_FILES["effects"],
+        selection=f"{TABLES}/screening_selection.json",
+        interval=f"{TABLES}/steepest_interval.json",
+        sa_responses=f"{OUT}/responses/sa.csv",
+        bbd_responses=f"{OUT}/responses/bbd.csv",
+        properties=f"{PROPS}/properties.json",
+        force_summary=f"{PROPS}/impact_force_summary.csv",
+    output:
+        pareto=report(FIGURE_FILES["pareto"], caption="../report/pb_pareto.rst", category="Screening"),
+        half_normal=report(FIGURE_FILES["half_normal"], caption="../report/pb_half_normal.rst",
+                           category="Screening"),
+        steepest=report(FIGURE_FILES["steepest"], caption="../report/steepest.rst", category="Steepest ascent"),
+        contours=report(FIGURE_FILES["contours"], caption="../report/contours.rst", category="Response surface"),
+        predicted_vs_actual=report(FIGURE_FILES["predicted_vs_actual"], caption="../report/pred_actual.rst",
+                                   category="Response surface"),
+        force_by_height=report(FIGURE_FILES["force_by_height"], caption="../report/force_by_height.rst",
+                               category="Measurements"),
+    params:
+        props_dir=PROPS,
+        tables_dir=TABLES,
+        responses_dir=f"{OUT}/responses",
+        factors=config["factors"],
+        paper_dir=PAPER,
+    log:
+        f"{LOGS}/figures.log",
+    script:
+        "../scripts/figures.py"
+
+
+rule report:
+    input:
+        notebook="workflow/notebooks/report.ipynb",
+        tables=list(TABLE_FILES.values()),
+        figures=list(FIGURE_FILES.values()),
+        level_set=f"{TABLES}/target_level_set.json",
+        interval=f"{TABLES}/steepest_interval.json",
+        selection=f"{TABLES}/screening_selection.json",
+        designs=[design_csv(s) for s in STAGES],
+        responses=[f"{OUT}/responses/{s}.csv" for s in STAGES],
+        properties=f"{PROPS}/properties.json",
+    output:
+        html=report(f"{OUT}/report.html", caption="../report/report.rst", category="Report"),
+    params:
+        mode=MODE,
+        results_dir=RES,
+        paper_dir=PAPER,
+    log:
+        notebook=f"{LOGS}/report.ipynb",
+        log=f"{LOGS}/report.log",
+    shell:
+        "python -m potcal.render_report --notebook {input.notebook} --executed {log.notebook} "
+        "--html {output.html} --mode {params.mode} --results-dir {params.results_dir} "
+        "--paper-dir {params.paper_dir} > {log.log} 2>&1"

@@ -1,0 +1,166 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: Configuration of the seedling-pot DEM calibration study (paper units at the edges).
+type: object
+additionalProperties: false
+properties:
+  raw_dir:
+    type: string
+    description: Folder with the measurement sheets pots.csv, bounce.csv, tilt.csv and impacts.csv.
+    default: data/raw
+  results_dir:
+    type: string
+    description: Output root; every result goes below it, under properties/ and <responses>/.
+    default: results
+  paper_dir:
+    type: string
+    description: Folder with the paper's tables as CSV (replay responses and the side-by-side comparison).
+    default: data/raw/paper
+  responses:
+    type: string
+    enum: [paper]
+    description: >-
+      Where the design points' responses come from. `paper` replays the paper's Tables 4, 6 and 8.
+      `dem` (our DEM engine) arrives with the calibration stage.
+    default: paper
+  target:
+    type: object
+    description: The calibration target, a measured mean impact force.
+    default: {specimen: pot, drop_height_mm: 350, confidence: 0.95}
+    additionalProperties: false
+    properties:
+      specimen:
+        type: string
+        enum: [pot, seedling]
+        description: Which specimen's force is the target.
+        default: pot
+      drop_height_mm:
+        type: number
+        exclusiveMinimum: 0
+        description: Drop height of the target trials [mm].
+        default: 350
+      confidence:
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        description: Confidence level of the target's uncertainty band (t interval of the mean).
+        default: 0.95
+  factors:
+    type: array
+    description: The screening factors (Table 3) with their low and high levels in the paper's units.
+    minItems: 2
+    items:
+      type: object
+      additionalProperties: false
+      required: [symbol, name, low, high]
+      properties:
+        symbol: {type: string, pattern: "^X[0-9]+$", description: Factor symbol (X1, X2, ...).}
+        name: {type: string, description: Domain name of the DEM parameter, e.g. bond_radius.}
+        unit: {type: string, description: Unit of low and high (paper units)., default: "-"}
+        low: {type: number, description: Level coded -1.}
+        high: {type: number, description: Level coded +1.}
+        measured:
+          type: string
+          description: Dotted path in properties.json whose mean is the factor's value when held fixed.
+    default: []
+  screening:
+    type: object
+    description: Rule that picks the significant factors from the screening.
+    default: {alpha: 0.05, max_factors: 3, pin_factors: []}
+    additionalProperties: false
+    properties:
+      alpha:
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        description: Significance level for Lenth's test on the effects.
+        default: 0.05
+      max_factors:
+        type: integer
+        minimum: 1
+        description: At most this many factors (largest |effect|) go on to the response surface.
+        default: 3
+      pin_factors:
+        type: array
+        items: {type: string}
+        description: If non-empty, these factors are used instead of the rule's choice.
+        default: []
+  steepest_ascent:
+    type: object
+    description: The path that narrows the range of the significant factors, and how its interval is chosen.
+    default: {rule: full_range, n_steps: 6, direction: {}, step_coded: 0.4, decimals: null, physical_bounds: {}, pin_interval: {}}
+    additionalProperties: false
+    properties:
+      rule:
+        type: string
+        enum: [full_range, effects]
+        description: >-
+          full_range moves each factor across its screening range in equal steps (the paper's Table 6);
+          effects is the classical path from the centre with steps proportional to the effects.
+        default: full_range
+      n_steps:
+        type: integer
+        minimum: 3
+        description: Number of points on the path.
+        default: 6
+      direction:
+        type: object
+        additionalProperties: {type: string, enum: [up, down, effect]}
+        description: Per factor, the direction of the full_range path (default up).
+        default: {}
+      step_coded:
+        type: number
+        exclusiveMinimum: 0
+        description: Coded step of the largest-effect factor for the effects rule.
+        default: 0.4
+      decimals:
+        type: [integer, "null"]
+        minimum: 0
+        description: Round the path's physical values to this many decimals (null keeps them exact).
+        default: null
+      physical_bounds:
+        type: object
+        additionalProperties: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+        description: Per factor, [min, max] physical limits that the path may not cross.
+        default: {}
+      pin_interval:
+        type: object
+        additionalProperties: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+        description: Per factor, [low, high] levels that override the interval chosen from the path.
+        default: {}
+  box_behnken:
+    type: object
+    description: The response-surface design.
+    default: {centre_points: 5}
+    additionalProperties: false
+    properties:
+      centre_points:
+        type: integer
+        minimum: 1
+        description: Number of centre points (they give the pure error).
+        default: 5
+  optimisation:
+    type: object
+    description: Optimisation of the surface to the target.
+    default: {grid_points_per_axis: 41, named_points: []}
+    additionalProperties: false
+    properties:
+      grid_points_per_axis:
+        type: integer
+        minimum: 5
+        maximum: 201
+        description: Grid resolution of the target level set over the coded cube.
+        default: 41
+      named_points:
+        type: array
+        description: Named physical points (e.g. the paper's optima) at which the surface is evaluated.
+        default: []
+        items:
+          type: object
+          additionalProperties: false
+          required: [label, values]
+          properties:
+            label: {type: string, description: Name of the point.}
+            values:
+              type: object
+              additionalProperties: {type: number}
+              description: Factor symbol to physical value.
