@@ -1,0 +1,174 @@
+"""Parallel bonds: pair stiffnesses from oscillation periods, breaking at the strengths, cantilever."""
+import math
+
+import numpy as np
+import pytest
+from conftest import simulation
+
+from dem.bonds import bond_section, bond_stresses
+
+R = 1.0e-3
+RHO = 1000.0
+GAP_DISTANCE = 2.2e-3
+BOND_RADIUS = 0.8e-3
+SN = 1.0e10
+ST = 0.6e10
+MASS = 4.0 / 3.0 * math.pi * R ** 3 * RHO
+INERTIA = 0.4 * MASS * R ** 2
+
+
+def pair_scenario(v=((0, 0, 0), (0, 0, 0)), w=((0, 0, 0), (0, 0, 0)), fixed=(False, False),
+                  dt=1.0e-7, strength=1.0e12, shear_strength=1.0e12):
+    return {
+        "time_step": dt, "duration": 1e-3, "gravity": [0, 0, 0], "output_interval": 1e-5,
+        "materials": {"m": {"density": RHO, "youngs_modulus": 1e7, "poisson": 0.3}},
+        "interactions": [{"materials": ["m", "m"], "restitution": 0.5, "static_friction": 0.5,
+                          "rolling_friction": 0.0}],
+        "particles": [
+            {"position": [0, 0, 0], "radius": R, "material": "m", "velocity": list(v[0]),
+             "angular_velocity": list(w[0]), "fixed": fixed[0]},
+            {"position": [GAP_DISTANCE, 0, 0], "radius": R, "material": "m", "velocity": list(v[1]),
+             "angular_velocity": list(w[1]), "fixed": fixed[1]}],
+        "bonds": {"materials": ["m", "m"], "radius": BOND_RADIUS, "formation_distance": 2.5e-3,
+                  "normal_stiffness": SN, "shear_stiffness": ST, "normal_strength": strength,
+                  "shear_strength": shear_strength},
+    }
+
+
+def measured_period(sim, signal, n_steps):
+    """Period from the zero crossings of signal(sim) (linear interpolation), over n_steps steps."""
+    crossings = []
+    prev = signal(sim)
+    for _ in range(n_steps):
+        sim.run_steps(1)
+        cur = signal(sim)
+        if prev != 0.0 and (prev < 0.0) != (cur < 0.0):
+            crossings.append((sim.step - 1 + prev / (prev - cur)) * sim.dt)
+        prev = cur
+    assert len(crossings) >= 5
+    return 2.0 * (crossings[-1] - crossings[0]) / (len(crossings) - 1)
+
+
+def test_bond_forms_stress_free():
+    _, sim = simulation(pair_scenario())
+    assert sim.bond_i.tolist() == [0] and sim.bond_j.tolist() == [1]
+    sim.run_steps(100)
+    assert np.all(sim.force == 0.0) and np.all(sim.v == 0.0)
+
+
+def test_axial_stiffness_from_period():
+    area, _ = bond_section(BOND_RADIUS)
+    k = SN * area
+    _, sim = simulation(pair_scenario(v=((-0.05, 0, 0), (0.05, 0, 0))))
+    period = measured_period(sim, lambda s: s.v[1, 0], 4000)
+    assert period == pytest.approx(2 * math.pi * math.sqrt(MASS / 2 / k), rel=0.01)
+
+
+def test_shear_stiffness_from_period():
+    area, _ = bond_section(BOND_RADIUS)
+    k = ST * area
+    _, sim = simulation(pair_scenario(v=((0, -0.05, 0), (0, 0.05, 0))))
+    sim.inv_inertia[:] = 0.0   # suppress rotation: pure shear
+    period = measured_period(sim, lambda s: s.v[1, 1], 5000)
+    assert period == pytest.approx(2 * math.pi * math.sqrt(MASS / 2 / k), rel=0.01)
+
+
+def test_bending_stiffness_from_period():
+    _, polar = bond_section(BOND_RADIUS)
+    k_bend = SN * polar / 2
+    _, sim = simulation(pair_scenario(w=((0, -5.0, 0), (0, 5.0, 0))))
+    period = measured_period(sim, lambda s: s.w[1, 1], 6000)
+    # opposite rotations: I theta'' = -2 k_bend theta
+    assert period == pytest.approx(2 * math.pi * math.sqrt(INERTIA / (2 * k_bend)), rel=0.01)
+    assert np.allclose(sim.v, 0.0, atol=1e-12)   # no shear coupling in this mode
+
+
+def test_twisting_stiffness_from_period():
+    _, polar = bond_section(BOND_RADIUS)
+    k_twist = ST * polar
+    _, sim = simulation(pair_scenario(w=((-5.0, 0, 0), (5.0, 0, 0))))
+    period = measured_period(sim, lambda s: s.w[1, 0], 6000)
+    assert period == pytest.approx(2 * math.pi * math.sqrt(INERTIA / (2 * k_twist)), rel=0.01)
+
+
+PULL_SPEED = 0.05
+
+
+def _pull(strength, shear=False, steps=6000, speed=PULL_SPEED):
+    v = ((0, -speed, 0), (0, speed, 0)) if shear else ((-speed, 0, 0), (speed, 0, 0))
+    kw = {"shear_strength": strength, "strength": 1e12} if shear else {"strength": strength}
+    _, sim = simulation(pair_scenario(v=v, fixed=(True, True), dt=1e-7, **kw))
+    stresses = []
+    for _ in range(steps):
+        sim.run_steps(1)
+        if not sim.intact[0]:
+            break
+        sigma, tau = bond_stresses(sim.bond_fn[0], np.linalg.norm(sim.bond_ft[0]), abs(sim.bond_mn[0]),
+                                   np.linalg.norm(sim.bond_mt[0]), BOND_RADIUS)
+        stresses.append(tau if shear else sigma)
+    return sim, np.array(stresses)
+
+
+@pytest.mark.parametrize("shear", [False, True], ids=["tension", "shear"])
+def test_bond_breaks_at_strength_and_not_below(shear):
+    strength = 2.0e5
+    sim, stresses = _pull(strength, shear)
+    assert sim.intact[0] == 0 and sim.broken_at[0] > 0
+    # the stress rises linearly (S * relative displacement) to the strength, then the bond is gone
+    stiff = ST if shear else SN
+    expected_last = stiff * 2 * PULL_SPEED * sim.dt * len(stresses)
+    assert stresses[-1] == pytest.approx(expected_last, rel=1e-6)
+    assert stresses[-1] <= strength
+    assert stresses[-1] == pytest.approx(strength, rel=0.01)
+    assert np.all(sim.force[:, :] == 0.0)     # a broken bond transmits nothing
+    # the same pull with a strength just above the peak reached: never breaks
+    sim2, stresses2 = _pull(1.01 * strength, shear, steps=len(stresses) + 1)
+    assert sim2.intact[0] == 1
+    assert stresses2.max() < 1.01 * strength
+
+
+def test_broken_bond_never_reforms():
+    sim, _ = _pull(2.0e5, steps=3000)
+    assert sim.intact[0] == 0
+    sim.v[:] = -sim.v    # bring the particles back together
+    sim.run_steps(3000)
+    assert sim.intact[0] == 0 and sim.bond_fn[0] == 0.0
+
+
+def test_cantilever_euler_bernoulli():
+    """A bonded chain clamped at one end under gravity: mean tip deflection vs Euler-Bernoulli [5 %]."""
+    n = 10
+    spacing = 2.2e-3
+    g = 0.1
+    rb = 0.5e-3
+    sn = st = 1.0e9
+    particles = [{"position": [k * spacing, 0, 0], "radius": R, "material": "m", "fixed": k == 0}
+                 for k in range(n + 1)]
+    scen = {
+        "time_step": 1.0e-5, "duration": 1.0, "gravity": [0, 0, -g], "output_interval": 1e-3,
+        "materials": {"m": {"density": RHO, "youngs_modulus": 1e7, "poisson": 0.3}},
+        "interactions": [{"materials": ["m", "m"], "restitution": 0.5, "static_friction": 0.5,
+                          "rolling_friction": 0.0}],
+        "particles": particles,
+        "bonds": {"materials": ["m", "m"], "radius": rb, "formation_distance": 1.5 * spacing,
+                  "normal_stiffness": sn, "shear_stiffness": st, "normal_strength": 1e12,
+                  "shear_strength": 1e12},
+    }
+    _, sim = simulation(scen)
+    assert len(sim.bond_i) == n
+    _, polar = bond_section(rb)
+    ei = sn * polar / 2 * spacing          # bending spring Sn J/2 per bond length
+    length = n * spacing
+    xs = spacing * np.arange(1, n + 1)
+    load = MASS * g
+    tip = float(np.sum(load * xs ** 2 * (3 * length - xs) / (6 * ei)))
+    mu_line = MASS / spacing
+    period = 2 * math.pi / (1.875 ** 2 * math.sqrt(ei / (mu_line * length ** 4)))
+    samples = []
+    n_total = int(20 * period / sim.dt)
+    for _ in range(n_total // 10):
+        sim.run_steps(10)
+        samples.append(-sim.x[n, 2])
+    mean = float(np.mean(samples))
+    assert tip / length < 0.01                   # small strain
+    assert mean == pytest.approx(tip, rel=0.05)
