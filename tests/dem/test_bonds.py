@@ -117,7 +117,8 @@ def test_bond_breaks_at_strength_and_not_below(shear):
     # the stress rises linearly (S * relative displacement) to the strength, then the bond is gone
     stiff = ST if shear else SN
     expected_last = stiff * 2 * PULL_SPEED * sim.dt * len(stresses)
-    assert stresses[-1] == pytest.approx(expected_last, rel=1e-6)
+    # (shear: the bond frame turns slightly as the particles pass each other; 1e-3)
+    assert stresses[-1] == pytest.approx(expected_last, rel=1e-3)
     assert stresses[-1] <= strength
     assert stresses[-1] == pytest.approx(strength, rel=0.01)
     assert np.all(sim.force[:, :] == 0.0)     # a broken bond transmits nothing
