@@ -52,9 +52,17 @@ def central_solution(fit, target: float, starts: np.ndarray | None = None) -> di
     """
     k = len(fit.factors)
     bounds = [(-1.0, 1.0)] * k
+    coarse = grid(k, 21)
+    yc = fit.predict(coarse)
     if starts is None:
-        starts = grid(k, 5)
+        # start from the grid points nearest the target contour, closest to the centre first
+        close = np.argsort(np.abs(yc - target))[: max(len(yc) // 50, 10)]
+        central = close[np.argsort(np.linalg.norm(coarse[close], axis=1))][:10]
+        starts = np.vstack([coarse[central], np.zeros(k)])
     best = None
+    reachable = yc.min() <= target <= yc.max()
+    if not reachable:
+        starts = starts[:0]
     cons = {"type": "eq", "fun": lambda x: float(fit.predict(x)[0] - target)}
     for x0 in starts:
         r = optimize.minimize(lambda x: float(np.dot(x, x)), x0, method="SLSQP", bounds=bounds,
@@ -67,9 +75,9 @@ def central_solution(fit, target: float, starts: np.ndarray | None = None) -> di
         x = np.clip(best.x, -1, 1)
         return {"coded": x, "predicted": float(fit.predict(x)[0]), "reached": True}
     # unreachable: minimise |yhat - target|
-    X = grid(k, 21)
-    i = int(np.argmin(np.abs(fit.predict(X) - target)))
-    r = optimize.minimize(lambda x: float((fit.predict(x)[0] - target) ** 2), X[i], method="L-BFGS-B", bounds=bounds)
+    i = int(np.argmin(np.abs(yc - target)))
+    r = optimize.minimize(lambda x: float((fit.predict(x)[0] - target) ** 2), coarse[i], method="L-BFGS-B",
+                          bounds=bounds)
     return {"coded": np.clip(r.x, -1, 1), "predicted": float(fit.predict(r.x)[0]), "reached": False}
 
 

@@ -22,6 +22,15 @@ def quadratic_terms(factors: list[str]) -> list[str]:
     return lin + inter + sq
 
 
+def quadratic_features(x: np.ndarray) -> np.ndarray:
+    """Rows [1, x_i, x_i x_j (i<j), x_i^2] in the order of :func:`quadratic_terms`."""
+    k = x.shape[1]
+    cols = [np.ones(len(x))] + [x[:, i] for i in range(k)]
+    cols += [x[:, i] * x[:, j] for i, j in combinations(range(k), 2)]
+    cols += [x[:, i] ** 2 for i in range(k)]
+    return np.column_stack(cols)
+
+
 def model_matrix(coded: pd.DataFrame, factors: list[str]) -> pd.DataFrame:
     X = pd.DataFrame({"Intercept": np.ones(len(coded))}, index=coded.index)
     for f in factors:
@@ -44,9 +53,7 @@ class QuadraticFit:
     cov_unscaled: np.ndarray
 
     def predict(self, coded) -> np.ndarray:
-        coded = pd.DataFrame(np.atleast_2d(np.asarray(coded, float)), columns=self.factors)
-        X = model_matrix(coded, self.factors).to_numpy()
-        return X @ self.coefficients.to_numpy()
+        return quadratic_features(np.atleast_2d(np.asarray(coded, float))) @ self.coefficients.to_numpy()
 
 
 def fit_quadratic(coded: pd.DataFrame, y, factors: list[str]) -> QuadraticFit:

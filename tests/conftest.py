@@ -1,0 +1,37 @@
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "data" / "raw" / "paper"
+RAW = ROOT / "data" / "raw"
+
+
+@pytest.fixture(scope="session")
+def paper_dir():
+    return PAPER
+
+
+def paper_table(name, **kw):
+    return pd.read_csv(PAPER / name, **kw)
+
+
+def copy_project(dest: Path) -> Path:
+    """A copy of what a user's clone holds that the workflow needs (not results or .snakemake)."""
+    for item in ("Snakefile", "config", "workflow", "data"):
+        src = ROOT / item
+        if src.is_dir():
+            shutil.copytree(src, dest / item)
+        else:
+            shutil.copy2(src, dest / item)
+    return dest
+
+
+def snakemake(workdir: Path, *args, timeout=900):
+    cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--directory", str(workdir),
+           "--snakefile", str(workdir / "Snakefile"), *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)

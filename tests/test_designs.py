@@ -1,0 +1,99 @@
+"""Designs: the generated designs contain the paper's runs; run ids are stable; the interval rule."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from potcal import designs
+
+from conftest import paper_table
+
+FACTORS = designs.factors_from_config([
+    {"symbol": r.factor, "name": r.name, "unit": r.unit, "low": r.low, "high": r.high}
+    for r in paper_table("table3_pb_factor_levels.csv").itertuples()
+])
+
+
+def test_pb12_is_orthogonal_and_balanced():
+    X = designs.plackett_burman_matrix(11)
+    assert X.shape == (12, 11)
+    assert np.array_equal(X.T @ X, 12 * np.eye(11))
+    assert np.all(X.sum(axis=0) == 0)
+
+
+def test_pb_rows_are_the_papers_rows():
+    ours = designs.plackett_burman(FACTORS)
+    coded = ours[[f"{f.symbol}_coded" for f in FACTORS]].to_numpy(int)
+    paper = paper_table("table4_pb_design_results.csv")[[f.symbol for f in FACTORS]].to_numpy(int)
+    assert sorted(map(tuple, coded)) == sorted(map(tuple, paper))
+
+
+def test_pb_physical_values_are_table3_levels():
+    ours = designs.plackett_burman(FACTORS)
+    for f in FACTORS:
+        assert set(np.round(ours[f.symbol], 10)) == {round(f.low, 10), round(f.high, 10)}
+
+
+def test_run_ids_stable_unique_and_value_dependent():
+    a = designs.plackett_burman(FACTORS)
+    b = designs.plackett_burman(FACTORS)
+    assert a.run_id.tolist() == b.run_id.tolist()
+    assert a.run_id.is_unique
+    moved = designs.factors_from_config([{"symbol": "X1", "name": "x", "low": 0.31, "high": 0.44}] +
+                                        [{"symbol": f.symbol, "name": f.name, "low": f.low, "high": f.high}
+                                         for f in FACTORS[1:]])
+    c = designs.plackett_burman(moved)
+    # only the runs whose physical values changed (X1 at its low level) get a new id
+    low = (a.X1_coded < 0).to_numpy()
+    assert (a.run_id.to_numpy()[low] != c.run_id.to_numpy()[low]).all()
+    assert (a.run_id.to_numpy()[~low] == c.run_id.to_numpy()[~low]).all()
+
+
+def test_full_range_path_reproduces_table6():
+    path = designs.steepest_path(FACTORS, ["X5", "X9", "X11"], {}, {}, rule="full_range", n_steps=6, decimals=2)
+    t6 = paper_table("table6_steepest_ascent.csv")
+    assert np.allclose(path.X5, t6.X5, atol=1e-9)
+    assert np.allclose(path.X9, t6.X9_MN_per_m3, atol=1e-9)
+    # the paper stepped X11 by 0.21 mm; equal steps over 1.56-2.60 differ by 0.01 mm at steps 4 and 5
+    assert np.allclose(path.X11, t6.X11_mm, atol=0.0100001)
+    assert np.allclose(path.X11.iloc[[0, 1, 2, 5]], t6.X11_mm.iloc[[0, 1, 2, 5]], atol=1e-9)
+
+
+def test_effects_path_follows_effect_signs():
+    eff = {"X5": -3.18, "X9": 4.87, "X11": 4.94}
+    path = designs.steepest_path(FACTORS, list(eff), eff, {}, rule="effects", n_steps=4, step_coded=0.5,
+                                 target_above_centre=False)
+    d = path[["X5_coded", "X9_coded", "X11_coded"]].diff().iloc[1]
+    # descent (target below the centre response): move against each effect, largest effect by 0.5 coded
+    assert d.X5_coded > 0 and d.X9_coded < 0 and d.X11_coded == pytest.approx(-0.5)
+    assert d.X9_coded == pytest.approx(-0.5 * 4.87 / 4.94)
+
+
+def test_interval_rule_gives_table7():
+    path = designs.steepest_path(FACTORS, ["X5", "X9", "X11"], {}, {}, rule="full_range", n_steps=6, decimals=2)
+    t6 = paper_table("table6_steepest_ascent.csv")
+    res = designs.interval_from_path(path, t6.impact_force_N, ["X5", "X9", "X11"], 6.84)
+    t7 = paper_table("table7_bbd_levels.csv").set_index("factor")
+    assert res["best_step"] == 2 and not res["at_path_end"]
+    for s, lv in res["levels"].items():
+        assert (lv["low"], lv["centre"], lv["high"]) == pytest.approx(
+            (t7.loc[s, "level_minus1"], t7.loc[s, "level_0"], t7.loc[s, "level_plus1"]))
+    # the relative errors of Table 6 (against the printed 6.84 N)
+    assert np.allclose(np.round(res["relative_error_pct"], 2), t6.relative_error_pct, atol=0.0051)
+
+
+def test_interval_at_path_end_is_flagged():
+    path = pd.DataFrame({"step": [1, 2, 3, 4], "X5": [0.1, 0.2, 0.3, 0.4]})
+    res = designs.interval_from_path(path, pd.Series([9.0, 8.0, 7.5, 7.0]), ["X5"], 6.0)
+    assert res["at_path_end"] and res["best_step"] == 4 and res["low_step"] == 2
+
+
+def test_bbd_contains_the_papers_runs():
+    t7 = paper_table("table7_bbd_levels.csv")
+    f3 = [designs.Factor(r.factor, r.name, r.unit, r.level_minus1, r.level_plus1) for r in t7.itertuples()]
+    d = designs.box_behnken(f3, {"X1": 0.37}, centre_points=5)
+    assert len(d) == 17 and d.run_id.is_unique
+    coded = d[["X5_coded", "X9_coded", "X11_coded"]].to_numpy(int)
+    paper = paper_table("table8_bbd_design_results.csv")[["X5", "X9", "X11"]].to_numpy(int)
+    assert sorted(map(tuple, coded)) == sorted(map(tuple, paper))
+    assert (d.X1 == 0.37).all()

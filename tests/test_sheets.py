@@ -1,0 +1,123 @@
+"""Bad input in a measurement sheet gives one message naming the file, the line and the column."""
+
+import shutil
+
+import pytest
+
+from potcal.errors import InputError
+from potcal.sheets import read_raw_dir, read_sheet
+
+from conftest import RAW
+
+
+@pytest.fixture
+def raw(tmp_path):
+    d = tmp_path / "raw"
+    shutil.copytree(RAW, d, ignore=shutil.ignore_patterns("paper", "README.md"))
+    return d
+
+
+def edit(path, line_no, column, value):
+    """Set one cell (line_no counts the header as line 1)."""
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    cells = lines[line_no - 1].split(",")
+    cells[header.index(column)] = value
+    lines[line_no - 1] = ",".join(cells)
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_shipped_sheets_read_cleanly():
+    sheets = read_raw_dir(RAW)
+    assert set(sheets) == {"pots", "bounce", "tilt", "impacts"}
+    assert len(sheets["impacts"]) == 40
+    assert {"pot_id", "water_content_pct", "order"} <= set(sheets["impacts"].columns)
+
+
+@pytest.mark.parametrize(
+    "sheet, line, column, value, expected",
+    [
+        ("bounce.csv", 3, "drop_height_mm", "abc", "expected a number > 0"),
+        ("bounce.csv", 4, "drop_height_mm", "0", "expected a number > 0"),
+        ("bounce.csv", 5, "drop_height_mm", "-350", "expected a number > 0"),
+        ("bounce.csv", 2, "rebound_height_mm", "400", "not above the drop height"),
+        ("bounce.csv", 6, "pair", "pot-glass", "one of 'pot-steel', 'pot-pot'"),
+        ("pots.csv", 3, "wet_mass_g", "0", "expected a number > 0"),
+        ("pots.csv", 4, "dry_mass_g", "-1", "expected a number > 0"),
+        ("pots.csv", 5, "dry_mass_g", "99", "not above the wet mass"),
+        ("pots.csv", 2, "height_mm", "", "expected a number > 0"),
+        ("tilt.csv", 3, "angle_deg", "90", "< 90"),
+        ("tilt.csv", 4, "angle_deg", "0", "> 0"),
+        ("tilt.csv", 5, "angle_deg", "95.5", "< 90"),
+        ("impacts.csv", 7, "specimen", "apple", "one of 'pot', 'seedling'"),
+        ("impacts.csv", 8, "mean_pressure_kPa", "1,2", "expected a number"),
+        ("impacts.csv", 9, "contact_area_mm2", "nan", "expected a number > 0"),
+        ("impacts.csv", 10, "drop_height_mm", "-50", "expected a number > 0"),
+        ("impacts.csv", 11, "order", "2.5", "an integer"),
+    ],
+)
+def test_bad_cell_names_file_line_column(raw, sheet, line, column, value, expected):
+    if value == "1,2":  # a comma inside a cell makes the row ragged: the CSV itself is malformed
+        path = raw / sheet
+        lines = path.read_text().splitlines()
+        lines[line - 1] += ",extra"
+        path.write_text("\n".join(lines) + "\n")
+        with pytest.raises(InputError) as exc:
+            read_raw_dir(raw)
+        assert str(path) in str(exc.value)
+        return
+    edit(raw / sheet, line, column, value)
+    with pytest.raises(InputError) as exc:
+        read_raw_dir(raw)
+    msg = str(exc.value)
+    assert str(raw / sheet) in msg
+    assert f"line {line}" in msg
+    assert f"column '{column}'" in msg
+    assert expected in msg
+
+
+def test_missing_column(raw):
+    p = raw / "tilt.csv"
+    lines = p.read_text().splitlines()
+    lines = [",".join(c for i, c in enumerate(l.split(",")) if i != 2) for l in lines]
+    p.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InputError, match=r"tilt.csv, line 1, column 'angle_deg': expected the columns"):
+        read_sheet(p, "tilt")
+
+
+def test_empty_file(raw):
+    (raw / "pots.csv").write_text("")
+    with pytest.raises(InputError, match=r"pots.csv: expected a header row .* got 'an empty file'"):
+        read_raw_dir(raw)
+
+
+def test_header_only(raw):
+    p = raw / "bounce.csv"
+    p.write_text(p.read_text().splitlines()[0] + "\n")
+    with pytest.raises(InputError, match="at least one data row"):
+        read_raw_dir(raw)
+
+
+def test_duplicate_trial(raw):
+    p = raw / "tilt.csv"
+    lines = p.read_text().splitlines()
+    lines.append(lines[1])
+    p.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InputError, match=rf"line {len(lines)}, column 'trial': expected each trial to appear once"):
+        read_raw_dir(raw)
+
+
+def test_missing_file(raw):
+    (raw / "impacts.csv").unlink()
+    with pytest.raises(InputError, match="impacts.csv: expected the impacts sheet"):
+        read_raw_dir(raw)
+
+
+def test_optional_covariates_absent_is_fine(raw):
+    p = raw / "impacts.csv"
+    lines = p.read_text().splitlines()
+    header = lines[0].split(",")
+    keep = [i for i, c in enumerate(header) if c not in ("pot_id", "water_content_pct", "order")]
+    p.write_text("\n".join(",".join(l.split(",")[i] for i in keep) for l in lines) + "\n")
+    df = read_sheet(p, "impacts")
+    assert "order" not in df.columns and len(df) == 40
