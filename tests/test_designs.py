@@ -6,7 +6,7 @@ import pytest
 
 from potcal import designs
 
-from conftest import paper_table
+from support import paper_table
 
 FACTORS = designs.factors_from_config([
     {"symbol": r.factor, "name": r.name, "unit": r.unit, "low": r.low, "high": r.high}

@@ -7,7 +7,7 @@ import pytest
 from potcal.properties import derive_all, frustum_volume_mm3, seedling_vs_pot
 from potcal.sheets import read_raw_dir
 
-from conftest import RAW, paper_table
+from support import RAW, paper_table
 
 
 def test_frustum_volume_limits():

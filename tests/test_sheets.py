@@ -7,7 +7,7 @@ import pytest
 from potcal.errors import InputError
 from potcal.sheets import read_raw_dir, read_sheet
 
-from conftest import RAW
+from support import RAW
 
 
 @pytest.fixture

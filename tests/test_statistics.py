@@ -9,7 +9,7 @@ import statsmodels.formula.api as smf
 
 from potcal import designs, optimise, rsm, screening
 
-from conftest import paper_table
+from support import paper_table
 
 FACTORS = [f"X{i}" for i in range(1, 12)]
 

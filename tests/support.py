@@ -1,19 +1,13 @@
+"""Shared helpers of the workflow tests (paths, a project copy, running Snakemake)."""
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pandas as pd
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "data" / "raw" / "paper"
 RAW = ROOT / "data" / "raw"
-
-
-@pytest.fixture(scope="session")
-def paper_dir():
-    return PAPER
 
 
 def paper_table(name, **kw):
