@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import simulation
+from dem_helpers import simulation
 
 from dem.bonds import bond_section, bond_stresses
 

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import run_impact, simulation, two_material_impact
+from dem_helpers import run_impact, simulation, two_material_impact
 
 from dem.materials import hertz_impact, effective_youngs_modulus, hertz_restitution, edem_damping_ratio
 

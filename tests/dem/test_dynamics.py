@@ -4,7 +4,7 @@ import math
 import numba
 import numpy as np
 import pytest
-from conftest import simulation
+from dem_helpers import simulation
 
 from dem import run_scenario
 from dem.neighbours import brute_force_pairs, build_pair_list

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import base_scenario
+from dem_helpers import base_scenario
 
 from dem import BlowUpError, ScenarioError, TimeStepError, load_scenario, run_scenario
 from dem.yaml12 import load_yaml
