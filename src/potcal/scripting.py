@@ -12,7 +12,8 @@ from .errors import InputError
 
 def run(step, snakemake):
     """Run ``step(snakemake)``; on InputError print one line to stderr and the log, then exit 1."""
-    log = snakemake.log[0] if len(snakemake.log) else None
+    logs = dict(snakemake.log) if len(snakemake.log) else {}
+    log = logs.get("log") or (snakemake.log[0] if len(snakemake.log) else None)
     handlers = [logging.StreamHandler(sys.stderr)]
     if log:
         Path(log).parent.mkdir(parents=True, exist_ok=True)

@@ -51,7 +51,5 @@ rule report:
     log:
         notebook=f"{LOGS}/report.ipynb",
         log=f"{LOGS}/report.log",
-    shell:
-        "python -m potcal.render_report --notebook {input.notebook} --executed {log.notebook} "
-        "--html {output.html} --mode {params.mode} --results-dir {params.results_dir} "
-        "--paper-dir {params.paper_dir} > {log.log} 2>&1"
+    script:
+        "../scripts/report.py"

@@ -1,0 +1,133 @@
+"""End to end: `snakemake --cores 2` in replay mode on a copy of the project; bad input stops it cleanly."""
+
+import json
+import re
+
+import pandas as pd
+import pytest
+
+from support import copy_project, paper_table, snakemake
+
+
+@pytest.fixture(scope="module")
+def replay(tmp_path_factory):
+    work = copy_project(tmp_path_factory.mktemp("project"))
+    res = snakemake(work, "--config", "responses=paper")
+    assert res.returncode == 0, res.stderr[-4000:]
+    return work
+
+
+def test_tables_exist_with_fixed_columns(replay):
+    T = replay / "results" / "paper" / "tables"
+    assert list(pd.read_csv(T / "pb_effects.csv").columns[:6]) == [
+        "factor", "effect", "sum_of_squares", "contribution_pct", "rank", "lenth_p"]
+    an = pd.read_csv(T / "bbd_anova.csv")
+    assert list(an.columns) == ["source", "sum_of_squares", "df", "mean_square", "F_value", "p_value"]
+    assert an.source.tolist() == ["Model", "X5", "X9", "X11", "X5:X9", "X5:X11", "X9:X11", "X5^2", "X9^2", "X11^2",
+                                  "Residual", "Lack of Fit", "Pure Error", "Cor Total"]
+    co = pd.read_csv(T / "rsm_coefficients.csv")
+    assert co.term.tolist() == ["Intercept", "X5", "X9", "X11", "X5:X9", "X5:X11", "X9:X11", "X5^2", "X9^2", "X11^2"]
+    fit = json.loads((T / "rsm_fit.json").read_text())
+    assert {"r2", "adj_r2", "pred_r2", "cv_pct", "adeq_precision", "lack_of_fit_p"} <= set(fit)
+    opt = pd.read_csv(T / "optimum.csv")
+    assert {"X5", "X9", "X11", "predicted_force_N"} <= set(opt.columns) and len(opt) == 3
+
+
+def test_replay_reproduces_the_paper(replay):
+    T = replay / "results" / "paper" / "tables"
+    fit = json.loads((T / "rsm_fit.json").read_text())
+    assert (round(fit["r2"], 4), round(fit["adj_r2"], 4), round(fit["cv_pct"], 2),
+            round(fit["lack_of_fit_p"], 3)) == (0.9699, 0.9312, 5.60, 0.051)
+    an = pd.read_csv(T / "bbd_anova.csv").set_index("source")
+    t9 = paper_table("table9_bbd_anova.csv").set_index("source")
+    for src in ("Model", "X5:X9", "Lack of Fit", "Cor Total"):
+        assert round(an.loc[src, "sum_of_squares"], 2) == pytest.approx(t9.loc[src, "sum_of_squares"])
+    eff = pd.read_csv(T / "pb_effects.csv").set_index("factor")
+    t5 = paper_table("table5_pb_significance.csv").set_index("factor")
+    assert (eff["rank"] == t5["rank"]).all()
+    assert (eff.effect.round(2) == t5.effect).all()
+    sel = json.loads((T / "screening_selection.json").read_text())
+    assert sel["selected"] == ["X5", "X9", "X11"] and not sel["pinned"]
+    lv = json.loads((T / "steepest_interval.json").read_text())["levels"]
+    t7 = paper_table("table7_bbd_levels.csv").set_index("factor")
+    for s in ("X5", "X9", "X11"):
+        assert (round(lv[s]["low"], 2), round(lv[s]["high"], 2)) == (t7.loc[s, "level_minus1"], t7.loc[s, "level_plus1"])
+    cmp_ = pd.read_csv(T / "paper_comparison.csv")
+    bad = cmp_[~cmp_.agrees_at_printed_precision]
+    # the only disagreements are the paper's own inconsistencies, each explained
+    assert len(bad) == 3 and bad.note.notna().all()
+
+
+def test_report_renders_every_figure(replay):
+    html = (replay / "results" / "paper" / "report.html").read_text()
+    assert len(re.findall(r'<img[^>]+src="data:image/png;base64', html)) == 6
+    for heading in ("Derived bulk properties", "Screening", "Steepest ascent", "Box-Behnken", "level set",
+                    "printed numbers beside ours"):
+        assert heading in html
+    nb = json.loads((replay / "results" / "logs" / "paper" / "report.ipynb").read_text())
+    outputs = [o for c in nb["cells"] if c["cell_type"] == "code" for o in c.get("outputs", [])]
+    assert not [o for o in outputs if o["output_type"] == "error" or o.get("name") == "stderr"]
+
+
+def test_rerun_is_a_no_op_and_resumes(replay):
+    res = snakemake(replay, "--config", "responses=paper")
+    assert res.returncode == 0 and "Nothing to be done" in (res.stdout + res.stderr)
+    target = replay / "results" / "paper" / "tables" / "optimum.csv"
+    before = target.read_text()
+    target.unlink()
+    res = snakemake(replay, "--config", "responses=paper")
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert target.read_text() == before
+    log = res.stdout + res.stderr
+    assert "rule optimise" in log and "rule rsm_fit" not in log
+
+
+def test_snakemake_report(replay):
+    res = snakemake(replay, "--report", "results/snakemake_report.html")
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert (replay / "results" / "snakemake_report.html").stat().st_size > 10000
+
+
+def test_own_measurements_elsewhere(tmp_path):
+    """A user's sheets and output root via --config, and a bad cell: one message, nothing written."""
+    work = copy_project(tmp_path / "p")
+    mine = tmp_path / "lab"
+    (mine).mkdir()
+    for name in ("pots.csv", "bounce.csv", "tilt.csv", "impacts.csv"):
+        (mine / name).write_text((work / "data" / "raw" / name).read_text())
+    lines = (mine / "bounce.csv").read_text().splitlines()
+    cells = lines[3].split(",")
+    cells[3] = "999"  # rebound above its 350 mm drop
+    lines[3] = ",".join(cells)
+    (mine / "bounce.csv").write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out"
+    res = snakemake(work, "--config", f"raw_dir={mine}", f"results_dir={out}")
+    assert res.returncode != 0
+    msg = res.stdout + res.stderr
+    assert f"{mine}/bounce.csv, line 4 (trial 3), column 'rebound_height_mm'" in msg
+    assert "not above the drop height" in msg
+    assert not out.exists() or not any(out.rglob("*"))
+
+
+@pytest.mark.parametrize("setting, key", [
+    ("screening:\n  alpha: 2\n", "['screening']['alpha']"),
+    ("raw_dir: 5\n", "['raw_dir']"),
+    ("box_behnken:\n  centre_points: two\n", "['box_behnken']['centre_points']"),
+    ("steepest_ascent:\n  n_steps: 1\n", "['steepest_ascent']['n_steps']"),
+])
+def test_bad_config_names_the_key(tmp_path, setting, key):
+    work = copy_project(tmp_path / "p")
+    (work / "bad.yaml").write_text(setting)
+    res = snakemake(work, "--configfile", str(work / "bad.yaml"), "--config", f"results_dir={tmp_path / 'out'}")
+    assert res.returncode != 0
+    assert key in res.stdout + res.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_config_low_above_high_names_the_key(tmp_path):
+    work = copy_project(tmp_path / "p")
+    cfg = (work / "config" / "config.yaml").read_text().replace("low: 1.56, high: 2.60", "low: 2.60, high: 1.56")
+    (work / "config" / "config.yaml").write_text(cfg)
+    res = snakemake(work, "-n")
+    assert res.returncode != 0
+    assert "config key 'factors[10].low': expected low < high for X11" in res.stdout + res.stderr
