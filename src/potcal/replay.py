@@ -7,8 +7,6 @@ paper's is detected instead of silently paired with the wrong response.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 
@@ -19,13 +17,10 @@ PAPER_FILES = {
 }
 
 
-def paper_table(paper_dir, stage: str) -> pd.DataFrame:
-    return pd.read_csv(Path(paper_dir) / PAPER_FILES[stage])
-
-
-def replay_response(design: pd.DataFrame, run_id: str, stage: str, paper_dir) -> dict:
-    """The paper's response for one design row, with the paper row it came from."""
-    table = paper_table(paper_dir, stage)
+def replay_response(design: pd.DataFrame, run_id: str, stage: str, table_csv) -> dict:
+    """The paper's response for one design row, with the paper row it came from (``table_csv``: the paper's
+    table for this stage, see ``PAPER_FILES``)."""
+    table = pd.read_csv(table_csv)
     idx = design.index[design.run_id == run_id]
     if len(idx) != 1:
         raise KeyError(f"run id {run_id} is not in the {stage} design")

@@ -92,9 +92,9 @@ def design_bbd(factor_entries, interval_json, props_json, centre_points, out_csv
 # ---------------------------------------------------------------- responses
 
 
-def replay_point(design_csv, run_id, stage, paper_dir, out_json):
+def replay_point(design_csv, run_id, stage, paper_table_csv, out_json):
     design = pd.read_csv(design_csv)
-    r = replay.replay_response(design, run_id, stage, paper_dir)
+    r = replay.replay_response(design, run_id, stage, paper_table_csv)
     row = design[design.run_id == run_id].iloc[0]
     params = {c: float(row[c]) for c in design.columns if c.startswith("X") and not c.endswith("_coded")}
     record = {"run_id": run_id, "stage": stage, "mode": "paper", "parameters": params, **r}
@@ -224,39 +224,39 @@ KNOWN_PAPER_INCONSISTENCIES = {
 }
 
 
-def compare_with_paper(paper_dir, props_dir, tables_dir, interval_json, selection_json, out_csv):
-    P = Path(paper_dir)
-    T = Path(tables_dir)
+def compare_with_paper(paper: dict, ours: dict, out_csv):
+    """``paper`` maps table1..table9 to the paper's CSVs; ``ours`` maps properties, force_summary,
+    seedling_vs_pot, effects, interval, sa_responses, anova, coefficients, fit and selection to our files."""
     rt = compare.read_paper_text
     parts = []
     # Table 1
-    props = read_json(Path(props_dir) / "properties.json")["pot"]
-    t1 = rt(P / "table1_pot_basic_properties.csv")
+    props = read_json(ours["properties"])["pot"]
+    t1 = rt(paper["table1"])
     ours1 = pd.DataFrame({"parameter": ["top_side", "bottom_side", "height", "volume", "mass", "density"],
                           "value": [props["top_side_mm"], props["bottom_side_mm"], props["height_mm"],
                                     props["volume_cm3"], props["wet_mass_g"], props["density_kg_m3"]]})
     parts.append(compare.compare_frame("Table 1", t1, ours1, "parameter", ["value"]))
     # Table 2
-    t2 = rt(P / "table2_impact_force_by_height.csv")
-    fs = pd.read_csv(Path(props_dir) / "impact_force_summary.csv")
+    t2 = rt(paper["table2"])
+    fs = pd.read_csv(ours["force_summary"])
     t2["key"] = t2.specimen + "@" + t2.drop_height_mm
     fs["key"] = fs.specimen + "@" + fs.drop_height_mm.map(lambda v: f"{v:g}")
     fs["impact_force_N"] = fs["mean"]
     parts.append(compare.compare_frame("Table 2", t2, fs, "key", ["impact_force_N"]))
-    svp = pd.read_csv(Path(props_dir) / "seedling_vs_pot.csv")
+    svp = pd.read_csv(ours["seedling_vs_pot"])
     paper_rel = pd.DataFrame({"drop_height_mm": ["50", "150", "250", "350"],
                               "relative_error_pct": ["14.69", "11.55", "11.74", "10.94"]})
     svp["drop_height_mm"] = svp.drop_height_mm.map(lambda v: f"{v:g}")
     parts.append(compare.compare_frame("Table 2 (relative error)", paper_rel, svp, "drop_height_mm",
                                        ["relative_error_pct"]))
     # Table 5
-    t5 = rt(P / "table5_pb_significance.csv")
-    e = pd.read_csv(T / "pb_effects.csv")
+    t5 = rt(paper["table5"])
+    e = pd.read_csv(ours["effects"])
     parts.append(compare.compare_frame("Table 5", t5, e, "factor", ["effect", "sum_of_squares", "contribution_pct",
                                                                       "rank"]))
     # Table 7 levels
-    t7 = rt(P / "table7_bbd_levels.csv")
-    lv = read_json(interval_json)["levels"]
+    t7 = rt(paper["table7"])
+    lv = read_json(ours["interval"])["levels"]
     rows = []
     for s, v in lv.items():
         rows.append({"factor": s, "level_minus1": v["low"], "level_0": v["centre"],
@@ -264,20 +264,20 @@ def compare_with_paper(paper_dir, props_dir, tables_dir, interval_json, selectio
     parts.append(compare.compare_frame("Table 7", t7, pd.DataFrame(rows), "factor",
                                        ["level_minus1", "level_0", "level_plus1"]))
     # Table 6: the path's factor values and responses
-    t6 = rt(P / "table6_steepest_ascent.csv")
-    sa = pd.read_csv(Path(tables_dir).parent / "responses" / "sa.csv")
+    t6 = rt(paper["table6"])
+    sa = pd.read_csv(ours["sa_responses"])
     sa_ours = pd.DataFrame({"step": sa.step.astype(str)})
     for col, sym in (("X5", "X5"), ("X9_MN_per_m3", "X9"), ("X11_mm", "X11")):
         if sym in sa.columns:
             sa_ours[col] = sa[sym].to_numpy()
     sa_ours["impact_force_N"] = sa.impact_force_N.to_numpy()
-    sa_ours["relative_error_pct"] = read_json(interval_json)["relative_error_pct"]
+    sa_ours["relative_error_pct"] = read_json(ours["interval"])["relative_error_pct"]
     parts.append(compare.compare_frame("Table 6", t6, sa_ours, "step",
                                        [c for c in ("X5", "X9_MN_per_m3", "X11_mm", "impact_force_N",
                                                     "relative_error_pct") if c in sa_ours.columns]))
     # Table 9
-    t9 = rt(P / "table9_bbd_anova.csv")
-    an = pd.read_csv(T / "bbd_anova.csv")
+    t9 = rt(paper["table9"])
+    an = pd.read_csv(ours["anova"])
     parts.append(compare.compare_frame("Table 9", t9, an, "source",
                                        ["sum_of_squares", "df", "mean_square", "F_value", "p_value"]))
     # Eq. 7 and fit statistics
@@ -285,9 +285,9 @@ def compare_with_paper(paper_dir, props_dir, tables_dir, interval_json, selectio
                                  "X11^2"],
                         "coefficient": ["9.52", "-0.57", "0.45", "-0.40", "2.13", "1.82", "-1.51", "1.81", "-1.17",
                                         "-0.44"]})
-    parts.append(compare.compare_frame("Eq. 7", eq7, pd.read_csv(T / "rsm_coefficients.csv"), "term",
+    parts.append(compare.compare_frame("Eq. 7", eq7, pd.read_csv(ours["coefficients"]), "term",
                                        ["coefficient"]))
-    fit = read_json(T / "rsm_fit.json")
+    fit = read_json(ours["fit"])
     stats_paper = pd.DataFrame({"statistic": ["r2", "adj_r2", "cv_pct", "lack_of_fit_p"],
                                 "value": ["0.9699", "0.9312", "5.60", "0.051"]})
     ours_stats = pd.DataFrame({"statistic": list(fit), "value": [fit[k] if not isinstance(fit[k], (dict, list))
@@ -297,7 +297,7 @@ def compare_with_paper(paper_dir, props_dir, tables_dir, interval_json, selectio
     out["note"] = ""
     for (tab, row, col), note in KNOWN_PAPER_INCONSISTENCIES.items():
         out.loc[(out.table == tab) & (out.row == row) & (out.column == col), "note"] = note
-    sel = read_json(selection_json)
+    sel = read_json(ours["selection"])
     out.attrs["selected"] = sel["selected"]
     write_csv(out, out_csv)
     return out
@@ -306,25 +306,23 @@ def compare_with_paper(paper_dir, props_dir, tables_dir, interval_json, selectio
 # ---------------------------------------------------------------- figures
 
 
-def figures(props_dir, tables_dir, responses_dir, selection_json, interval_json, bbd_responses_csv, factor_entries,
-            props_json, paper_dir, out: dict):
-    T, Rd = Path(tables_dir), Path(responses_dir)
-    eff = pd.read_csv(T / "pb_effects.csv")
-    sel = read_json(selection_json)
+def figures(inp: dict, factor_entries, out: dict):
+    """``inp``: effects, selection, interval, sa_responses, bbd_responses, properties, force_summary,
+    forces, and optionally paper_table6; ``out``: one PNG path per figure."""
+    eff = pd.read_csv(inp["effects"])
+    sel = read_json(inp["selection"])
     save_figure(plots.pareto(eff, sel["selected"]), out["pareto"])
     save_figure(plots.half_normal(eff, sel["lenth_pse"], sel["selected"]), out["half_normal"])
-    sa = pd.read_csv(Rd / "sa.csv")
-    interval = read_json(interval_json)
-    target = read_json(props_json)["target"]
-    paper = None
-    if paper_dir and (Path(paper_dir) / "table6_steepest_ascent.csv").exists():
-        paper = pd.read_csv(Path(paper_dir) / "table6_steepest_ascent.csv")
+    sa = pd.read_csv(inp["sa_responses"])
+    interval = read_json(inp["interval"])
+    target = read_json(inp["properties"])["target"]
+    paper = pd.read_csv(inp["paper_table6"]) if inp.get("paper_table6") else None
     save_figure(plots.steepest_curve(sa, sa.impact_force_N, target["impact_force_N"], interval, paper),
                 out["steepest"])
-    fit, factors = load_fit(bbd_responses_csv, factor_entries)
+    fit, factors = load_fit(inp["bbd_responses"], factor_entries)
     hw = target["ci_half_width_N"] if np.isfinite(target["ci_half_width_N"]) else 0.0
     save_figure(plots.contours(fit, factors, target["impact_force_N"], hw), out["contours"])
     save_figure(plots.predicted_vs_actual(fit.fitted, fit.observed), out["predicted_vs_actual"])
-    fsum = pd.read_csv(Path(props_dir) / "impact_force_summary.csv")
-    trials = pd.read_csv(Path(props_dir) / "impact_forces.csv")
+    fsum = pd.read_csv(inp["force_summary"])
+    trials = pd.read_csv(inp["forces"])
     save_figure(plots.force_by_height(fsum, trials), out["force_by_height"])

@@ -66,8 +66,12 @@ rule optimise:
 
 rule compare_paper:
     input:
-        record=f"{PROPS}/properties.json",
+        **PAPER_TABLES,
+        properties=f"{PROPS}/properties.json",
+        force_summary=f"{PROPS}/impact_force_summary.csv",
+        seedling_vs_pot=f"{PROPS}/seedling_vs_pot.csv",
         effects=TABLE_FILES["effects"],
+        sa_responses=f"{OUT}/responses/sa.csv",
         anova=TABLE_FILES["anova"],
         coefficients=TABLE_FILES["coefficients"],
         fit=TABLE_FILES["fit"],
@@ -76,10 +80,6 @@ rule compare_paper:
     output:
         comparison=report(TABLE_FILES["comparison"], caption="../report/paper_comparison.rst",
                           category="Paper comparison"),
-    params:
-        paper_dir=PAPER,
-        props_dir=PROPS,
-        tables_dir=TABLES,
     log:
         f"{LOGS}/compare_paper.log",
     script:

@@ -62,6 +62,15 @@ def stage_of(run_id):
     raise ValueError(run_id)
 
 
+PAPER_TABLES = {
+    "table1": f"{PAPER}/table1_pot_basic_properties.csv",
+    "table2": f"{PAPER}/table2_impact_force_by_height.csv",
+    "table5": f"{PAPER}/table5_pb_significance.csv",
+    "table6": f"{PAPER}/table6_steepest_ascent.csv",
+    "table7": f"{PAPER}/table7_bbd_levels.csv",
+    "table9": f"{PAPER}/table9_bbd_anova.csv",
+}
+
 TABLE_FILES = {
     "effects": f"{TABLES}/pb_effects.csv",
     "anova": f"{TABLES}/bbd_anova.csv",

@@ -14,8 +14,8 @@ rule properties:
         force_summary=f"{PROPS}/impact_force_summary.csv",
         seedling_vs_pot=f"{PROPS}/seedling_vs_pot.csv",
     params:
-        raw_dir=RAW,
-        out_dir=PROPS,
+        raw_dir=lambda wc, input: str(Path(input.sheets[0]).parent),
+        out_dir=lambda wc, output: str(Path(output.record).parent),
         target=config["target"],
     log:
         f"{RES}/logs/properties.log",

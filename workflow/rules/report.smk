@@ -9,6 +9,8 @@ rule figures:
         bbd_responses=f"{OUT}/responses/bbd.csv",
         properties=f"{PROPS}/properties.json",
         force_summary=f"{PROPS}/impact_force_summary.csv",
+        forces=f"{PROPS}/impact_forces.csv",
+        paper_table6=PAPER_TABLES["table6"],
     output:
         pareto=report(FIGURE_FILES["pareto"], caption="../report/pb_pareto.rst", category="Screening"),
         half_normal=report(FIGURE_FILES["half_normal"], caption="../report/pb_half_normal.rst",
@@ -20,11 +22,7 @@ rule figures:
         force_by_height=report(FIGURE_FILES["force_by_height"], caption="../report/force_by_height.rst",
                                category="Measurements"),
     params:
-        props_dir=PROPS,
-        tables_dir=TABLES,
-        responses_dir=f"{OUT}/responses",
         factors=config["factors"],
-        paper_dir=PAPER,
     log:
         f"{LOGS}/figures.log",
     script:
@@ -40,14 +38,15 @@ rule report:
         interval=f"{TABLES}/steepest_interval.json",
         selection=f"{TABLES}/screening_selection.json",
         designs=[design_csv(s) for s in STAGES],
+        paper_tables=list(PAPER_TABLES.values()),
         responses=[f"{OUT}/responses/{s}.csv" for s in STAGES],
         properties=f"{PROPS}/properties.json",
     output:
         html=report(f"{OUT}/report.html", caption="../report/report.rst", category="Report"),
     params:
         mode=MODE,
-        results_dir=RES,
-        paper_dir=PAPER,
+        results_dir=lambda wc, input: str(Path(input.properties).parent.parent),
+        paper_dir=lambda wc, input: str(Path(input.paper_tables[0]).parent),
     log:
         notebook=f"{LOGS}/report.ipynb",
         log=f"{LOGS}/report.log",

@@ -1,11 +1,13 @@
 from potcal import stages
 from potcal.scripting import run
 
+PAPER_KEYS = ("table1", "table2", "table5", "table6", "table7", "table9")
+
 
 def step(sm):
-    i = sm.input
-    stages.compare_with_paper(sm.params.paper_dir, sm.params.props_dir, sm.params.tables_dir, i.interval,
-                              i.selection, sm.output.comparison)
+    inputs = dict(sm.input)
+    paper = {k: inputs.pop(k) for k in PAPER_KEYS}
+    stages.compare_with_paper(paper, inputs, sm.output.comparison)
 
 
 run(step, snakemake)  # noqa: F821
