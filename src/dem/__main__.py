@@ -1,4 +1,4 @@
-"""Command line: ``python -m dem run SCENARIO.yaml -o OUTDIR [--threads N]``."""
+"""Command line: ``python -m dem run|pot|drop|bonds ...`` (``python -m dem CMD --help``)."""
 from __future__ import annotations
 
 import argparse
@@ -8,6 +8,39 @@ import sys
 from .errors import BlowUpError, ScenarioError
 
 
+def _cmd_run(args):
+    from .runner import run_scenario
+    result = run_scenario(args.scenario, args.outdir, threads=args.threads)
+    s = result.summary
+    print(json.dumps({k: s[k] for k in ("steps", "time_step", "wall_seconds", "particle_steps_per_second",
+                                        "bonds_formed", "bonds_broken")}))
+
+
+def _cmd_pot(args):
+    from .pot import build_pot
+    info = build_pot(args.outdir, n_particles=args.n_particles,
+                     radius=None if args.radius is None else args.radius * 1e-3, seed=args.seed,
+                     mass=args.mass_g * 1e-3, use_bulk_density=args.bulk_density, threads=args.threads)
+    print(json.dumps({k: info[k] for k in ("n_particles", "radius_mm", "seed", "packing_fraction",
+                                           "fill_height_mm", "particle_density_kg_m3", "packing_seconds")}))
+
+
+def _cmd_bonds(args):
+    import numpy as np
+    from .pot import bond_count_table, read_pot, write_bond_table
+    x, radius, _ = read_pot(args.pot)
+    radii = np.round(np.arange(args.min_mm, args.max_mm + 1e-9, args.step_mm), 4)
+    rows = bond_count_table(x, radius, radii)
+    write_bond_table(args.output, rows, plot=args.plot)
+    for r in rows:
+        print(f"{r['bond_radius_mm']:.3f} mm: {r['n_bonds']} bonds")
+
+
+def _cmd_drop(args):
+    from .drop import run_drop_cli
+    run_drop_cli(args)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m dem", description="Bonded-particle DEM engine")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -15,19 +48,40 @@ def main(argv=None):
     run.add_argument("scenario", help="scenario YAML file")
     run.add_argument("-o", "--outdir", required=True, help="output folder")
     run.add_argument("--threads", type=int, default=None, help="override the scenario's threads")
+
+    pot = sub.add_parser("pot", help="pack the paper's pot (gravity deposition into the frustum)")
+    pot.add_argument("-o", "--outdir", required=True, help="output folder (particles.csv, pot.json)")
+    pot.add_argument("--seed", type=int, default=0)
+    pot.add_argument("--n-particles", type=int, default=2587)
+    pot.add_argument("--radius", type=float, default=None,
+                     help="sphere radius in mm (default: 1.3 mm for 2587 spheres, scaled to fill the pot "
+                          "at the same solid fraction for other counts)")
+    pot.add_argument("--mass-g", type=float, default=15.0, help="measured pot mass in g (default 15)")
+    pot.add_argument("--bulk-density", action="store_true",
+                     help="use the bulk density (mass / pot volume) as particle density")
+    pot.add_argument("--threads", type=int, default=1)
+
+    bonds = sub.add_parser("bonds", help="bond count against bond radius for a packed pot")
+    bonds.add_argument("--pot", required=True, help="pot folder")
+    bonds.add_argument("-o", "--output", required=True, help="CSV file")
+    bonds.add_argument("--plot", default=None, help="PNG file for a plot")
+    bonds.add_argument("--min-mm", type=float, default=1.56)
+    bonds.add_argument("--max-mm", type=float, default=2.60)
+    bonds.add_argument("--step-mm", type=float, default=0.13)
+
+    from .drop import add_drop_arguments
+    drop = sub.add_parser("drop", help="drop a packed pot onto the steel plate")
+    add_drop_arguments(drop)
+
     args = parser.parse_args(argv)
-    from .runner import run_scenario
     try:
-        result = run_scenario(args.scenario, args.outdir, threads=args.threads)
+        {"run": _cmd_run, "pot": _cmd_pot, "bonds": _cmd_bonds, "drop": _cmd_drop}[args.command](args)
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except BlowUpError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
-    s = result.summary
-    print(json.dumps({k: s[k] for k in ("steps", "time_step", "wall_seconds", "particle_steps_per_second",
-                                        "bonds_formed", "bonds_broken")}))
     return 0
 
 

@@ -1,0 +1,515 @@
+"""Drop-impact test: a packed, bonded pot released above a steel plate (Zeng et al. 2022).
+
+``load_params`` reads a parameter set in the paper's names and units (YAML or JSON) and converts
+it to SI once; ``run_drop(pot_dir_or_arrays, params, drop_height)`` runs one drop and returns a
+:class:`DropResult`; ``write_drop(result, outdir)`` writes it atomically.  ``python -m dem drop``
+does both.
+
+The pot starts ``start_gap`` (default 0.5 mm) above the plate with the analytic free-fall
+velocity sqrt(2 g (h - gap)): in free fall under uniform gravity nothing inside the pot changes,
+so skipping the fall leaves the impact the same (tested against the full fall).  Times are also
+given in the frame of the full fall (``t_fall`` = t + sqrt(2 (h - gap) / g)): the paper's EDEM
+saved the state every 1e-4 s from the release, so the stored-interval peak uses that grid.
+"""
+from __future__ import annotations
+
+import difflib
+import json
+import math
+import os
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import __version__
+from .errors import BlowUpError, ScenarioError
+
+GRAVITY = 9.81
+STEEL = {"density": 7850.0, "shear_modulus": 7.0e10, "poisson": 0.3}   # plate, 5 mm, modelled as a plane
+STORAGE_INTERVAL = 1.0e-4      # s, the paper's data storage interval
+HISTORY_INTERVAL = 1.0e-5      # s, at most this between rows of force_history.csv
+DEFAULT_RAYLEIGH_FRACTION = 0.10   # see benchmarks/dem/results/timestep.json (bench_timestep.py)
+DEFAULT_START_GAP = 5.0e-4     # m
+
+# paper name -> (SI key, factor to SI, unit, check)
+PARAMS = {
+    "pot_poisson_ratio": ("poisson", 1.0, "-", "poisson"),
+    "pot_shear_modulus_MPa": ("shear_modulus", 1.0e6, "MPa", "positive"),
+    "restitution_pot_pot": ("restitution_pp", 1.0, "-", "restitution"),
+    "static_friction_pot_pot": ("static_friction_pp", 1.0, "-", "friction"),
+    "rolling_friction_pot_pot": ("rolling_friction_pp", 1.0, "-", "rolling"),
+    "restitution_pot_steel": ("restitution_ps", 1.0, "-", "restitution"),
+    "static_friction_pot_steel": ("static_friction_ps", 1.0, "-", "friction"),
+    "rolling_friction_pot_steel": ("rolling_friction_ps", 1.0, "-", "rolling"),
+    "bond_stiffness_MN_per_m3": ("bond_stiffness", 1.0e6, "MN/m^3", "positive"),
+    "ultimate_stress_MPa": ("ultimate_stress", 1.0e6, "MPa", "positive"),
+    "bond_radius_mm": ("bond_radius", 1.0e-3, "mm", "positive"),
+}
+
+# the paper's optimum (Section 3.4): X5, X9, X11 from the Box-Behnken, the rest at their means
+PAPER_OPTIMUM = {
+    "pot_poisson_ratio": 0.37, "pot_shear_modulus_MPa": 1.4, "restitution_pot_pot": 0.37,
+    "static_friction_pot_pot": 0.84, "rolling_friction_pot_pot": 0.35, "restitution_pot_steel": 0.21,
+    "static_friction_pot_steel": 0.79, "rolling_friction_pot_steel": 0.28,
+    "bond_stiffness_MN_per_m3": 0.53, "ultimate_stress_MPa": 0.11, "bond_radius_mm": 1.97,
+}
+
+
+# ----------------------------------------------------------------------------- parameters
+def validate_params(paper: dict, source="parameters") -> dict:
+    """Check a parameter set in paper names/units; return it converted to SI (keys of PARAMS[..][0])."""
+    if not isinstance(paper, dict):
+        raise ScenarioError(f"{source}: expected a mapping of parameter names to numbers")
+    for k in paper:
+        if k not in PARAMS:
+            hint = difflib.get_close_matches(str(k), list(PARAMS), n=1)
+            extra = f" (did you mean '{hint[0]}'?)" if hint else f" (known: {', '.join(PARAMS)})"
+            raise ScenarioError(f"{source}: {k}: unknown parameter{extra}")
+    missing = [k for k in PARAMS if k not in paper]
+    if missing:
+        raise ScenarioError(f"{source}: missing parameter(s): {', '.join(missing)}")
+    si = {}
+    for name, (key, factor, unit, check) in PARAMS.items():
+        v = paper[name]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+            raise ScenarioError(f"{source}: {name}: expected a finite number, got {v!r}")
+        v = float(v)
+        u = "" if unit == "-" else f" {unit}"
+        if check == "restitution" and not (0.0 < v <= 1.0):
+            raise ScenarioError(f"{source}: {name}: {v:g} is outside (0, 1]")
+        if check == "friction" and not (0.0 <= v <= 5.0):
+            raise ScenarioError(f"{source}: {name}: {v:g} is out of range (friction must be >= 0 and <= 5)")
+        if check == "rolling" and not (0.0 <= v <= 1.0):
+            raise ScenarioError(f"{source}: {name}: {v:g} is out of range (rolling friction must be in [0, 1])")
+        if check == "poisson" and not (0.0 <= v < 0.5):
+            raise ScenarioError(f"{source}: {name}: {v:g} is out of range (Poisson ratio must be in [0, 0.5))")
+        if check == "positive" and not v > 0.0:
+            raise ScenarioError(f"{source}: {name}: {v:g}{u} must be positive")
+        si[key] = v * factor
+    return si
+
+
+def load_params(spec) -> tuple[dict, dict]:
+    """(paper-unit dict, SI dict) from a YAML/JSON file path or a dict."""
+    if isinstance(spec, dict):
+        paper = dict(spec)
+        source = "parameters"
+    else:
+        path = Path(spec)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise ScenarioError(f"{path}: cannot read parameter file: {exc.strerror or exc}") from None
+        if path.suffix.lower() == ".json":
+            try:
+                paper = json.loads(text)
+            except json.JSONDecodeError as exc:
+                raise ScenarioError(f"{path}: not valid JSON: {exc}") from None
+        else:
+            from .yaml12 import load_yaml
+            paper = load_yaml(text, str(path))
+        paper = dict(paper) if isinstance(paper, dict) else paper
+        source = str(path)
+    return paper, validate_params(paper, source)
+
+
+# ----------------------------------------------------------------------------- scenario
+def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_GAP,
+                  rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, duration=0.05, threads=1,
+                  time_step=None):
+    """Scenario dict (SI) of the pot x (bottom at z = 0) placed start_gap above the plate at z = 0."""
+    if not drop_height > 0:
+        raise ScenarioError(f"drop height must be positive, got {drop_height * 1e3:g} mm")
+    gap = min(float(start_gap), float(drop_height))
+    if gap < 0:
+        raise ScenarioError(f"start gap must be >= 0, got {start_gap * 1e3:g} mm")
+    if si["bond_radius"] < radius * (1 - 1e-12):
+        raise ScenarioError(f"bond_radius_mm: {si['bond_radius'] * 1e3:g} mm is smaller than the particle "
+                            f"radius {radius * 1e3:g} mm")
+    v0 = math.sqrt(2.0 * GRAVITY * (drop_height - gap))
+    z0 = float(np.min(x[:, 2] - radius))
+    pos = x.copy()
+    pos[:, 2] += gap - z0
+    return {
+        "time_step": time_step if time_step is not None else {"rayleigh_fraction": rayleigh_fraction},
+        "duration": duration,
+        "gravity": [0.0, 0.0, -GRAVITY],
+        "output_interval": 1.0,
+        "threads": threads,
+        "materials": {"pot": {"density": density, "shear_modulus": si["shear_modulus"], "poisson": si["poisson"]},
+                      "steel": dict(STEEL)},
+        "interactions": [
+            {"materials": ["pot", "pot"], "restitution": si["restitution_pp"],
+             "static_friction": si["static_friction_pp"], "rolling_friction": si["rolling_friction_pp"]},
+            {"materials": ["pot", "steel"], "restitution": si["restitution_ps"],
+             "static_friction": si["static_friction_ps"], "rolling_friction": si["rolling_friction_ps"]}],
+        "particles": [{"position": p.tolist(), "radius": radius, "material": "pot",
+                       "velocity": [0.0, 0.0, -v0]} for p in pos],
+        "walls": [{"name": "plate", "point": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"}],
+        "bonds": {"materials": ["pot", "pot"], "radius": si["bond_radius"],
+                  "normal_stiffness": si["bond_stiffness"], "shear_stiffness": si["bond_stiffness"],
+                  "normal_strength": si["ultimate_stress"], "shear_strength": si["ultimate_stress"]},
+    }, v0, gap
+
+
+def _bond_energy(sim):
+    from .bonds import bond_section
+    bp = sim.bond_params
+    if sim.bond_i.shape[0] == 0 or bp["normal_stiffness"] <= 0:
+        return 0.0
+    a, j = bond_section(bp["radius"])
+    on = sim.intact > 0
+    sn, st = bp["normal_stiffness"], bp["shear_stiffness"]
+    e = (sim.bond_fn[on] ** 2 / (2 * sn * a) + np.sum(sim.bond_ft[on] ** 2, axis=1) / (2 * st * a)
+         + sim.bond_mn[on] ** 2 / (2 * st * j) + np.sum(sim.bond_mt[on] ** 2, axis=1) / (sn * j))
+    return float(np.sum(e))
+
+
+@dataclass
+class DropResult:
+    history: pd.DataFrame
+    summary: dict
+    plate_contacts: dict
+    final_particles: pd.DataFrame
+    frames: list = field(default_factory=list)   # optional VTK frames (t, x)
+
+
+def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
+             rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, time_step=None, after_contact=0.03,
+             separation_hold=2.0e-3, threads=1, scale_bond_radius=False, vtk_interval=None,
+             history_interval=HISTORY_INTERVAL, max_time=None):
+    """One drop.  pot: folder (particles.csv, pot.json) or (x, radius, info); params: file or dict
+    in paper units; drop_height in m.  The run stops ``separation_hold`` after the pot has left the
+    plate (no plate contact; the rebound then follows from the ballistic flight of the centre of
+    mass) or ``after_contact`` after the first contact."""
+    from .engine import STATUS_DONE, STATUS_NOT_FINITE
+    from .materials import rayleigh_time_step
+    from .runner import _elastic_energy, _set_threads, build_simulation
+    from .scenario import parse_scenario
+    from .pot import PAPER_RADIUS, read_pot
+
+    t_start = time.perf_counter()
+    paper, si = load_params(params)
+    if isinstance(pot, (str, os.PathLike)):
+        x, radius, info = read_pot(pot)
+    else:
+        x, radius, info = pot
+    density = float(info["particle_density_kg_m3"])
+    drop_height = float(drop_height)
+    if scale_bond_radius:
+        si = dict(si, bond_radius=si["bond_radius"] * radius / PAPER_RADIUS)
+    fall_time = math.sqrt(2.0 * max(drop_height - min(start_gap, drop_height), 0.0) / GRAVITY)
+    est = (math.sqrt(2 * min(start_gap, drop_height) / GRAVITY) if drop_height > 0 else 0) + after_contact + 0.01
+    sc_dict, v0, gap = drop_scenario(x, radius, density, si, drop_height, start_gap, rayleigh_fraction,
+                                     duration=est, threads=threads, time_step=time_step)
+    threads_used = _set_threads(threads)
+    sc = parse_scenario(sc_dict, "drop")
+    sim = build_simulation(sc)
+    sim.compute_initial_forces()
+    sim.wall_peak[:] = 0.0
+    dt = sim.dt
+    setup_seconds = time.perf_counter() - t_start
+
+    mass = sim.mass
+    m_tot = float(np.sum(mass))
+    every = max(1, int(math.floor(history_interval / dt + 1e-9)))
+    # steps nearest the paper's storage grid (multiples of 1e-4 s from the release)
+    t_off = fall_time
+    next_store = math.ceil((t_off + 1e-15) / STORAGE_INTERVAL) * STORAGE_INTERVAL
+
+    def store_step_after(step):
+        """Smallest step > step whose time is nearest a storage time."""
+        k = math.ceil(((step + 0.5) * dt + t_off) / STORAGE_INTERVAL)
+        s = int(round((k * STORAGE_INTERVAL - t_off) / dt))
+        while s <= step:
+            k += 1
+            s = int(round((k * STORAGE_INTERVAL - t_off) / dt))
+        return s
+    _ = next_store
+
+    rows = []
+    recs = []          # (sample index, particles, points, fn, a, overlap)
+    sample_times = []
+    frames = []
+
+    def elastic():
+        return _elastic_energy(sim) + _bond_energy(sim)
+
+    def energies():
+        ke = sim.kinetic_energy()
+        re = sim.rotational_energy()
+        pe = float(np.sum(mass * GRAVITY * sim.x[:, 2]))
+        return ke, re, pe
+
+    def sample(stored):
+        on = np.nonzero(sim.wall_overlap[0] > 0)[0]
+        load = float(-sim.wall_total[0, 2])
+        com_z = float(mass @ sim.x[:, 2]) / m_tot
+        com_vz = float(mass @ sim.v[:, 2]) / m_tot
+        ke, re, pe = energies()
+        rows.append((sim.time, sim.time + t_off, load, int(stored), on.size, sim.n_contacts(),
+                     sim.n_intact_bonds(), ke, re, com_z, com_vz))
+        if on.size:
+            ov = sim.wall_overlap[0][on]
+            pt = sim.x[on].copy()
+            pt[:, 2] = 0.0
+            recs.append((len(sample_times), on, pt, sim.wall_fn[0][on].copy(), np.sqrt(sim.radius[on] * ov), ov))
+        sample_times.append(sim.time)
+        return on.size
+
+    ke0, re0, pe0 = energies()
+    el0 = elastic()
+    com0 = float(mass @ sim.x[:, 2]) / m_tot
+    sample(False)
+    next_hist = every
+    next_st = store_step_after(0)
+    next_vtk = None
+    if vtk_interval:
+        vtk_every = max(1, int(round(vtk_interval / dt)))
+        next_vtk = vtk_every
+        frames.append((sim.time, sim.x.copy()))
+    first_contact = None
+    last_contact = None
+    separated_at = None
+    t_loop = time.perf_counter()
+    hard_end = max_time if max_time is not None else (
+        math.sqrt(2 * gap / GRAVITY) + 5.0 * gap / max(v0, 1e-3) + after_contact + 0.05)
+    while True:
+        target = min(next_hist, next_st, next_vtk if next_vtk else 1 << 62)
+        status, particle = sim.run_steps(target - sim.step)
+        if status != STATUS_DONE:
+            what = "non-finite state" if status == STATUS_NOT_FINITE else "a particle moved more than its radius in one step"
+            raise BlowUpError(f"drop: run unstable at step {sim.step} (t = {sim.time:.6g} s): {what} "
+                              f"(particle {particle}); reduce the time step (now {dt:.4g} s, "
+                              f"stability estimate {sim.stability_limit:.4g} s)")
+        stored = sim.step == next_st
+        n_on = sample(stored)
+        if stored:
+            next_st = store_step_after(sim.step)
+        if sim.step >= next_hist:
+            next_hist += every
+        if next_vtk and sim.step >= next_vtk:
+            frames.append((sim.time, sim.x.copy()))
+            next_vtk += vtk_every
+        if n_on:
+            if first_contact is None:
+                first_contact = sim.time
+            last_contact = sim.time
+            separated_at = None
+        elif first_contact is not None and separated_at is None:
+            separated_at = sim.time
+        if separated_at is not None and sim.time - separated_at >= separation_hold:
+            break
+        if first_contact is not None and sim.time - first_contact >= after_contact:
+            break
+        if first_contact is None and sim.time > hard_end:
+            raise ScenarioError(f"drop: the pot did not reach the plate within {hard_end:.3g} s")
+        if not np.all(np.isfinite(sim.x)):
+            raise BlowUpError(f"drop: non-finite state at t = {sim.time:.4g} s")
+    loop_seconds = time.perf_counter() - t_loop
+
+    cols = ["t", "t_fall", "plate_force", "stored", "n_plate_contacts", "n_contacts", "n_bonds",
+            "kinetic_energy", "rotational_energy", "com_z", "com_vz"]
+    hist = pd.DataFrame(rows, columns=cols)
+    ke1, re1, pe1 = energies()
+    el1 = elastic()
+    com_z = float(mass @ sim.x[:, 2]) / m_tot
+    com_vz = float(mass @ sim.v[:, 2]) / m_tot
+    com_touch = com0 - gap                      # centre-of-mass height when the bottom touches
+    separated = separated_at is not None
+    if separated and com_vz > 0:
+        apex = com_z + com_vz ** 2 / (2 * GRAVITY)
+    else:
+        apex = max(com_z, float(hist["com_z"][hist["t"] >= (first_contact or 0)].max()))
+    rebound = max(apex - com_touch, 0.0) if separated else 0.0
+    v_impact = math.sqrt(v0 ** 2 + 2 * GRAVITY * gap)
+    # velocity of the centre of mass when it passes its touch height going up (ballistic)
+    v_up = math.sqrt(2 * GRAVITY * rebound) if rebound > 0 else 0.0
+    stored_rows = hist[hist["stored"] == 1]
+    peak_inst = float(sim.wall_peak[0])
+    peak_stored = float(stored_rows["plate_force"].max()) if len(stored_rows) else 0.0
+    i_peak = int(np.argmax(hist["plate_force"].to_numpy()))
+    duration = (last_contact - first_contact) if (first_contact is not None and separated) else None
+    f = hist["plate_force"].to_numpy()
+    above = hist["t"].to_numpy()[f > 0.1 * max(peak_inst, 1e-300)]
+    n_bonds = int(sim.bond_i.shape[0])
+    e_start = ke0 + re0 + pe0 + el0
+    e_end = ke1 + re1 + pe1 + el1
+    summary = {
+        "engine_version": __version__,
+        "parameters": {k: paper[k] for k in PARAMS},
+        "bond_radius_used_mm": si["bond_radius"] * 1e3,
+        "bond_radius_scaled": bool(scale_bond_radius),
+        "drop_height_mm": drop_height * 1e3,
+        "start_gap_mm": gap * 1e3,
+        "impact_velocity_m_s": v_impact,
+        "seed": info.get("seed"),
+        "n_particles": int(sim.n),
+        "particle_radius_mm": radius * 1e3,
+        "pot_mass_kg": m_tot,
+        "peak_force_N": peak_inst,
+        "peak_force_stored_N": peak_stored,
+        "storage_interval_s": STORAGE_INTERVAL,
+        "peak_time_s": float(sim.wall_peak_step[0] * dt),
+        "peak_time_fall_s": float(sim.wall_peak_step[0] * dt + t_off),
+        "peak_force_sampled_N": float(f[i_peak]),
+        "first_contact_s": first_contact,
+        "contact_duration_s": duration,
+        "pulse_width_10pct_s": float(above[-1] - above[0]) if above.size else None,
+        "separated": separated,
+        "rebound_height_mm": rebound * 1e3,
+        "restitution": math.sqrt(rebound / drop_height) if drop_height > 0 else None,
+        "restitution_velocity": v_up / v_impact if v_impact > 0 else None,
+        "bonds_formed": n_bonds,
+        "bonds_broken": int(n_bonds - sim.n_intact_bonds()),
+        "energy": {"start_J": e_start, "end_J": e_end,
+                   "kinetic_start_J": ke0 + re0, "kinetic_end_J": ke1 + re1,
+                   "potential_start_J": pe0, "potential_end_J": pe1,
+                   "elastic_start_J": el0, "elastic_end_J": el1,
+                   "impact_kinetic_J": 0.5 * m_tot * v_impact ** 2,
+                   "dissipated_J": e_start - e_end,
+                   "dissipated_fraction_of_impact": (e_start - e_end) / (0.5 * m_tot * v_impact ** 2)},
+        "time_step_s": dt,
+        "rayleigh_time_step_s": sc.rayleigh_time_step,
+        "rayleigh_fraction": dt / sc.rayleigh_time_step,
+        "stability_limit_s": sim.stability_limit,
+        "steps": int(sim.step),
+        "simulated_s": sim.time,
+        "history_interval_s": every * dt,
+        "threads": threads_used,
+        "setup_seconds": setup_seconds,
+        "loop_seconds": loop_seconds,
+        "wall_seconds": time.perf_counter() - t_start,
+        "particle_steps_per_second": sim.n * sim.step / loop_seconds if loop_seconds > 0 else None,
+        "neighbour_rebuilds": int(sim.n_rebuilds),
+    }
+    pc = _pack_plate_contacts(recs, np.array(sample_times), t_off)
+    final = pd.DataFrame({"x": sim.x[:, 0], "y": sim.x[:, 1], "z": sim.x[:, 2],
+                          "vx": sim.v[:, 0], "vy": sim.v[:, 1], "vz": sim.v[:, 2],
+                          "radius": sim.radius})
+    return DropResult(history=hist, summary=summary, plate_contacts=pc, final_particles=final, frames=frames)
+
+
+def _pack_plate_contacts(recs, times, t_off):
+    """wall_contacts.npz's format for the plate: per history sample s, rows offsets[s]:offsets[s+1]."""
+    n_s = len(times)
+    counts = np.zeros(n_s, np.int64)
+    for s, on, *_ in recs:
+        counts[s] = on.size
+    out = {"time": times, "time_fall": times + t_off,
+           "offsets": np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+           "wall_names": np.array(["plate"])}
+    if recs:
+        out["particle"] = np.concatenate([r[1] for r in recs]).astype(np.int64)
+        pts = np.concatenate([r[2] for r in recs])
+        out["x"], out["y"], out["z"] = pts[:, 0], pts[:, 1], pts[:, 2]
+        out["normal_force"] = np.concatenate([r[3] for r in recs])
+        out["contact_radius"] = np.concatenate([r[4] for r in recs])
+        out["overlap"] = np.concatenate([r[5] for r in recs])
+    else:
+        for k in ("x", "y", "z", "normal_force", "contact_radius", "overlap"):
+            out[k] = np.zeros(0)
+        out["particle"] = np.zeros(0, np.int64)
+    out["wall"] = np.zeros(out["particle"].size, np.int64)
+    return out
+
+
+# ----------------------------------------------------------------------------- outputs
+DROP_FILES = ("force_history.csv", "summary.json", "plate_contacts.npz", "final_particles.csv")
+
+
+def _vtk_text(x, radius):
+    n = len(x)
+    lines = ["# vtk DataFile Version 3.0", "pot drop", "ASCII", "DATASET POLYDATA", f"POINTS {n} double"]
+    lines += [f"{p[0]:.9g} {p[1]:.9g} {p[2]:.9g}" for p in x]
+    lines += [f"POINT_DATA {n}", "SCALARS radius double 1", "LOOKUP_TABLE default"]
+    lines += [f"{radius:.9g}"] * n
+    return "\n".join(lines) + "\n"
+
+
+def write_drop(result: DropResult, outdir):
+    """Write the outputs into outdir atomically: all files are written into a temporary folder next
+    to it and moved in; a previous run_failed.txt is removed."""
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    tmp = outdir / f".tmp-drop-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir()
+    try:
+        result.history.to_csv(tmp / "force_history.csv", index=False, float_format="%.10g")
+        result.final_particles.to_csv(tmp / "final_particles.csv", index=False, float_format="%.10g")
+        with open(tmp / "plate_contacts.npz", "wb") as fh:
+            np.savez_compressed(fh, **result.plate_contacts)
+        if result.frames:
+            vtk = tmp / "vtk"
+            vtk.mkdir()
+            r = float(result.final_particles["radius"].iloc[0])
+            for k, (_, x) in enumerate(result.frames):
+                (vtk / f"pot_{k:05d}.vtk").write_text(_vtk_text(x, r))
+        (tmp / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
+        for name in ("run_failed.txt",):
+            if (outdir / name).exists():
+                (outdir / name).unlink()
+        if result.frames:
+            if (outdir / "vtk").exists():
+                shutil.rmtree(outdir / "vtk")
+            os.replace(tmp / "vtk", outdir / "vtk")
+        # summary.json last: its presence marks a complete run
+        for name in DROP_FILES[:1] + DROP_FILES[2:] + ("summary.json",):
+            os.replace(tmp / name, outdir / name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def write_drop_failure(outdir, exc):
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    for name in DROP_FILES:
+        if (outdir / name).exists():
+            (outdir / name).unlink()
+    kind = "bad input" if isinstance(exc, ScenarioError) else "unstable run"
+    tmp = outdir / f".run_failed.txt.tmp-{os.getpid()}"
+    tmp.write_text(f"run failed ({kind}): {exc}\n")
+    os.replace(tmp, outdir / "run_failed.txt")
+
+
+def add_drop_arguments(p):
+    p.add_argument("--pot", required=True, help="pot folder from `python -m dem pot`")
+    p.add_argument("--params", required=True, help="parameter file (YAML/JSON, the paper's names and units)")
+    p.add_argument("--drop-height-mm", type=float, required=True)
+    p.add_argument("-o", "--outdir", required=True)
+    p.add_argument("--rayleigh-fraction", type=float, default=DEFAULT_RAYLEIGH_FRACTION,
+                   help=f"time step as a fraction of the Rayleigh step (default {DEFAULT_RAYLEIGH_FRACTION})")
+    p.add_argument("--start-gap-mm", type=float, default=DEFAULT_START_GAP * 1e3,
+                   help="start this far above the plate with the analytic fall velocity (default 0.5)")
+    p.add_argument("--after-contact-ms", type=float, default=30.0, help="longest run after the first contact")
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--scale-bond-radius", action="store_true",
+                   help="scale bond_radius_mm by the pot's particle radius / 1.3 mm (coarse pots)")
+    p.add_argument("--vtk-ms", type=float, default=None, help="write a VTK frame every this many ms")
+
+
+def run_drop_cli(args):
+    try:
+        if not args.drop_height_mm > 0:
+            raise ScenarioError(f"--drop-height-mm: must be positive, got {args.drop_height_mm:g}")
+        if not 0 < args.rayleigh_fraction <= 1:
+            raise ScenarioError(f"--rayleigh-fraction: must be in (0, 1], got {args.rayleigh_fraction:g}")
+        res = run_drop(args.pot, args.params, args.drop_height_mm * 1e-3,
+                       start_gap=args.start_gap_mm * 1e-3, rayleigh_fraction=args.rayleigh_fraction,
+                       after_contact=args.after_contact_ms * 1e-3, threads=args.threads,
+                       scale_bond_radius=args.scale_bond_radius,
+                       vtk_interval=args.vtk_ms * 1e-3 if args.vtk_ms else None)
+    except (ScenarioError, BlowUpError) as exc:
+        write_drop_failure(args.outdir, exc)
+        raise
+    write_drop(res, args.outdir)
+    s = res.summary
+    print(json.dumps({k: s[k] for k in ("peak_force_N", "peak_force_stored_N", "contact_duration_s",
+                                        "rebound_height_mm", "restitution", "bonds_formed", "bonds_broken",
+                                        "time_step_s", "steps", "wall_seconds")}))
