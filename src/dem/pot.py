@@ -188,16 +188,17 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
     lid = sim.wall_point.shape[0] - 1
     chunk = max(1, int(round(0.005 / sim.dt)))
     phase = "press"
+    lid_end = frustum.height
     sim.wall_velocity[lid, 2] = -lid_speed
     t_press_end = None
     settled = False
     max_time = (lid0 - frustum.height) / lid_speed + 0.3
     while sim.time < max_time:
-        if phase == "press" and sim.wall_point[lid, 2] - lid_speed * sim.dt * chunk <= frustum.height:
-            steps = max(0, int((sim.wall_point[lid, 2] - frustum.height) / (lid_speed * sim.dt)))
+        if phase == "press" and sim.wall_point[lid, 2] - lid_speed * sim.dt * chunk <= lid_end:
+            steps = max(0, int((sim.wall_point[lid, 2] - lid_end) / (lid_speed * sim.dt)))
             status, particle = sim.run_steps(steps) if steps else (STATUS_DONE, -1)
             sim.wall_velocity[lid, 2] = 0.0
-            sim.wall_point[lid, 2] = frustum.height
+            sim.wall_point[lid, 2] = lid_end
             phase, t_press_end = "hold", sim.time
         else:
             status, particle = sim.run_steps(chunk)
@@ -325,9 +326,9 @@ def read_pot(potdir):
     return data[:, :3].copy(), float(data[0, 3]), info
 
 
-def default_radius(n_particles, solid_fraction=0.53):
+def default_radius(n_particles, solid_fraction=0.50):
     """1.3 mm for the paper's 2587 spheres; for other counts the radius that fills the pot at a
-    solid fraction of 0.53 (coarse spheres pack looser against the walls than the paper's 0.567)."""
+    solid fraction of 0.50 (coarse spheres pack looser against the walls than the paper's 0.567)."""
     n = int(n_particles)
     if n == PAPER_N_PARTICLES:
         return PAPER_RADIUS
@@ -363,6 +364,8 @@ def build_pot(outdir, n_particles=PAPER_N_PARTICLES, radius=None, seed=0, mass=P
               use_bulk_density=False, bond_table=True, threads=1):
     """Pack, validate and write DIR/particles.csv, DIR/pot.json (and DIR/bond_counts.csv);
     returns the info dict.  Nothing is written if packing fails."""
+    if int(n_particles) < 1:
+        raise ScenarioError(f"pot: --n-particles must be at least 1, got {n_particles}")
     radius = default_radius(n_particles) if radius is None else float(radius)
     frustum = Frustum()
     density = particle_density(n_particles, radius, mass, frustum, use_bulk_density)
