@@ -6,6 +6,7 @@ include: "workflow/rules/properties.smk"
 include: "workflow/rules/designs.smk"
 include: "workflow/rules/responses.smk"
 include: "workflow/rules/analysis.smk"
+include: "workflow/rules/validation.smk"
 include: "workflow/rules/report.smk"
 
 

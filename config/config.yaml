@@ -6,6 +6,20 @@ results_dir: results         # output root
 paper_dir: data/raw/paper    # the paper's tables (replay mode and side-by-side comparison)
 responses: paper             # paper: replay the paper's Tables 4, 6, 8; dem: run our DEM (later issue)
 
+# The DEM model (responses: dem): the paper's resolution and its 1 % time-step policy.
+dem:
+  seeds: [1, 2, 3]
+  n_particles: 2587
+  particle_radius_mm: 1.3
+  use_bulk_density: false
+  rayleigh_fraction: 0.01     # benchmarks/dem/results/timestep.json: the only step within 1 % of the 1 % result
+  scale_bond_radius: false   # true for a coarse pot: bond radius scaled by sphere radius / 1.3 mm
+  start_gap_mm: 0.5
+  peak_force: instantaneous   # or `stored`: the peak of the force saved every 1e-4 s (the paper's EDEM)
+
+validation:
+  drop_heights_mm: []         # empty: every height in impacts.csv
+
 target:
   specimen: pot
   drop_height_mm: 350

@@ -153,8 +153,21 @@ def steepest_path(factors: list[Factor], selected: list[str], effects: dict, fix
 
 
 def box_behnken(factors: list[Factor], fixed: dict, centre_points: int = 5) -> pd.DataFrame:
-    """Box-Behnken design over ``factors`` (their low/high are the design's -1/+1) with centre points."""
-    coded = np.asarray(pyDOE3.bbdesign(len(factors), center=centre_points), float)
+    """Response-surface design over ``factors`` (their low/high are the design's -1/+1) with centre points.
+
+    Box-Behnken for three or more factors (the paper's). Box-Behnken is not defined for fewer: when the
+    screening selects one or two factors, the three-level full factorial (3^k points, its centre among
+    them) with the same total number of centre points takes its place; both support the full quadratic.
+    """
+    k = len(factors)
+    if k >= 3:
+        coded = np.asarray(pyDOE3.bbdesign(k, center=centre_points), float)
+    elif k >= 1:
+        grid = np.asarray(pyDOE3.fullfact([3] * k), float) - 1.0
+        centre = np.zeros((max(centre_points - 1, 0), k))
+        coded = np.vstack([grid, centre])
+    else:
+        raise ValueError("a response-surface design needs at least one factor")
     return _design_table("bbd", coded, factors, fixed=fixed)
 
 

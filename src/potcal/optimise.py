@@ -89,8 +89,9 @@ def solutions_table(fit, factors, target: float, half_width: float, named_points
     """
     rows = []
     sol = central_solution(fit, target)
-    rows.append(_row("ours: target contour point nearest the design centre", sol["coded"], fit, factors, target,
-                     half_width, reached=sol["reached"]))
+    label = ("ours: target contour point nearest the design centre" if sol["reached"] else
+             "ours: prediction nearest the target (the target is outside the reachable range)")
+    rows.append(_row(label, sol["coded"], fit, factors, target, half_width, reached=sol["reached"]))
     for label, phys in named_points.items():
         coded = np.array([factors[j].to_coded(phys[f.symbol]) for j, f in enumerate(factors)])
         rows.append(_row(label, coded, fit, factors, target, half_width))

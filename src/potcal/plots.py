@@ -64,6 +64,17 @@ def contours(fit, factors, target, half_width, fixed_coded=None):
     from itertools import combinations
 
     k = len(fit.factors)
+    if k == 1:
+        g = np.linspace(-1, 1, 101)
+        fig, ax = plt.subplots(figsize=(5, 3.8))
+        ax.plot(factors[0].to_physical(g), fit.predict(g[:, None]))
+        ax.axhspan(target - half_width, target + half_width, color="tab:red", alpha=0.2)
+        ax.axhline(target, color="tab:red")
+        ax.set_xlabel(f"{factors[0].symbol} {factors[0].name} [{factors[0].unit}]")
+        ax.set_ylabel("impact force [N]")
+        ax.set_title(f"Response surface; red: {target:.2f}±{half_width:.2f} N", fontsize=9)
+        fig.tight_layout()
+        return fig
     pairs = list(combinations(range(k), 2))
     fixed_coded = np.zeros(k) if fixed_coded is None else np.asarray(fixed_coded, float)
     fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 3.8), squeeze=False)
@@ -113,3 +124,82 @@ def force_by_height(summary: pd.DataFrame, trials: pd.DataFrame):
     ax.set_title("Measured drop-impact force")
     fig.tight_layout()
     return fig
+
+
+def dem_figures(inp: dict, histories: list, out: dict):
+    """The DEM-mode figures: validation by height, force histories, the pot, bond counts."""
+    import json
+    from pathlib import Path
+
+    from .io import save_figure
+
+    val = pd.read_csv(inp["validation"])
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, obs, label in ((axes[0], "impact_force_N", "impact force [N]"), (axes[1], "restitution", "restitution [-]")):
+        v = val[val.observable == obs]
+        for spec, colour in (("pot", "tab:blue"), ("seedling", "tab:orange")):
+            s = v[v.specimen == spec]
+            if s.empty:
+                continue
+            ax.errorbar(s.drop_height_mm, s.measured, yerr=1.96 * s.measured_sd / np.sqrt(s.measured_n), fmt="o",
+                        color=colour, capsize=3, label=f"measured {spec}")
+        s = v.drop_duplicates("drop_height_mm")
+        ax.errorbar(s.drop_height_mm, s.simulated, yerr=s.simulated_sd.fillna(0), fmt="s--", color="k", mfc="none",
+                    capsize=3, label="DEM (pot)")
+        ax.set_xlabel("drop height [mm]")
+        ax.set_ylabel(label)
+        ax.legend(fontsize=8)
+    fig.suptitle("Calibrated model against the measurements")
+    fig.tight_layout()
+    save_figure(fig, out["validation"])
+    plt.close(fig)
+
+    obs = pd.read_csv(inp["val_observations"])
+    first_seed = obs.seed.min()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for path in histories:
+        run_id = Path(path).parent.name
+        row = obs[obs.dem_run_id == run_id]
+        if row.empty or row.seed.iloc[0] != first_seed:
+            continue
+        h = pd.read_csv(path)
+        tcol = "t" if "t" in h.columns else h.columns[0]
+        fcol = "plate_force" if "plate_force" in h.columns else h.columns[1]
+        t0 = h[tcol][h[fcol].abs() > 0].min() if (h[fcol].abs() > 0).any() else 0.0
+        ax.plot((h[tcol] - t0) * 1e3, h[fcol].abs(), label=f"{row.drop_height_mm.iloc[0]:g} mm")
+    ax.set_xlabel("time from first contact [ms]")
+    ax.set_ylabel("plate normal force [N]")
+    ax.set_xlim(left=-0.5)
+    ax.legend(fontsize=8)
+    ax.set_title("Plate force histories (calibrated model)")
+    fig.tight_layout()
+    save_figure(fig, out["histories"])
+    plt.close(fig)
+
+    p = pd.read_csv(inp["particles"])
+    fig = plt.figure(figsize=(5, 5))
+    ax = fig.add_subplot(projection="3d")
+    ax.scatter(p.x * 1e3, p.y * 1e3, p.z * 1e3, s=4, c=p.z, cmap="copper")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_zlabel("z [mm]")
+    ax.set_box_aspect((1, 1, 45 / 40))
+    info = json.loads(Path(inp["pot_info"]).read_text())
+    ax.set_title(f"pot: {info['n_particles']} spheres of {info['radius_mm']:g} mm, packing {info['packing_fraction']:.3f}",
+                 fontsize=9)
+    save_figure(fig, out["pot"])
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    rows = pd.DataFrame(info.get("bond_counts", []))
+    if not rows.empty:
+        ax.plot(rows.bond_radius_mm, rows.n_bonds, "o-", label="this pot")
+    if info.get("paper_bonds"):
+        ax.axhline(info["paper_bonds"], color="k", ls="--", label=f"paper ({info['paper_bonds']})")
+    ax.set_xlabel("bond radius [mm] (paper scale)")
+    ax.set_ylabel("bonds")
+    ax.legend()
+    ax.set_title("Bond count against bond radius")
+    fig.tight_layout()
+    save_figure(fig, out["bond_counts"])
+    plt.close(fig)

@@ -102,16 +102,10 @@ def replay_point(design_csv, run_id, stage, paper_table_csv, out_json):
     return record
 
 
-def gather_responses(design_csv, summaries, out_csv):
-    design = pd.read_csv(design_csv)
-    recs = {read_json(p)["run_id"]: read_json(p) for p in summaries}
-    missing = [r for r in design.run_id if r not in recs]
-    if missing:
-        raise ValueError(f"no response for runs {missing}")
-    design["impact_force_N"] = [recs[r]["impact_force_N"] for r in design.run_id]
-    design["source"] = [recs[r].get("source", "") for r in design.run_id]
-    write_csv(design, out_csv)
-    return design
+def gather_responses(design_csv, summaries, out_csv, observations_csv):
+    from .dem_stage import gather
+
+    return gather(design_csv, summaries, out_csv, observations_csv)
 
 
 # ---------------------------------------------------------------- analysis

@@ -33,7 +33,7 @@ rule steepest_interval:
 
 rule rsm_fit:
     input:
-        responses=f"{OUT}/responses/bbd.csv",
+        responses=f"{OUT}/responses/bbd_runs.csv",
     output:
         anova=report(TABLE_FILES["anova"], caption="../report/bbd_anova.rst", category="Response surface"),
         coefficients=TABLE_FILES["coefficients"],
@@ -49,7 +49,7 @@ rule rsm_fit:
 
 rule optimise:
     input:
-        responses=f"{OUT}/responses/bbd.csv",
+        responses=f"{OUT}/responses/bbd_runs.csv",
         properties=f"{PROPS}/properties.json",
     output:
         optimum=report(TABLE_FILES["optimum"], caption="../report/optimum.rst", category="Optimisation"),

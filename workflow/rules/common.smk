@@ -26,12 +26,18 @@ OUT = f"{RES}/{MODE}"
 TABLES = f"{OUT}/tables"
 FIGS = f"{OUT}/figures"
 LOGS = f"{RES}/logs/{MODE}"
-STAGES = ["pb", "sa", "bbd"]
+STAGES = ["pb", "sa", "bbd"]  # the calibration's designs; "val" (validation) follows in DEM mode
+DEM = config["dem"]
+SEEDS = [int(x) for x in DEM["seeds"]]
+# packings depend on the pot's resolution; the tag keeps a quick pot apart from the paper's
+DEM_TAG = f"n{int(DEM['n_particles'])}" + (f"-r{DEM['particle_radius_mm']:g}mm" if DEM.get("particle_radius_mm") else "") \
+    + ("-bulk" if DEM.get("use_bulk_density") else "")
 SHEET_FILES = ["pots.csv", "bounce.csv", "tilt.csv", "impacts.csv"]
 
 wildcard_constraints:
-    run_id=r"(pb|sa|bbd)\d+-[0-9a-f]{8}",
-    stage="pb|sa|bbd",
+    run_id=r"(pb|sa|bbd|val)\d+-[0-9a-f]{8}(-s\d+)?",
+    stage="pb|sa|bbd|val",
+    seed=r"\d+",
 
 # Validate the measurement sheets before any job runs: bad input stops the workflow with one message
 # naming the file, the line and the column, and nothing is written.
@@ -46,9 +52,13 @@ def run_ids(stage):
     """Run ids of a design, known once its checkpoint has run."""
     import pandas as pd
 
-    ck = {"pb": checkpoints.design_pb, "sa": checkpoints.design_steepest, "bbd": checkpoints.design_bbd}[stage]
+    ck = {"pb": checkpoints.design_pb, "sa": checkpoints.design_steepest, "bbd": checkpoints.design_bbd,
+          "val": checkpoints.design_validation}[stage]
     path = ck.get().output.design
-    return pd.read_csv(path).run_id.tolist()
+    points = pd.read_csv(path).run_id.tolist()
+    if MODE == "dem":
+        return [f"{p}-s{s}" for p in points for s in SEEDS]
+    return points
 
 
 def run_summaries(wildcards):
@@ -56,10 +66,15 @@ def run_summaries(wildcards):
 
 
 def stage_of(run_id):
-    for s in STAGES:
+    for s in STAGES + ["val"]:
         if run_id.startswith(s) and run_id[len(s)].isdigit():
             return s
     raise ValueError(run_id)
+
+
+def packing_of(run_id):
+    seed = int(run_id.rsplit("-s", 1)[1])
+    return f"{RES}/dem/packings/{DEM_TAG}/seed{seed}/particles.csv"
 
 
 PAPER_TABLES = {
@@ -90,5 +105,20 @@ FIGURE_FILES = {
 }
 
 
+DEM_FILES = {
+    "validation": f"{TABLES}/validation.csv",
+    "runs": f"{OUT}/runs.csv",
+}
+DEM_FIGURES = {
+    "validation": f"{FIGS}/validation.png",
+    "histories": f"{FIGS}/force_histories.png",
+    "pot": f"{FIGS}/pot.png",
+    "bond_counts": f"{FIGS}/bond_counts.png",
+}
+
+
 def all_outputs():
-    return [f"{PROPS}/properties.json", *TABLE_FILES.values(), *FIGURE_FILES.values(), f"{OUT}/report.html"]
+    out = [f"{PROPS}/properties.json", *TABLE_FILES.values(), *FIGURE_FILES.values(), f"{OUT}/report.html"]
+    if MODE == "dem":
+        out += [*DEM_FILES.values(), *DEM_FIGURES.values()]
+    return out

@@ -6,7 +6,7 @@ rule figures:
         selection=f"{TABLES}/screening_selection.json",
         interval=f"{TABLES}/steepest_interval.json",
         sa_responses=f"{OUT}/responses/sa.csv",
-        bbd_responses=f"{OUT}/responses/bbd.csv",
+        bbd_responses=f"{OUT}/responses/bbd_runs.csv",
         properties=f"{PROPS}/properties.json",
         force_summary=f"{PROPS}/impact_force_summary.csv",
         forces=f"{PROPS}/impact_forces.csv",
@@ -39,6 +39,7 @@ rule report:
         selection=f"{TABLES}/screening_selection.json",
         designs=[design_csv(s) for s in STAGES],
         paper_tables=list(PAPER_TABLES.values()),
+        dem=[*DEM_FILES.values(), *DEM_FIGURES.values()] if MODE == "dem" else [],
         responses=[f"{OUT}/responses/{s}.csv" for s in STAGES],
         properties=f"{PROPS}/properties.json",
     output:

@@ -1,5 +1,5 @@
-# Responses: one job per design point (run id). In replay mode the response is the paper's; the DEM
-# stage adds a rule producing the same summary.json from a simulation.
+# Responses: one job per run id. In replay mode a run is a design point and its response is the paper's;
+# in DEM mode a run is a design point on one replicate packing (run id = point id + "-s<seed>").
 
 from potcal.replay import PAPER_FILES as REPLAY_FILES
 
@@ -25,7 +25,45 @@ rule gather_responses:
         summaries=run_summaries,
     output:
         responses=f"{OUT}/responses/{{stage}}.csv",
+        observations=f"{OUT}/responses/{{stage}}_runs.csv",
     log:
         f"{LOGS}/gather_{{stage}}.log",
     script:
         "../scripts/gather_responses.py"
+
+
+if MODE == "dem":
+
+    rule pack_pot:
+        input:
+            properties=f"{PROPS}/properties.json",
+        output:
+            particles=f"{RES}/dem/packings/{DEM_TAG}/seed{{seed}}/particles.csv",
+            info=f"{RES}/dem/packings/{DEM_TAG}/seed{{seed}}/pot.json",
+        params:
+            dem=config["dem"],
+        threads: 1
+        log:
+            f"{LOGS}/packings/seed{{seed}}.log",
+        script:
+            "../scripts/pack_pot.py"
+
+    rule simulate_point:
+        input:
+            design=lambda wc: design_csv(stage_of(wc.run_id)),
+            particles=lambda wc: packing_of(wc.run_id),
+        output:
+            summary=f"{OUT}/runs/{{run_id}}/summary.json",
+            history=f"{OUT}/runs/{{run_id}}/force_history.csv",
+            contacts=f"{OUT}/runs/{{run_id}}/plate_contacts.npz",
+        params:
+            factors=config["factors"],
+            dem=config["dem"],
+            target_drop_height_mm=config["target"]["drop_height_mm"],
+        threads: 1
+        resources:
+            mem_mb=1000,
+        log:
+            f"{LOGS}/runs/{{run_id}}.log",
+        script:
+            "../scripts/simulate_point.py"

@@ -17,11 +17,73 @@ properties:
     default: data/raw/paper
   responses:
     type: string
-    enum: [paper]
+    enum: [paper, dem]
     description: >-
-      Where the design points' responses come from. `paper` replays the paper's Tables 4, 6 and 8.
-      `dem` (our DEM engine) arrives with the calibration stage.
+      Where the design points' responses come from. `paper` replays the paper's Tables 4, 6 and 8;
+      `dem` runs our DEM drop test per design point and replicate packing.
     default: paper
+  dem:
+    type: object
+    description: The DEM model of the pot and its drop test (responses = dem).
+    default: {seeds: [1, 2, 3], n_particles: 2587, particle_radius_mm: 1.3, use_bulk_density: false,
+              rayleigh_fraction: 0.01, scale_bond_radius: false, start_gap_mm: 0.5, peak_force: instantaneous}
+    additionalProperties: false
+    properties:
+      seeds:
+        type: array
+        items: {type: integer, minimum: 0}
+        minItems: 1
+        description: Packing seeds; each is one replicate pot, reused by every design point.
+        default: [1, 2, 3]
+      n_particles:
+        type: integer
+        minimum: 10
+        description: Spheres in the pot (the paper's 2587).
+        default: 2587
+      particle_radius_mm:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        description: Sphere radius [mm] (the paper's 1.3); null picks one that fills the pot with n_particles.
+        default: 1.3
+      use_bulk_density:
+        type: boolean
+        description: Particle density = bulk density of the pot (what EDEM users often do) instead of pot mass / sphere volume.
+        default: false
+      rayleigh_fraction:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        description: Time step as a fraction of the Rayleigh step (benchmarks/dem/results/timestep.json).
+        default: 0.01
+      scale_bond_radius:
+        type: boolean
+        description: >-
+          Scale the bond radius with the sphere radius (over the paper's 1.3 mm), so that a coarse pot keeps
+          the paper's bond radius relative to its spheres.
+        default: false
+      start_gap_mm:
+        type: number
+        exclusiveMinimum: 0
+        description: The fall starts this far above the plate with the analytic impact velocity [mm].
+        default: 0.5
+      peak_force:
+        type: string
+        enum: [instantaneous, stored]
+        description: >-
+          Which peak is the simulated impact force: the instantaneous peak of the plate force, or the
+          peak of the force saved every 1e-4 s (the paper's EDEM storage interval).
+        default: instantaneous
+  validation:
+    type: object
+    description: Validation of the calibrated model (DEM mode).
+    default: {drop_heights_mm: []}
+    additionalProperties: false
+    properties:
+      drop_heights_mm:
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        description: Drop heights [mm] to validate at; empty means every height in impacts.csv.
+        default: []
   target:
     type: object
     description: The calibration target, a measured mean impact force.

@@ -1,0 +1,13 @@
+from pathlib import Path
+
+from potcal import dem_stage
+from potcal.scripting import run
+
+
+def step(sm):
+    dem_stage.simulate_point(sm.input.design, sm.wildcards.run_id, Path(sm.input.particles).parent,
+                             sm.params.factors, sm.params.dem, sm.params.target_drop_height_mm,
+                             Path(sm.output.summary).parent)
+
+
+run(step, snakemake)  # noqa: F821
