@@ -1,0 +1,69 @@
+"""End to end on our DEM: the quick configuration (coarse pot, one seed) runs the whole DAG."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from support import copy_project, snakemake
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    work = copy_project(tmp_path_factory.mktemp("quick"))
+    res = snakemake(work, "--configfile", "config/quick.yaml", timeout=1200)
+    assert res.returncode == 0, (res.stdout + res.stderr)[-5000:]
+    return work / "results_quick"
+
+
+def test_every_table_and_the_report_exist(quick):
+    D = quick / "dem"
+    for rel in ("tables/pb_effects.csv", "tables/bbd_anova.csv", "tables/rsm_coefficients.csv", "tables/rsm_fit.json",
+                "tables/optimum.csv", "tables/validation.csv", "tables/paper_comparison.csv", "runs.csv",
+                "report.html", "figures/validation.png", "figures/force_histories.png", "figures/pot.png"):
+        assert (D / rel).exists(), rel
+
+
+def test_runs_are_recorded_per_point_and_seed(quick):
+    runs = pd.read_csv(quick / "dem" / "runs.csv")
+    n_points = sum(len(pd.read_csv(quick / "dem" / "designs" / f"{s}_design.csv")) for s in ("pb", "sa", "bbd", "val"))
+    assert len(runs) == n_points and runs.run_id.is_unique
+    assert (runs.seed == 1).all() and (runs.impact_force_N > 0).all()
+    s = json.loads((quick / "dem" / "runs" / runs.run_id[0] / "summary.json").read_text())
+    for key in ("parameters_paper_units", "seed", "drop_height_mm", "peak_force_N", "contact_duration_s",
+                "rebound_height_mm", "bonds_broken", "wall_seconds", "engine_version"):
+        assert key in s, key
+    assert (quick / "dem" / "runs" / runs.run_id[0] / "plate_contacts.npz").exists()
+
+
+def test_anova_adds_up_and_optimum_is_consistent(quick):
+    an = pd.read_csv(quick / "dem" / "tables" / "bbd_anova.csv").set_index("source")
+    assert an.loc["Model", "sum_of_squares"] + an.loc["Residual", "sum_of_squares"] == pytest.approx(
+        an.loc["Cor Total", "sum_of_squares"], rel=1e-9)
+    assert an.loc["Lack of Fit", "sum_of_squares"] + an.loc["Pure Error", "sum_of_squares"] == pytest.approx(
+        an.loc["Residual", "sum_of_squares"], rel=1e-9, abs=1e-12)
+    level = json.loads((quick / "dem" / "tables" / "target_level_set.json").read_text())
+    opt = pd.read_csv(quick / "dem" / "tables" / "optimum.csv").iloc[0]
+    if level["target_reachable"]:
+        assert opt.predicted_force_N == pytest.approx(level["target_N"], rel=1e-6)
+    else:
+        # the workflow says so, with the reachable interval, and never calls an edge point a match
+        assert not opt.match and "outside the reachable range" in opt.solution
+        lo, hi = level["reachable_min_N"], level["reachable_max_N"]
+        assert not lo <= level["target_N"] <= hi
+        assert lo - 1e-9 <= opt.predicted_force_N <= hi + 1e-9
+
+
+def test_validation_covers_every_measured_height(quick):
+    val = pd.read_csv(quick / "dem" / "tables" / "validation.csv")
+    forces = val[val.observable == "impact_force_N"]
+    assert set(forces.drop_height_mm) == {50.0, 150.0, 250.0, 350.0}
+    assert set(forces.specimen) == {"pot", "seedling"}
+    assert val.verification.sum() == 1
+    v = val[val.verification].iloc[0]
+    assert v.relative_error_pct == pytest.approx((v.simulated - v.measured) / v.measured * 100)
+    # the calibrated pot's simulated force grows with drop height (more energy to dissipate)
+    pot = forces[forces.specimen == "pot"].sort_values("drop_height_mm")
+    assert np.all(np.diff(pot.simulated.to_numpy()) > 0)
+    assert (val.observable == "restitution").any()
