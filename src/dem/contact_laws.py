@@ -100,6 +100,42 @@ def tangential_force(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dt,
 
 
 @njit(cache=True)
+def tangential_force_damped(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dx, dy, dz, dt,
+                            tangential_stiffness, tangential_damping, friction_limit):
+    """As :func:`tangential_force`, but the damping acts on (dx, dy, dz), the tangential velocity
+    predicted at the end of the step, while the spring is incremented with the mid-step vt*dt.
+    Returns (fx, fy, fz, hx, hy, hz)."""
+    hn = hx * nx + hy * ny + hz * nz
+    old2 = hx * hx + hy * hy + hz * hz
+    hx -= hn * nx
+    hy -= hn * ny
+    hz -= hn * nz
+    new2 = hx * hx + hy * hy + hz * hz
+    if new2 > 0.0:
+        scale = math.sqrt(old2 / new2)
+        hx *= scale
+        hy *= scale
+        hz *= scale
+    hx += vtx * dt
+    hy += vty * dt
+    hz += vtz * dt
+    fx = -tangential_stiffness * hx - tangential_damping * dx
+    fy = -tangential_stiffness * hy - tangential_damping * dy
+    fz = -tangential_stiffness * hz - tangential_damping * dz
+    f2 = fx * fx + fy * fy + fz * fz
+    if f2 > friction_limit * friction_limit:
+        scale = friction_limit / math.sqrt(f2)
+        fx *= scale
+        fy *= scale
+        fz *= scale
+        if tangential_stiffness > 0.0:
+            hx = -fx / tangential_stiffness
+            hy = -fy / tangential_stiffness
+            hz = -fz / tangential_stiffness
+    return fx, fy, fz, hx, hy, hz
+
+
+@njit(cache=True)
 def rolling_friction_torque(wx, wy, wz, rolling_friction, normal_force, lever_arm, inertia, dt):
     """EDEM constant directional torque: tau = -mu_r |F_n| R_i w/|w| on the particle.
 

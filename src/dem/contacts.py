@@ -9,14 +9,18 @@ import math
 from numba import njit, prange
 
 from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_friction_torque,
-                           tangential_force, viscous_damping_coefficient)
+                           tangential_force_damped, viscous_damping_coefficient)
 
 
 @njit(cache=True, parallel=True)
-def sphere_contact_forces(x, v, w, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
+def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
                           history, youngs_star, shear_star, damping_ratio, static_friction,
                           rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out):
-    """Per-pair Hertz-Mindlin forces.  history[k] is the tangential displacement of pair k."""
+    """Per-pair Hertz-Mindlin forces.  history[k] is the tangential displacement of pair k.
+
+    v, w: mid-step velocities (they increment the tangential spring); vp, wp: velocities predicted
+    at the end of the step, v + F_old dt / (2m), on which the damping acts (second-order accurate
+    damping instead of the first-order error of damping the mid-step velocity)."""
     n_pairs = pair_i.shape[0]
     for k in prange(n_pairs):
         i = pair_i[k]
@@ -71,14 +75,19 @@ def sphere_contact_forces(x, v, w, radius, mass, inv_mass, inertia, material, pa
         vtx = vrx - vn * nx
         vty = vry - vn * ny
         vtz = vrz - vn * nz
+        # predicted end-of-step relative velocity (damping)
+        px = vp[j, 0] - vp[i, 0] - (lj * (wp[j, 1] * nz - wp[j, 2] * ny) + li * (wp[i, 1] * nz - wp[i, 2] * ny))
+        py = vp[j, 1] - vp[i, 1] - (lj * (wp[j, 2] * nx - wp[j, 0] * nz) + li * (wp[i, 2] * nx - wp[i, 0] * nz))
+        pz = vp[j, 2] - vp[i, 2] - (lj * (wp[j, 0] * ny - wp[j, 1] * nx) + li * (wp[i, 0] * ny - wp[i, 1] * nx))
+        pn = px * nx + py * ny + pz * nz
         beta = damping_ratio[mi, mj]
         f_el, s_n = hertz_normal(youngs_star[mi, mj], r_star, overlap)
-        fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * vn  # along n, on j; no clamp
+        fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * pn  # along n, on j; no clamp
         s_t = mindlin_tangential_stiffness(shear_star[mi, mj], r_star, overlap)
         c_t = viscous_damping_coefficient(beta, s_t, m_star)
-        ftx, fty, ftz, hx, hy, hz = tangential_force(
-            nx, ny, nz, history[k, 0], history[k, 1], history[k, 2], vtx, vty, vtz, dt,
-            s_t, c_t, static_friction[mi, mj] * abs(fn))
+        ftx, fty, ftz, hx, hy, hz = tangential_force_damped(
+            nx, ny, nz, history[k, 0], history[k, 1], history[k, 2], vtx, vty, vtz,
+            px - pn * nx, py - pn * ny, pz - pn * nz, dt, s_t, c_t, static_friction[mi, mj] * abs(fn))
         history[k, 0] = hx
         history[k, 1] = hy
         history[k, 2] = hz

@@ -32,7 +32,7 @@ GRAVITY = 9.81
 STEEL = {"density": 7850.0, "shear_modulus": 7.0e10, "poisson": 0.3}   # plate, 5 mm, modelled as a plane
 STORAGE_INTERVAL = 1.0e-4      # s, the paper's data storage interval
 HISTORY_INTERVAL = 1.0e-5      # s, at most this between rows of force_history.csv
-DEFAULT_RAYLEIGH_FRACTION = 0.10   # see benchmarks/dem/results/timestep.json (bench_timestep.py)
+DEFAULT_RAYLEIGH_FRACTION = 0.01   # converged step: see benchmarks/dem/results/timestep.json (bench_timestep.py)
 DEFAULT_START_GAP = 5.0e-4     # m
 
 # paper name -> (SI key, factor to SI, unit, check)
@@ -386,12 +386,24 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
         "wall_seconds": time.perf_counter() - t_start,
         "particle_steps_per_second": sim.n * sim.step / loop_seconds if loop_seconds > 0 else None,
         "neighbour_rebuilds": int(sim.n_rebuilds),
+        "peak_rss_mb": _peak_rss_mb(),
     }
     pc = _pack_plate_contacts(recs, np.array(sample_times), t_off)
     final = pd.DataFrame({"x": sim.x[:, 0], "y": sim.x[:, 1], "z": sim.x[:, 2],
                           "vx": sim.v[:, 0], "vy": sim.v[:, 1], "vz": sim.v[:, 2],
                           "radius": sim.radius})
     return DropResult(history=hist, summary=summary, plate_contacts=pc, final_particles=final, frames=frames)
+
+
+def _peak_rss_mb():
+    """Peak resident set size of this process so far (MB), or None where unknown."""
+    try:
+        import resource
+        import sys
+        r = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return r / 1024.0 / 1024.0 if sys.platform == "darwin" else r / 1024.0
+    except (ImportError, OSError):
+        return None
 
 
 def _pack_plate_contacts(recs, times, t_off):

@@ -14,7 +14,7 @@ from numba import njit
 
 from .bonds import bond_forces
 from .contacts import gather_pair_forces, sphere_contact_forces
-from .integrator import drift, half_kick, reset_forces
+from .integrator import half_kick, kick_drift_predict, predict_velocities, reset_forces
 from .neighbours import build_pair_list, carry_history, incident_lists, max_displacement_squared
 from .walls import move_walls, sum_wall_forces, wall_contact_forces
 
@@ -26,7 +26,7 @@ STATUS_TOO_FAST = 3
 
 @njit(cache=True)
 def advance(n_steps, resume, forces_only, step0, dt, gravity,
-            x, v, w, force, torque, radius, mass, inv_mass, inertia, inv_inertia, material,
+            x, v, w, vp, wp, force, torque, radius, mass, inv_mass, inertia, inv_inertia, material,
             x_ref, half_skin_sq,
             pair_i, pair_j, pair_start, pair_index, history, pair_f, pair_ti, pair_tj,
             pair_overlap, pair_normal,
@@ -47,16 +47,19 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     dt_inc = 0.0 if forces_only else dt
     while forces_only or done < n_steps:
         step = step0 + done + 1
-        if not resume and not forces_only:
-            half_kick(v, w, force, torque, inv_mass, inv_inertia, 0.5 * dt)
-            drift(x, v, dt)
+        if forces_only:
+            predict_velocities(v, w, vp, wp, force, torque, inv_mass, inv_inertia, 0.0)
+            reset_forces(force, torque, mass, inv_mass, gravity)
+        elif not resume:
+            # half kick, drift, end-of-step velocity prediction, force = m g: one parallel region
+            kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt)
             move_walls(wall_point, wall_velocity, dt)
             if max_displacement_squared(x, x_ref) > half_skin_sq:
                 return done, STATUS_REBUILD, -1
+        # on resume (after a rebuild) the kick, drift and force reset were done before returning
         resume = False
-        reset_forces(force, torque, mass, inv_mass, gravity)
         if pair_i.shape[0] > 0:
-            sphere_contact_forces(x, v, w, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
+            sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
                                   history, youngs_star, shear_star, damping_ratio, static_friction,
                                   rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
                                   pair_normal)
@@ -68,7 +71,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
                         bond_f, bond_ti, bond_tj)
             gather_pair_forces(bond_start, bond_index, bond_i, bond_f, bond_ti, bond_tj, force, torque)
         if n_walls > 0:
-            wall_contact_forces(x, v, w, radius, mass, inertia, material, wall_point, wall_normal,
+            wall_contact_forces(x, v, w, vp, wp, radius, mass, inertia, material, wall_point, wall_normal,
                                 wall_velocity, wall_material, wall_history, youngs_star, shear_star,
                                 damping_ratio, static_friction, rolling_friction, dt_inc, force,
                                 torque, wall_force, wall_overlap, wall_fn)
@@ -171,6 +174,8 @@ class Simulation:
         self.history = np.zeros((0, 3))
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
+        self.vp = np.zeros((n, 3))   # end-of-step velocity predictions (contact damping)
+        self.wp = np.zeros((n, 3))
         self.step = 0
         self.n_rebuilds = 0
         self.n_distance_checks = 0
@@ -198,7 +203,7 @@ class Simulation:
         bp = self.bond_params
         return advance(
             n_steps, resume, forces_only, self.step, self.dt, self.gravity,
-            self.x, self.v, self.w, self.force, self.torque, self.radius, self.mass, self.inv_mass,
+            self.x, self.v, self.w, self.vp, self.wp, self.force, self.torque, self.radius, self.mass, self.inv_mass,
             self.inertia, self.inv_inertia, self.material, self.x_ref, 0.25 * self.skin ** 2,
             self.pair_i, self.pair_j, self.pair_start, self.pair_index, self.history, self.pair_f,
             self.pair_ti, self.pair_tj, self.pair_overlap, self.pair_normal,

@@ -32,3 +32,33 @@ def reset_forces(force, torque, mass, inv_mass, gravity):
         for c in range(3):
             force[p, c] = g * gravity[c]
             torque[p, c] = 0.0
+
+
+@njit(cache=True, parallel=True)
+def kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt):
+    """One parallel region for the start of a step: half kick, drift, the end-of-step velocity
+    prediction vp = v + F_old dt/(2m) (for contact damping), then force = m g, torque = 0."""
+    half_dt = 0.5 * dt
+    for p in prange(v.shape[0]):
+        a = inv_mass[p] * half_dt
+        b = inv_inertia[p] * half_dt
+        g = mass[p] if inv_mass[p] > 0.0 else 0.0
+        for c in range(3):
+            v[p, c] += force[p, c] * a
+            w[p, c] += torque[p, c] * b
+            x[p, c] += v[p, c] * dt
+            vp[p, c] = v[p, c] + force[p, c] * a
+            wp[p, c] = w[p, c] + torque[p, c] * b
+            force[p, c] = g * gravity[c]
+            torque[p, c] = 0.0
+
+
+@njit(cache=True, parallel=True)
+def predict_velocities(v, w, vp, wp, force, torque, inv_mass, inv_inertia, half_dt):
+    """vp = v + F dt/(2m), wp = w + T dt/(2I) (F, T from the last force evaluation)."""
+    for p in prange(v.shape[0]):
+        a = inv_mass[p] * half_dt
+        b = inv_inertia[p] * half_dt
+        for c in range(3):
+            vp[p, c] = v[p, c] + force[p, c] * a
+            wp[p, c] = w[p, c] + torque[p, c] * b

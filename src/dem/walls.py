@@ -9,11 +9,11 @@ import math
 from numba import njit, prange
 
 from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_friction_torque,
-                           tangential_force, viscous_damping_coefficient)
+                           tangential_force_damped, viscous_damping_coefficient)
 
 
 @njit(cache=True, parallel=True)
-def wall_contact_forces(x, v, w, radius, mass, inertia, material, wall_point, wall_normal,
+def wall_contact_forces(x, v, w, vp, wp, radius, mass, inertia, material, wall_point, wall_normal,
                         wall_velocity, wall_material, history, youngs_star, shear_star,
                         damping_ratio, static_friction, rolling_friction, dt, force, torque,
                         wall_force, wall_overlap, wall_normal_force):
@@ -50,15 +50,21 @@ def wall_contact_forces(x, v, w, radius, mass, inertia, material, wall_point, wa
             vtx = vrx - vn * nx
             vty = vry - vn * ny
             vtz = vrz - vn * nz
+            # predicted end-of-step velocity for the damping (see contacts.sphere_contact_forces)
+            px = vp[p, 0] - lever * (wp[p, 1] * nz - wp[p, 2] * ny) - wall_velocity[q, 0]
+            py = vp[p, 1] - lever * (wp[p, 2] * nx - wp[p, 0] * nz) - wall_velocity[q, 1]
+            pz = vp[p, 2] - lever * (wp[p, 0] * ny - wp[p, 1] * nx) - wall_velocity[q, 2]
+            pn = px * nx + py * ny + pz * nz
             m_star = mass[p]
             beta = damping_ratio[mp, mw]
             f_el, s_n = hertz_normal(youngs_star[mp, mw], r, overlap)
-            fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * vn
+            fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * pn
             s_t = mindlin_tangential_stiffness(shear_star[mp, mw], r, overlap)
             c_t = viscous_damping_coefficient(beta, s_t, m_star)
-            ftx, fty, ftz, hx, hy, hz = tangential_force(
+            ftx, fty, ftz, hx, hy, hz = tangential_force_damped(
                 nx, ny, nz, history[q, p, 0], history[q, p, 1], history[q, p, 2],
-                vtx, vty, vtz, dt, s_t, c_t, static_friction[mp, mw] * abs(fn))
+                vtx, vty, vtz, px - pn * nx, py - pn * ny, pz - pn * nz, dt, s_t, c_t,
+                static_friction[mp, mw] * abs(fn))
             history[q, p, 0] = hx
             history[q, p, 1] = hy
             history[q, p, 2] = hz

@@ -145,3 +145,10 @@ def test_impulse_momentum_and_energy(drop_run):
     assert e["end_J"] == pytest.approx(e["start_J"] - e["dissipated_J"], rel=1e-12)
     # the rebound follows from what is left: rebound kinetic energy + lifted COM <= impact energy
     assert m * 9.81 * res.summary["rebound_height_mm"] * 1e-3 < e["impact_kinetic_J"]
+
+
+def test_example_parameter_file_is_the_paper_optimum():
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[2] / "examples" / "pot_drop" / "paper_optimum_params.yaml"
+    paper, si = load_params(path)
+    assert paper == PAPER_OPTIMUM
