@@ -59,6 +59,96 @@ def _to_bond_frame(ux, uy, uz, nx, ny, nz, cos_t, sin_t):
     return ux * cos_t + cx * sin_t, uy * cos_t + cy * sin_t, uz * cos_t + cz * sin_t
 
 
+@njit(cache=True)
+def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
+               twisting_moment, bending_moment, area, polar, kn, kt, k_twist, k_bend, bond_radius,
+               normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i, torque_j):
+    """Update bond b by one step (see :func:`bond_forces`); kn = Sn A dt, kt = St A dt,
+    k_twist = St J dt, k_bend = Sn J/2 dt."""
+    if intact[b] == 0:
+        for c in range(3):
+            force_j[b, c] = 0.0
+            torque_i[b, c] = 0.0
+            torque_j[b, c] = 0.0
+        return
+    i = bond_i[b]
+    j = bond_j[b]
+    dx = x[j, 0] - x[i, 0]
+    dy = x[j, 1] - x[i, 1]
+    dz = x[j, 2] - x[i, 2]
+    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    nx = dx / d
+    ny = dy / d
+    nz = dz / d
+    ri = radius[i]
+    rj = radius[j]
+    li = 0.5 * (d + ri - rj)  # centre of i to the bond point (middle of the gap/overlap)
+    lj = d - li
+    # rotate stored vectors with the bond frame
+    twist = 0.5 * ((w[i, 0] + w[j, 0]) * nx + (w[i, 1] + w[j, 1]) * ny + (w[i, 2] + w[j, 2]) * nz) * dt
+    cos_t = math.cos(twist)
+    sin_t = math.sin(twist)
+    fsx, fsy, fsz = _to_bond_frame(shear_force[b, 0], shear_force[b, 1], shear_force[b, 2],
+                                   nx, ny, nz, cos_t, sin_t)
+    mbx, mby, mbz = _to_bond_frame(bending_moment[b, 0], bending_moment[b, 1], bending_moment[b, 2],
+                                   nx, ny, nz, cos_t, sin_t)
+    # relative velocity of j w.r.t. i at the bond point
+    vrx = v[j, 0] - v[i, 0] - (lj * (w[j, 1] * nz - w[j, 2] * ny) + li * (w[i, 1] * nz - w[i, 2] * ny))
+    vry = v[j, 1] - v[i, 1] - (lj * (w[j, 2] * nx - w[j, 0] * nz) + li * (w[i, 2] * nx - w[i, 0] * nz))
+    vrz = v[j, 2] - v[i, 2] - (lj * (w[j, 0] * ny - w[j, 1] * nx) + li * (w[i, 0] * ny - w[i, 1] * nx))
+    vn = vrx * nx + vry * ny + vrz * nz
+    wrx = w[j, 0] - w[i, 0]
+    wry = w[j, 1] - w[i, 1]
+    wrz = w[j, 2] - w[i, 2]
+    wn = wrx * nx + wry * ny + wrz * nz
+    fn = normal_force[b] - kn * vn
+    fsx -= kt * (vrx - vn * nx)
+    fsy -= kt * (vry - vn * ny)
+    fsz -= kt * (vrz - vn * nz)
+    mn = twisting_moment[b] - k_twist * wn
+    mbx -= k_bend * (wrx - wn * nx)
+    mby -= k_bend * (wry - wn * ny)
+    mbz -= k_bend * (wrz - wn * nz)
+    sigma = -fn / area + 2.0 * math.sqrt(mbx * mbx + mby * mby + mbz * mbz) * bond_radius / polar
+    tau = math.sqrt(fsx * fsx + fsy * fsy + fsz * fsz) / area + abs(mn) * bond_radius / polar
+    if sigma > normal_strength or tau > shear_strength:
+        intact[b] = 0
+        broken_at[b] = step
+        normal_force[b] = 0.0
+        twisting_moment[b] = 0.0
+        for c in range(3):
+            shear_force[b, c] = 0.0
+            bending_moment[b, c] = 0.0
+            force_j[b, c] = 0.0
+            torque_i[b, c] = 0.0
+            torque_j[b, c] = 0.0
+        return
+    normal_force[b] = fn
+    shear_force[b, 0] = fsx
+    shear_force[b, 1] = fsy
+    shear_force[b, 2] = fsz
+    twisting_moment[b] = mn
+    bending_moment[b, 0] = mbx
+    bending_moment[b, 1] = mby
+    bending_moment[b, 2] = mbz
+    force_j[b, 0] = fn * nx + fsx
+    force_j[b, 1] = fn * ny + fsy
+    force_j[b, 2] = fn * nz + fsz
+    # lever-arm moment of the shear force: on j (-lj n) x Fs, on i (li n) x (-Fs)
+    bx = ny * fsz - nz * fsy
+    by = nz * fsx - nx * fsz
+    bz = nx * fsy - ny * fsx
+    mx = mn * nx + mbx
+    my = mn * ny + mby
+    mz = mn * nz + mbz
+    torque_j[b, 0] = mx - lj * bx
+    torque_j[b, 1] = my - lj * by
+    torque_j[b, 2] = mz - lj * bz
+    torque_i[b, 0] = -mx - li * bx
+    torque_i[b, 1] = -my - li * by
+    torque_i[b, 2] = -mz - li * bz
+
+
 @njit(cache=True, parallel=True)
 def bond_forces(x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
                 twisting_moment, bending_moment, normal_stiffness, shear_stiffness, bond_radius,
@@ -76,88 +166,9 @@ def bond_forces(x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_for
     k_bend = normal_stiffness * 0.5 * polar * dt
     n_bonds = bond_i.shape[0]
     for b in prange(n_bonds):
-        if intact[b] == 0:
-            for c in range(3):
-                force_j[b, c] = 0.0
-                torque_i[b, c] = 0.0
-                torque_j[b, c] = 0.0
-            continue
-        i = bond_i[b]
-        j = bond_j[b]
-        dx = x[j, 0] - x[i, 0]
-        dy = x[j, 1] - x[i, 1]
-        dz = x[j, 2] - x[i, 2]
-        d = math.sqrt(dx * dx + dy * dy + dz * dz)
-        nx = dx / d
-        ny = dy / d
-        nz = dz / d
-        ri = radius[i]
-        rj = radius[j]
-        li = 0.5 * (d + ri - rj)  # centre of i to the bond point (middle of the gap/overlap)
-        lj = d - li
-        # rotate stored vectors with the bond frame
-        twist = 0.5 * ((w[i, 0] + w[j, 0]) * nx + (w[i, 1] + w[j, 1]) * ny + (w[i, 2] + w[j, 2]) * nz) * dt
-        cos_t = math.cos(twist)
-        sin_t = math.sin(twist)
-        fsx, fsy, fsz = _to_bond_frame(shear_force[b, 0], shear_force[b, 1], shear_force[b, 2],
-                                       nx, ny, nz, cos_t, sin_t)
-        mbx, mby, mbz = _to_bond_frame(bending_moment[b, 0], bending_moment[b, 1], bending_moment[b, 2],
-                                       nx, ny, nz, cos_t, sin_t)
-        # relative velocity of j w.r.t. i at the bond point
-        vrx = v[j, 0] - v[i, 0] - (lj * (w[j, 1] * nz - w[j, 2] * ny) + li * (w[i, 1] * nz - w[i, 2] * ny))
-        vry = v[j, 1] - v[i, 1] - (lj * (w[j, 2] * nx - w[j, 0] * nz) + li * (w[i, 2] * nx - w[i, 0] * nz))
-        vrz = v[j, 2] - v[i, 2] - (lj * (w[j, 0] * ny - w[j, 1] * nx) + li * (w[i, 0] * ny - w[i, 1] * nx))
-        vn = vrx * nx + vry * ny + vrz * nz
-        wrx = w[j, 0] - w[i, 0]
-        wry = w[j, 1] - w[i, 1]
-        wrz = w[j, 2] - w[i, 2]
-        wn = wrx * nx + wry * ny + wrz * nz
-        fn = normal_force[b] - kn * vn
-        fsx -= kt * (vrx - vn * nx)
-        fsy -= kt * (vry - vn * ny)
-        fsz -= kt * (vrz - vn * nz)
-        mn = twisting_moment[b] - k_twist * wn
-        mbx -= k_bend * (wrx - wn * nx)
-        mby -= k_bend * (wry - wn * ny)
-        mbz -= k_bend * (wrz - wn * nz)
-        sigma = -fn / area + 2.0 * math.sqrt(mbx * mbx + mby * mby + mbz * mbz) * bond_radius / polar
-        tau = math.sqrt(fsx * fsx + fsy * fsy + fsz * fsz) / area + abs(mn) * bond_radius / polar
-        if sigma > normal_strength or tau > shear_strength:
-            intact[b] = 0
-            broken_at[b] = step
-            normal_force[b] = 0.0
-            twisting_moment[b] = 0.0
-            for c in range(3):
-                shear_force[b, c] = 0.0
-                bending_moment[b, c] = 0.0
-                force_j[b, c] = 0.0
-                torque_i[b, c] = 0.0
-                torque_j[b, c] = 0.0
-            continue
-        normal_force[b] = fn
-        shear_force[b, 0] = fsx
-        shear_force[b, 1] = fsy
-        shear_force[b, 2] = fsz
-        twisting_moment[b] = mn
-        bending_moment[b, 0] = mbx
-        bending_moment[b, 1] = mby
-        bending_moment[b, 2] = mbz
-        force_j[b, 0] = fn * nx + fsx
-        force_j[b, 1] = fn * ny + fsy
-        force_j[b, 2] = fn * nz + fsz
-        # lever-arm moment of the shear force: on j (-lj n) x Fs, on i (li n) x (-Fs)
-        bx = ny * fsz - nz * fsy
-        by = nz * fsx - nx * fsz
-        bz = nx * fsy - ny * fsx
-        mx = mn * nx + mbx
-        my = mn * ny + mby
-        mz = mn * nz + mbz
-        torque_j[b, 0] = mx - lj * bx
-        torque_j[b, 1] = my - lj * by
-        torque_j[b, 2] = mz - lj * bz
-        torque_i[b, 0] = -mx - li * bx
-        torque_i[b, 1] = -my - li * by
-        torque_i[b, 2] = -mz - li * bz
+        bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
+                   twisting_moment, bending_moment, area, polar, kn, kt, k_twist, k_bend, bond_radius,
+                   normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i, torque_j)
 
 
 def form_bonds(x, material, candidate_i, candidate_j, bonded_materials, formation_distance):

@@ -12,6 +12,99 @@ from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_f
                            tangential_force_damped, viscous_damping_coefficient)
 
 
+@njit(cache=True)
+def pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
+               history, youngs_star, shear_star, damping_ratio, static_friction,
+               rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out):
+    """Hertz-Mindlin force of candidate pair k (see :func:`sphere_contact_forces`)."""
+    i = pair_i[k]
+    j = pair_j[k]
+    dx = x[j, 0] - x[i, 0]
+    dy = x[j, 1] - x[i, 1]
+    dz = x[j, 2] - x[i, 2]
+    ri = radius[i]
+    rj = radius[j]
+    sum_r = ri + rj
+    d2 = dx * dx + dy * dy + dz * dz
+    if d2 >= sum_r * sum_r or d2 == 0.0:
+        history[k, 0] = 0.0
+        history[k, 1] = 0.0
+        history[k, 2] = 0.0
+        force_j[k, 0] = 0.0
+        force_j[k, 1] = 0.0
+        force_j[k, 2] = 0.0
+        torque_i[k, 0] = 0.0
+        torque_i[k, 1] = 0.0
+        torque_i[k, 2] = 0.0
+        torque_j[k, 0] = 0.0
+        torque_j[k, 1] = 0.0
+        torque_j[k, 2] = 0.0
+        overlap_out[k] = 0.0
+        normal_out[k] = 0.0
+        return
+    d = math.sqrt(d2)
+    nx = dx / d
+    ny = dy / d
+    nz = dz / d
+    overlap = sum_r - d
+    mi = material[i]
+    mj = material[j]
+    r_star = ri * rj / sum_r
+    inv_sum = inv_mass[i] + inv_mass[j]
+    if inv_sum > 0.0:
+        m_star = 1.0 / inv_sum
+    else:
+        m_star = mass[i] * mass[j] / (mass[i] + mass[j])
+    # lever arms from the centres to the contact point (middle of the overlap)
+    li = ri - 0.5 * overlap
+    lj = rj - 0.5 * overlap
+    # relative velocity of j w.r.t. i at the contact point: v_j + w_j x (-lj n) - v_i - w_i x (li n)
+    cx = -(lj * (w[j, 1] * nz - w[j, 2] * ny) + li * (w[i, 1] * nz - w[i, 2] * ny))
+    cy = -(lj * (w[j, 2] * nx - w[j, 0] * nz) + li * (w[i, 2] * nx - w[i, 0] * nz))
+    cz = -(lj * (w[j, 0] * ny - w[j, 1] * nx) + li * (w[i, 0] * ny - w[i, 1] * nx))
+    vrx = v[j, 0] - v[i, 0] + cx
+    vry = v[j, 1] - v[i, 1] + cy
+    vrz = v[j, 2] - v[i, 2] + cz
+    vn = vrx * nx + vry * ny + vrz * nz
+    vtx = vrx - vn * nx
+    vty = vry - vn * ny
+    vtz = vrz - vn * nz
+    # predicted end-of-step relative velocity (damping)
+    px = vp[j, 0] - vp[i, 0] - (lj * (wp[j, 1] * nz - wp[j, 2] * ny) + li * (wp[i, 1] * nz - wp[i, 2] * ny))
+    py = vp[j, 1] - vp[i, 1] - (lj * (wp[j, 2] * nx - wp[j, 0] * nz) + li * (wp[i, 2] * nx - wp[i, 0] * nz))
+    pz = vp[j, 2] - vp[i, 2] - (lj * (wp[j, 0] * ny - wp[j, 1] * nx) + li * (wp[i, 0] * ny - wp[i, 1] * nx))
+    pn = px * nx + py * ny + pz * nz
+    beta = damping_ratio[mi, mj]
+    f_el, s_n = hertz_normal(youngs_star[mi, mj], r_star, overlap)
+    fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * pn  # along n, on j; no clamp
+    s_t = mindlin_tangential_stiffness(shear_star[mi, mj], r_star, overlap)
+    c_t = viscous_damping_coefficient(beta, s_t, m_star)
+    ftx, fty, ftz, hx, hy, hz = tangential_force_damped(
+        nx, ny, nz, history[k, 0], history[k, 1], history[k, 2], vtx, vty, vtz,
+        px - pn * nx, py - pn * ny, pz - pn * nz, dt, s_t, c_t, static_friction[mi, mj] * abs(fn))
+    history[k, 0] = hx
+    history[k, 1] = hy
+    history[k, 2] = hz
+    force_j[k, 0] = fn * nx + ftx
+    force_j[k, 1] = fn * ny + fty
+    force_j[k, 2] = fn * nz + ftz
+    # torque on j: (-lj n) x Ft ; on i: (li n) x (-Ft)  (both equal -l (n x Ft))
+    bx = ny * ftz - nz * fty
+    by = nz * ftx - nx * ftz
+    bz = nx * fty - ny * ftx
+    mu_r = rolling_friction[mi, mj]
+    rix, riy, riz = rolling_friction_torque(w[i, 0], w[i, 1], w[i, 2], mu_r, f_el, li, inertia[i], dt)
+    rjx, rjy, rjz = rolling_friction_torque(w[j, 0], w[j, 1], w[j, 2], mu_r, f_el, lj, inertia[j], dt)
+    torque_i[k, 0] = -li * bx + rix
+    torque_i[k, 1] = -li * by + riy
+    torque_i[k, 2] = -li * bz + riz
+    torque_j[k, 0] = -lj * bx + rjx
+    torque_j[k, 1] = -lj * by + rjy
+    torque_j[k, 2] = -lj * bz + rjz
+    overlap_out[k] = overlap
+    normal_out[k] = fn
+
+
 @njit(cache=True, parallel=True)
 def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
                           history, youngs_star, shear_star, damping_ratio, static_friction,
@@ -21,94 +114,43 @@ def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mate
     v, w: mid-step velocities (they increment the tangential spring); vp, wp: velocities predicted
     at the end of the step, v + F_old dt / (2m), on which the damping acts (second-order accurate
     damping instead of the first-order error of damping the mid-step velocity)."""
-    n_pairs = pair_i.shape[0]
-    for k in prange(n_pairs):
-        i = pair_i[k]
-        j = pair_j[k]
-        dx = x[j, 0] - x[i, 0]
-        dy = x[j, 1] - x[i, 1]
-        dz = x[j, 2] - x[i, 2]
-        ri = radius[i]
-        rj = radius[j]
-        sum_r = ri + rj
-        d2 = dx * dx + dy * dy + dz * dz
-        if d2 >= sum_r * sum_r or d2 == 0.0:
-            history[k, 0] = 0.0
-            history[k, 1] = 0.0
-            history[k, 2] = 0.0
-            force_j[k, 0] = 0.0
-            force_j[k, 1] = 0.0
-            force_j[k, 2] = 0.0
-            torque_i[k, 0] = 0.0
-            torque_i[k, 1] = 0.0
-            torque_i[k, 2] = 0.0
-            torque_j[k, 0] = 0.0
-            torque_j[k, 1] = 0.0
-            torque_j[k, 2] = 0.0
-            overlap_out[k] = 0.0
-            normal_out[k] = 0.0
-            continue
-        d = math.sqrt(d2)
-        nx = dx / d
-        ny = dy / d
-        nz = dz / d
-        overlap = sum_r - d
-        mi = material[i]
-        mj = material[j]
-        r_star = ri * rj / sum_r
-        inv_sum = inv_mass[i] + inv_mass[j]
-        if inv_sum > 0.0:
-            m_star = 1.0 / inv_sum
+    for k in prange(pair_i.shape[0]):
+        pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
+                   history, youngs_star, shear_star, damping_ratio, static_friction,
+                   rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out)
+
+
+@njit(cache=True)
+def gather_particle(p, incident_start, incident_pair, pair_i, force_j, torque_i, torque_j, force, torque):
+    """Add particle p's per-pair results to force[p], torque[p] in its fixed pair order."""
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    tx = 0.0
+    ty = 0.0
+    tz = 0.0
+    for e in range(incident_start[p], incident_start[p + 1]):
+        k = incident_pair[e]
+        if pair_i[k] == p:
+            fx -= force_j[k, 0]
+            fy -= force_j[k, 1]
+            fz -= force_j[k, 2]
+            tx += torque_i[k, 0]
+            ty += torque_i[k, 1]
+            tz += torque_i[k, 2]
         else:
-            m_star = mass[i] * mass[j] / (mass[i] + mass[j])
-        # lever arms from the centres to the contact point (middle of the overlap)
-        li = ri - 0.5 * overlap
-        lj = rj - 0.5 * overlap
-        # relative velocity of j w.r.t. i at the contact point: v_j + w_j x (-lj n) - v_i - w_i x (li n)
-        cx = -(lj * (w[j, 1] * nz - w[j, 2] * ny) + li * (w[i, 1] * nz - w[i, 2] * ny))
-        cy = -(lj * (w[j, 2] * nx - w[j, 0] * nz) + li * (w[i, 2] * nx - w[i, 0] * nz))
-        cz = -(lj * (w[j, 0] * ny - w[j, 1] * nx) + li * (w[i, 0] * ny - w[i, 1] * nx))
-        vrx = v[j, 0] - v[i, 0] + cx
-        vry = v[j, 1] - v[i, 1] + cy
-        vrz = v[j, 2] - v[i, 2] + cz
-        vn = vrx * nx + vry * ny + vrz * nz
-        vtx = vrx - vn * nx
-        vty = vry - vn * ny
-        vtz = vrz - vn * nz
-        # predicted end-of-step relative velocity (damping)
-        px = vp[j, 0] - vp[i, 0] - (lj * (wp[j, 1] * nz - wp[j, 2] * ny) + li * (wp[i, 1] * nz - wp[i, 2] * ny))
-        py = vp[j, 1] - vp[i, 1] - (lj * (wp[j, 2] * nx - wp[j, 0] * nz) + li * (wp[i, 2] * nx - wp[i, 0] * nz))
-        pz = vp[j, 2] - vp[i, 2] - (lj * (wp[j, 0] * ny - wp[j, 1] * nx) + li * (wp[i, 0] * ny - wp[i, 1] * nx))
-        pn = px * nx + py * ny + pz * nz
-        beta = damping_ratio[mi, mj]
-        f_el, s_n = hertz_normal(youngs_star[mi, mj], r_star, overlap)
-        fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * pn  # along n, on j; no clamp
-        s_t = mindlin_tangential_stiffness(shear_star[mi, mj], r_star, overlap)
-        c_t = viscous_damping_coefficient(beta, s_t, m_star)
-        ftx, fty, ftz, hx, hy, hz = tangential_force_damped(
-            nx, ny, nz, history[k, 0], history[k, 1], history[k, 2], vtx, vty, vtz,
-            px - pn * nx, py - pn * ny, pz - pn * nz, dt, s_t, c_t, static_friction[mi, mj] * abs(fn))
-        history[k, 0] = hx
-        history[k, 1] = hy
-        history[k, 2] = hz
-        force_j[k, 0] = fn * nx + ftx
-        force_j[k, 1] = fn * ny + fty
-        force_j[k, 2] = fn * nz + ftz
-        # torque on j: (-lj n) x Ft ; on i: (li n) x (-Ft)  (both equal -l (n x Ft))
-        bx = ny * ftz - nz * fty
-        by = nz * ftx - nx * ftz
-        bz = nx * fty - ny * ftx
-        mu_r = rolling_friction[mi, mj]
-        rix, riy, riz = rolling_friction_torque(w[i, 0], w[i, 1], w[i, 2], mu_r, f_el, li, inertia[i], dt)
-        rjx, rjy, rjz = rolling_friction_torque(w[j, 0], w[j, 1], w[j, 2], mu_r, f_el, lj, inertia[j], dt)
-        torque_i[k, 0] = -li * bx + rix
-        torque_i[k, 1] = -li * by + riy
-        torque_i[k, 2] = -li * bz + riz
-        torque_j[k, 0] = -lj * bx + rjx
-        torque_j[k, 1] = -lj * by + rjy
-        torque_j[k, 2] = -lj * bz + rjz
-        overlap_out[k] = overlap
-        normal_out[k] = fn
+            fx += force_j[k, 0]
+            fy += force_j[k, 1]
+            fz += force_j[k, 2]
+            tx += torque_j[k, 0]
+            ty += torque_j[k, 1]
+            tz += torque_j[k, 2]
+    force[p, 0] += fx
+    force[p, 1] += fy
+    force[p, 2] += fz
+    torque[p, 0] += tx
+    torque[p, 1] += ty
+    torque[p, 2] += tz
 
 
 @njit(cache=True, parallel=True)
@@ -117,31 +159,4 @@ def gather_pair_forces(incident_start, incident_pair, pair_i, force_j, torque_i,
     """Add the per-pair results to the particles, each particle in its own fixed pair order."""
     n = incident_start.shape[0] - 1
     for p in prange(n):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        tx = 0.0
-        ty = 0.0
-        tz = 0.0
-        for e in range(incident_start[p], incident_start[p + 1]):
-            k = incident_pair[e]
-            if pair_i[k] == p:
-                fx -= force_j[k, 0]
-                fy -= force_j[k, 1]
-                fz -= force_j[k, 2]
-                tx += torque_i[k, 0]
-                ty += torque_i[k, 1]
-                tz += torque_i[k, 2]
-            else:
-                fx += force_j[k, 0]
-                fy += force_j[k, 1]
-                fz += force_j[k, 2]
-                tx += torque_j[k, 0]
-                ty += torque_j[k, 1]
-                tz += torque_j[k, 2]
-        force[p, 0] += fx
-        force[p, 1] += fy
-        force[p, 2] += fz
-        torque[p, 0] += tx
-        torque[p, 1] += ty
-        torque[p, 2] += tz
+        gather_particle(p, incident_start, incident_pair, pair_i, force_j, torque_i, torque_j, force, torque)

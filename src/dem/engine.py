@@ -10,18 +10,109 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
-from .bonds import bond_forces
-from .contacts import gather_pair_forces, sphere_contact_forces
-from .integrator import half_kick, kick_drift_predict, predict_velocities, reset_forces
+from .bonds import bond_force, bond_section
+from .contacts import gather_particle, pair_force
+from .integrator import kick_drift_predict, predict_velocities, reset_forces
 from .neighbours import build_pair_list, carry_history, incident_lists, max_displacement_squared
-from .walls import move_walls, sum_wall_forces, wall_contact_forces
+from .walls import move_walls, particle_wall_forces, sum_wall_forces
 
 STATUS_DONE = 0
 STATUS_REBUILD = 1
 STATUS_NOT_FINITE = 2
 STATUS_TOO_FAST = 3
+
+
+@njit(cache=True, parallel=True)
+def pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
+                         history, youngs_star, shear_star, damping_ratio, static_friction,
+                         rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
+                         bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt, area, polar,
+                         kn, kt, k_twist, k_bend, bond_radius, normal_strength, shear_strength,
+                         step, broken_at, bond_f, bond_ti, bond_tj):
+    """One parallel region over all candidate pairs and then all bonds (per-item outputs only)."""
+    n_pairs = pair_i.shape[0]
+    total = n_pairs + bond_i.shape[0]
+    for k in prange(total):
+        if k < n_pairs:
+            pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
+                       history, youngs_star, shear_star, damping_ratio, static_friction,
+                       rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal)
+        else:
+            bond_force(k - n_pairs, x, v, w, radius, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn,
+                       bond_mt, area, polar, kn, kt, k_twist, k_bend, bond_radius, normal_strength,
+                       shear_strength, dt, step, broken_at, bond_f, bond_ti, bond_tj)
+
+
+@njit(cache=True, parallel=True)
+def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
+                     inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq,
+                     pair_i, pair_start, pair_index, pair_f, pair_ti, pair_tj,
+                     bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
+                     wall_point, wall_normal, wall_velocity, wall_material, wall_history,
+                     youngs_star, shear_star, damping_ratio, static_friction, rolling_friction,
+                     dt_inc, wall_force, wall_overlap, wall_fn):
+    """One parallel region per particle: gather its pair and bond forces (fixed order), its wall
+    contacts, the closing half kick and the blow-up checks; with start_next also the next step's
+    half kick, drift, velocity prediction and force reset, and the Verlet-list displacement check.
+    Returns (particles that failed the checks, particles beyond half the skin)."""
+    n = x.shape[0]
+    n_walls = wall_point.shape[0]
+    half_dt = 0.5 * dt
+    n_bad = 0
+    n_far = 0
+    for p in prange(n):
+        gather_particle(p, pair_start, pair_index, pair_i, pair_f, pair_ti, pair_tj, force, torque)
+        gather_particle(p, bond_start, bond_index, bond_i, bond_f, bond_ti, bond_tj, force, torque)
+        if n_walls > 0:
+            particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
+                                 wall_normal, wall_velocity, wall_material, wall_history, youngs_star,
+                                 shear_star, damping_ratio, static_friction, rolling_friction, dt_inc,
+                                 force, torque, wall_force, wall_overlap, wall_fn)
+        if kick:
+            a = inv_mass[p] * half_dt
+            b = inv_inertia[p] * half_dt
+            s = 0.0
+            v2 = 0.0
+            for c in range(3):
+                v[p, c] += force[p, c] * a
+                w[p, c] += torque[p, c] * b
+                s += x[p, c] + v[p, c] + w[p, c]
+                v2 += v[p, c] * v[p, c]
+            if not math.isfinite(s) or v2 * dt * dt > radius[p] * radius[p]:
+                n_bad += 1
+            elif start_next:
+                g = mass[p] if inv_mass[p] > 0.0 else 0.0
+                d2 = 0.0
+                for c in range(3):
+                    v[p, c] += force[p, c] * a
+                    w[p, c] += torque[p, c] * b
+                    x[p, c] += v[p, c] * dt
+                    vp[p, c] = v[p, c] + force[p, c] * a
+                    wp[p, c] = w[p, c] + torque[p, c] * b
+                    force[p, c] = g * gravity[c]
+                    torque[p, c] = 0.0
+                    d = x[p, c] - x_ref[p, c]
+                    d2 += d * d
+                if d2 > half_skin_sq:
+                    n_far += 1
+    return n_bad, n_far
+
+
+@njit(cache=True)
+def _first_bad(x, v, w, radius, dt):
+    """(status, particle) of the first particle failing the blow-up checks."""
+    for p in range(x.shape[0]):
+        s = 0.0
+        for c in range(3):
+            s += x[p, c] + v[p, c] + w[p, c]
+        if not math.isfinite(s):
+            return STATUS_NOT_FINITE, p
+        v2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
+        if v2 * dt * dt > radius[p] * radius[p]:
+            return STATUS_TOO_FAST, p
+    return STATUS_NOT_FINITE, -1
 
 
 @njit(cache=True)
@@ -38,43 +129,50 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             wall_overlap, wall_fn, wall_total, wall_peak, wall_peak_step, work):
     """Run up to n_steps steps.  Returns (steps_done, status, particle).
 
+    Two parallel regions per step: all pair and bond forces, then per particle the gather, wall
+    contacts, closing half kick and the next step's opening half kick and drift.
     resume: the first step's half kick and drift were already done (after a rebuild).
     forces_only: evaluate the forces at the current state without moving (history increments 0).
     work[0] accumulates the work done by moving walls on the particles.
     """
     n_walls = wall_point.shape[0]
-    done = 0
     dt_inc = 0.0 if forces_only else dt
+    area, polar = bond_section(bond_radius)
+    kn = bond_normal_stiffness * area * dt_inc
+    kt = bond_shear_stiffness * area * dt_inc
+    k_twist = bond_shear_stiffness * polar * dt_inc
+    k_bend = bond_normal_stiffness * 0.5 * polar * dt_inc
+    if forces_only:
+        predict_velocities(v, w, vp, wp, force, torque, inv_mass, inv_inertia, 0.0)
+        reset_forces(force, torque, mass, inv_mass, gravity)
+    elif n_steps <= 0:
+        return 0, STATUS_DONE, -1
+    elif not resume:
+        # half kick, drift, end-of-step velocity prediction, force = m g: one parallel region
+        kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt)
+        move_walls(wall_point, wall_velocity, dt)
+        if max_displacement_squared(x, x_ref) > half_skin_sq:
+            return 0, STATUS_REBUILD, -1
+    # on resume (after a rebuild) the kick, drift and force reset were done before returning
+    done = 0
     while forces_only or done < n_steps:
         step = step0 + done + 1
-        if forces_only:
-            predict_velocities(v, w, vp, wp, force, torque, inv_mass, inv_inertia, 0.0)
-            reset_forces(force, torque, mass, inv_mass, gravity)
-        elif not resume:
-            # half kick, drift, end-of-step velocity prediction, force = m g: one parallel region
-            kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt)
-            move_walls(wall_point, wall_velocity, dt)
-            if max_displacement_squared(x, x_ref) > half_skin_sq:
-                return done, STATUS_REBUILD, -1
-        # on resume (after a rebuild) the kick, drift and force reset were done before returning
-        resume = False
-        if pair_i.shape[0] > 0:
-            sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-                                  history, youngs_star, shear_star, damping_ratio, static_friction,
-                                  rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
-                                  pair_normal)
-            gather_pair_forces(pair_start, pair_index, pair_i, pair_f, pair_ti, pair_tj, force, torque)
-        if bond_i.shape[0] > 0:
-            bond_forces(x, v, w, radius, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt,
-                        bond_normal_stiffness, bond_shear_stiffness, bond_radius,
-                        bond_normal_strength, bond_shear_strength, dt_inc, step, broken_at,
-                        bond_f, bond_ti, bond_tj)
-            gather_pair_forces(bond_start, bond_index, bond_i, bond_f, bond_ti, bond_tj, force, torque)
+        pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i,
+                             pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
+                             rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
+                             pair_normal, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt,
+                             area, polar, kn, kt, k_twist, k_bend, bond_radius, bond_normal_strength,
+                             bond_shear_strength, step, broken_at, bond_f, bond_ti, bond_tj)
+        start_next = (not forces_only) and done + 1 < n_steps
+        n_bad, n_far = finish_and_start(
+            not forces_only, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
+            inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq,
+            pair_i, pair_start, pair_index, pair_f, pair_ti, pair_tj,
+            bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
+            wall_point, wall_normal, wall_velocity, wall_material, wall_history,
+            youngs_star, shear_star, damping_ratio, static_friction, rolling_friction,
+            dt_inc, wall_force, wall_overlap, wall_fn)
         if n_walls > 0:
-            wall_contact_forces(x, v, w, vp, wp, radius, mass, inertia, material, wall_point, wall_normal,
-                                wall_velocity, wall_material, wall_history, youngs_star, shear_star,
-                                damping_ratio, static_friction, rolling_friction, dt_inc, force,
-                                torque, wall_force, wall_overlap, wall_fn)
             sum_wall_forces(wall_force, wall_total)
             for q in range(n_walls):
                 normal_load = -(wall_total[q, 0] * wall_normal[q, 0] + wall_total[q, 1] * wall_normal[q, 1]
@@ -86,17 +184,14 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
                                      + wall_total[q, 2] * wall_velocity[q, 2])
         if forces_only:
             return 0, STATUS_DONE, -1
-        half_kick(v, w, force, torque, inv_mass, inv_inertia, 0.5 * dt)
         done += 1
-        for p in range(x.shape[0]):
-            s = 0.0
-            for c in range(3):
-                s += x[p, c] + v[p, c] + w[p, c]
-            if not math.isfinite(s):
-                return done, STATUS_NOT_FINITE, p
-            v2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
-            if v2 * dt * dt > radius[p] * radius[p]:
-                return done, STATUS_TOO_FAST, p
+        if n_bad > 0:
+            status, p = _first_bad(x, v, w, radius, dt)
+            return done, status, p
+        if start_next:
+            move_walls(wall_point, wall_velocity, dt)
+            if n_far > 0:
+                return done, STATUS_REBUILD, -1
     return done, STATUS_DONE, -1
 
 

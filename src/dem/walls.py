@@ -12,6 +12,78 @@ from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_f
                            tangential_force_damped, viscous_damping_coefficient)
 
 
+@njit(cache=True)
+def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point, wall_normal,
+                         wall_velocity, wall_material, history, youngs_star, shear_star,
+                         damping_ratio, static_friction, rolling_friction, dt, force, torque,
+                         wall_force, wall_overlap, wall_normal_force):
+    """Wall contacts of particle p (see :func:`wall_contact_forces`)."""
+    n_walls = wall_point.shape[0]
+    for q in range(n_walls):
+        nx = wall_normal[q, 0]
+        ny = wall_normal[q, 1]
+        nz = wall_normal[q, 2]
+        dist = ((x[p, 0] - wall_point[q, 0]) * nx + (x[p, 1] - wall_point[q, 1]) * ny
+                + (x[p, 2] - wall_point[q, 2]) * nz)
+        r = radius[p]
+        overlap = r - dist
+        if overlap <= 0.0:
+            history[q, p, 0] = 0.0
+            history[q, p, 1] = 0.0
+            history[q, p, 2] = 0.0
+            wall_force[q, p, 0] = 0.0
+            wall_force[q, p, 1] = 0.0
+            wall_force[q, p, 2] = 0.0
+            wall_overlap[q, p] = 0.0
+            wall_normal_force[q, p] = 0.0
+            continue
+        mp = material[p]
+        mw = wall_material[q]
+        lever = r - 0.5 * overlap
+        # particle velocity at the contact point: v + w x (-lever n), relative to the wall
+        vrx = v[p, 0] - lever * (w[p, 1] * nz - w[p, 2] * ny) - wall_velocity[q, 0]
+        vry = v[p, 1] - lever * (w[p, 2] * nx - w[p, 0] * nz) - wall_velocity[q, 1]
+        vrz = v[p, 2] - lever * (w[p, 0] * ny - w[p, 1] * nx) - wall_velocity[q, 2]
+        vn = vrx * nx + vry * ny + vrz * nz
+        vtx = vrx - vn * nx
+        vty = vry - vn * ny
+        vtz = vrz - vn * nz
+        # predicted end-of-step velocity for the damping (see contacts.sphere_contact_forces)
+        px = vp[p, 0] - lever * (wp[p, 1] * nz - wp[p, 2] * ny) - wall_velocity[q, 0]
+        py = vp[p, 1] - lever * (wp[p, 2] * nx - wp[p, 0] * nz) - wall_velocity[q, 1]
+        pz = vp[p, 2] - lever * (wp[p, 0] * ny - wp[p, 1] * nx) - wall_velocity[q, 2]
+        pn = px * nx + py * ny + pz * nz
+        m_star = mass[p]
+        beta = damping_ratio[mp, mw]
+        f_el, s_n = hertz_normal(youngs_star[mp, mw], r, overlap)
+        fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * pn
+        s_t = mindlin_tangential_stiffness(shear_star[mp, mw], r, overlap)
+        c_t = viscous_damping_coefficient(beta, s_t, m_star)
+        ftx, fty, ftz, hx, hy, hz = tangential_force_damped(
+            nx, ny, nz, history[q, p, 0], history[q, p, 1], history[q, p, 2],
+            vtx, vty, vtz, px - pn * nx, py - pn * ny, pz - pn * nz, dt, s_t, c_t,
+            static_friction[mp, mw] * abs(fn))
+        history[q, p, 0] = hx
+        history[q, p, 1] = hy
+        history[q, p, 2] = hz
+        fx = fn * nx + ftx
+        fy = fn * ny + fty
+        fz = fn * nz + ftz
+        rx, ry, rz = rolling_friction_torque(w[p, 0], w[p, 1], w[p, 2], rolling_friction[mp, mw],
+                                             f_el, lever, inertia[p], dt)
+        force[p, 0] += fx
+        force[p, 1] += fy
+        force[p, 2] += fz
+        torque[p, 0] += -lever * (ny * ftz - nz * fty) + rx
+        torque[p, 1] += -lever * (nz * ftx - nx * ftz) + ry
+        torque[p, 2] += -lever * (nx * fty - ny * ftx) + rz
+        wall_force[q, p, 0] = fx
+        wall_force[q, p, 1] = fy
+        wall_force[q, p, 2] = fz
+        wall_overlap[q, p] = overlap
+        wall_normal_force[q, p] = fn
+
+
 @njit(cache=True, parallel=True)
 def wall_contact_forces(x, v, w, vp, wp, radius, mass, inertia, material, wall_point, wall_normal,
                         wall_velocity, wall_material, history, youngs_star, shear_star,
@@ -19,71 +91,11 @@ def wall_contact_forces(x, v, w, vp, wp, radius, mass, inertia, material, wall_p
                         wall_force, wall_overlap, wall_normal_force):
     """Add wall forces to force/torque; per (wall, particle) force on the particle in wall_force."""
     n = x.shape[0]
-    n_walls = wall_point.shape[0]
     for p in prange(n):
-        for q in range(n_walls):
-            nx = wall_normal[q, 0]
-            ny = wall_normal[q, 1]
-            nz = wall_normal[q, 2]
-            dist = ((x[p, 0] - wall_point[q, 0]) * nx + (x[p, 1] - wall_point[q, 1]) * ny
-                    + (x[p, 2] - wall_point[q, 2]) * nz)
-            r = radius[p]
-            overlap = r - dist
-            if overlap <= 0.0:
-                history[q, p, 0] = 0.0
-                history[q, p, 1] = 0.0
-                history[q, p, 2] = 0.0
-                wall_force[q, p, 0] = 0.0
-                wall_force[q, p, 1] = 0.0
-                wall_force[q, p, 2] = 0.0
-                wall_overlap[q, p] = 0.0
-                wall_normal_force[q, p] = 0.0
-                continue
-            mp = material[p]
-            mw = wall_material[q]
-            lever = r - 0.5 * overlap
-            # particle velocity at the contact point: v + w x (-lever n), relative to the wall
-            vrx = v[p, 0] - lever * (w[p, 1] * nz - w[p, 2] * ny) - wall_velocity[q, 0]
-            vry = v[p, 1] - lever * (w[p, 2] * nx - w[p, 0] * nz) - wall_velocity[q, 1]
-            vrz = v[p, 2] - lever * (w[p, 0] * ny - w[p, 1] * nx) - wall_velocity[q, 2]
-            vn = vrx * nx + vry * ny + vrz * nz
-            vtx = vrx - vn * nx
-            vty = vry - vn * ny
-            vtz = vrz - vn * nz
-            # predicted end-of-step velocity for the damping (see contacts.sphere_contact_forces)
-            px = vp[p, 0] - lever * (wp[p, 1] * nz - wp[p, 2] * ny) - wall_velocity[q, 0]
-            py = vp[p, 1] - lever * (wp[p, 2] * nx - wp[p, 0] * nz) - wall_velocity[q, 1]
-            pz = vp[p, 2] - lever * (wp[p, 0] * ny - wp[p, 1] * nx) - wall_velocity[q, 2]
-            pn = px * nx + py * ny + pz * nz
-            m_star = mass[p]
-            beta = damping_ratio[mp, mw]
-            f_el, s_n = hertz_normal(youngs_star[mp, mw], r, overlap)
-            fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * pn
-            s_t = mindlin_tangential_stiffness(shear_star[mp, mw], r, overlap)
-            c_t = viscous_damping_coefficient(beta, s_t, m_star)
-            ftx, fty, ftz, hx, hy, hz = tangential_force_damped(
-                nx, ny, nz, history[q, p, 0], history[q, p, 1], history[q, p, 2],
-                vtx, vty, vtz, px - pn * nx, py - pn * ny, pz - pn * nz, dt, s_t, c_t,
-                static_friction[mp, mw] * abs(fn))
-            history[q, p, 0] = hx
-            history[q, p, 1] = hy
-            history[q, p, 2] = hz
-            fx = fn * nx + ftx
-            fy = fn * ny + fty
-            fz = fn * nz + ftz
-            rx, ry, rz = rolling_friction_torque(w[p, 0], w[p, 1], w[p, 2], rolling_friction[mp, mw],
-                                                 f_el, lever, inertia[p], dt)
-            force[p, 0] += fx
-            force[p, 1] += fy
-            force[p, 2] += fz
-            torque[p, 0] += -lever * (ny * ftz - nz * fty) + rx
-            torque[p, 1] += -lever * (nz * ftx - nx * ftz) + ry
-            torque[p, 2] += -lever * (nx * fty - ny * ftx) + rz
-            wall_force[q, p, 0] = fx
-            wall_force[q, p, 1] = fy
-            wall_force[q, p, 2] = fz
-            wall_overlap[q, p] = overlap
-            wall_normal_force[q, p] = fn
+        particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
+                             wall_normal, wall_velocity, wall_material, history, youngs_star,
+                             shear_star, damping_ratio, static_friction, rolling_friction, dt, force,
+                             torque, wall_force, wall_overlap, wall_normal_force)
 
 
 @njit(cache=True)
