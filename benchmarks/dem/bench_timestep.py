@@ -31,6 +31,7 @@ def main():
     ap.add_argument("--height-mm", type=float, default=350.0)
     ap.add_argument("--fractions", default="0.01,0.05,0.1,0.2,0.4")
     ap.add_argument("--tolerance", type=float, default=0.01)
+    ap.add_argument("--reference", type=float, default=0.01, help="reference fraction (the paper's 1 %%)")
     ap.add_argument("--out", default=str(HERE / "results" / "timestep.json"))
     args = ap.parse_args()
     potdir = args.pot
@@ -56,7 +57,8 @@ def main():
                    else f"unstable: {exc}", "wall_seconds": time.perf_counter() - t0}
         rows.append(row)
         print(json.dumps(row), flush=True)
-    ref = next(r for r in rows if r["status"] == "ok")
+    ref = next((r for r in rows if r["status"] == "ok" and r["rayleigh_fraction"] == args.reference),
+               next(r for r in rows if r["status"] == "ok"))
     ok = []
     for r in rows:
         if r["status"] != "ok":
@@ -65,9 +67,11 @@ def main():
         r["rel_diff_peak_stored"] = r["peak_force_stored_N"] / ref["peak_force_stored_N"] - 1.0
         if abs(r["rel_diff_peak"]) <= args.tolerance and abs(r["rel_diff_peak_stored"]) <= args.tolerance:
             ok.append(r["rayleigh_fraction"])
-    # the largest fraction such that it and every smaller fraction tried are within tolerance
+    # the largest fraction >= the reference such that it and every fraction between are within tolerance
     default = ref["rayleigh_fraction"]
     for r in rows:
+        if r["rayleigh_fraction"] < ref["rayleigh_fraction"]:
+            continue
         if r["status"] == "ok" and r["rayleigh_fraction"] in ok:
             default = r["rayleigh_fraction"]
         else:

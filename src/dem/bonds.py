@@ -59,7 +59,7 @@ def _to_bond_frame(ux, uy, uz, nx, ny, nz, cos_t, sin_t):
     return ux * cos_t + cx * sin_t, uy * cos_t + cy * sin_t, uz * cos_t + cz * sin_t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
                twisting_moment, bending_moment, area, polar, kn, kt, k_twist, k_bend, bond_radius,
                normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i, torque_j):
@@ -86,8 +86,13 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_f
     lj = d - li
     # rotate stored vectors with the bond frame
     twist = 0.5 * ((w[i, 0] + w[j, 0]) * nx + (w[i, 1] + w[j, 1]) * ny + (w[i, 2] + w[j, 2]) * nz) * dt
-    cos_t = math.cos(twist)
-    sin_t = math.sin(twist)
+    if abs(twist) < 1.0e-3:   # series to machine precision (|error| < t^4/24 < 5e-14), no cos/sin
+        t2 = twist * twist
+        cos_t = 1.0 - 0.5 * t2 * (1.0 - t2 / 12.0)
+        sin_t = twist * (1.0 - t2 / 6.0)
+    else:
+        cos_t = math.cos(twist)
+        sin_t = math.sin(twist)
     fsx, fsy, fsz = _to_bond_frame(shear_force[b, 0], shear_force[b, 1], shear_force[b, 2],
                                    nx, ny, nz, cos_t, sin_t)
     mbx, mby, mbz = _to_bond_frame(bending_moment[b, 0], bending_moment[b, 1], bending_moment[b, 2],

@@ -12,7 +12,7 @@ from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_f
                            tangential_force_damped, viscous_damping_coefficient)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
                history, youngs_star, shear_star, damping_ratio, static_friction,
                rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out):
@@ -120,7 +120,7 @@ def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mate
                    rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def gather_particle(p, incident_start, incident_pair, pair_i, force_j, torque_i, torque_j, force, torque):
     """Add particle p's per-pair results to force[p], torque[p] in its fixed pair order."""
     fx = 0.0

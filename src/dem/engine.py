@@ -31,18 +31,16 @@ def pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mater
                          bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt, area, polar,
                          kn, kt, k_twist, k_bend, bond_radius, normal_strength, shear_strength,
                          step, broken_at, bond_f, bond_ti, bond_tj):
-    """One parallel region over all candidate pairs and then all bonds (per-item outputs only)."""
-    n_pairs = pair_i.shape[0]
-    total = n_pairs + bond_i.shape[0]
-    for k in prange(total):
-        if k < n_pairs:
-            pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-                       history, youngs_star, shear_star, damping_ratio, static_friction,
-                       rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal)
-        else:
-            bond_force(k - n_pairs, x, v, w, radius, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn,
-                       bond_mt, area, polar, kn, kt, k_twist, k_bend, bond_radius, normal_strength,
-                       shear_strength, dt, step, broken_at, bond_f, bond_ti, bond_tj)
+    """All candidate pairs, then all bonds (per-item outputs only).  Two loops: one fused loop
+    over both was 30 % slower (one loop body too large to optimise well)."""
+    for k in prange(pair_i.shape[0]):
+        pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
+                   history, youngs_star, shear_star, damping_ratio, static_friction,
+                   rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal)
+    for b in prange(bond_i.shape[0]):
+        bond_force(b, x, v, w, radius, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn,
+                   bond_mt, area, polar, kn, kt, k_twist, k_bend, bond_radius, normal_strength,
+                   shear_strength, dt, step, broken_at, bond_f, bond_ti, bond_tj)
 
 
 @njit(cache=True, parallel=True)
@@ -52,7 +50,7 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
                      bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
                      wall_point, wall_normal, wall_velocity, wall_material, wall_history,
                      youngs_star, shear_star, damping_ratio, static_friction, rolling_friction,
-                     dt_inc, wall_force, wall_overlap, wall_fn):
+                     dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction):
     """One parallel region per particle: gather its pair and bond forces (fixed order), its wall
     contacts, the closing half kick and the blow-up checks; with start_next also the next step's
     half kick, drift, velocity prediction and force reset, and the Verlet-list displacement check.
@@ -60,6 +58,7 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
     n = x.shape[0]
     n_walls = wall_point.shape[0]
     half_dt = 0.5 * dt
+    c_pred = damping_prediction * half_dt
     n_bad = 0
     n_far = 0
     for p in prange(n):
@@ -89,8 +88,8 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
                     v[p, c] += force[p, c] * a
                     w[p, c] += torque[p, c] * b
                     x[p, c] += v[p, c] * dt
-                    vp[p, c] = v[p, c] + force[p, c] * a
-                    wp[p, c] = w[p, c] + torque[p, c] * b
+                    vp[p, c] = v[p, c] + force[p, c] * inv_mass[p] * c_pred
+                    wp[p, c] = w[p, c] + torque[p, c] * inv_inertia[p] * c_pred
                     force[p, c] = g * gravity[c]
                     torque[p, c] = 0.0
                     d = x[p, c] - x_ref[p, c]
@@ -126,7 +125,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             bond_normal_stiffness, bond_shear_stiffness, bond_radius, bond_normal_strength,
             bond_shear_strength, broken_at, bond_f, bond_ti, bond_tj,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history, wall_force,
-            wall_overlap, wall_fn, wall_total, wall_peak, wall_peak_step, work):
+            wall_overlap, wall_fn, wall_total, wall_peak, wall_peak_step, work, damping_prediction):
     """Run up to n_steps steps.  Returns (steps_done, status, particle).
 
     Two parallel regions per step: all pair and bond forces, then per particle the gather, wall
@@ -149,7 +148,8 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
         return 0, STATUS_DONE, -1
     elif not resume:
         # half kick, drift, end-of-step velocity prediction, force = m g: one parallel region
-        kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt)
+        kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt,
+                           damping_prediction)
         move_walls(wall_point, wall_velocity, dt)
         if max_displacement_squared(x, x_ref) > half_skin_sq:
             return 0, STATUS_REBUILD, -1
@@ -171,7 +171,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history,
             youngs_star, shear_star, damping_ratio, static_friction, rolling_friction,
-            dt_inc, wall_force, wall_overlap, wall_fn)
+            dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction)
         if n_walls > 0:
             sum_wall_forces(wall_force, wall_total)
             for q in range(n_walls):
@@ -269,7 +269,11 @@ class Simulation:
         self.history = np.zeros((0, 3))
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
-        self.vp = np.zeros((n, 3))   # end-of-step velocity predictions (contact damping)
+        # velocities the contact damping acts on: v + damping_prediction * F dt / (2m); 0 (default)
+        # damps the mid-step velocity (LAMMPS, LIGGGHTS); 1 extrapolates to the end of the step
+        # (tried: better for one contact at coarse steps, not for the pot drop; docs/dem.md)
+        self.damping_prediction = 0.0
+        self.vp = np.zeros((n, 3))
         self.wp = np.zeros((n, 3))
         self.step = 0
         self.n_rebuilds = 0
@@ -310,7 +314,7 @@ class Simulation:
             float(bp["shear_strength"]), self.broken_at, self.bond_f, self.bond_ti, self.bond_tj,
             self.wall_point, self.wall_normal, self.wall_velocity, self.wall_material,
             self.wall_history, self.wall_force, self.wall_overlap, self.wall_fn, self.wall_total,
-            self.wall_peak, self.wall_peak_step, self.work)
+            self.wall_peak, self.wall_peak_step, self.work, self.damping_prediction)
 
     def compute_initial_forces(self):
         self._advance(0, forces_only=True)

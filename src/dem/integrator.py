@@ -35,10 +35,13 @@ def reset_forces(force, torque, mass, inv_mass, gravity):
 
 
 @njit(cache=True, parallel=True)
-def kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt):
-    """One parallel region for the start of a step: half kick, drift, the end-of-step velocity
-    prediction vp = v + F_old dt/(2m) (for contact damping), then force = m g, torque = 0."""
+def kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt,
+                       damping_prediction):
+    """One parallel region for the start of a step: half kick, drift, the damping velocity
+    vp = v + damping_prediction F_old dt/(2m) (0: the mid-step velocity, as LAMMPS/LIGGGHTS;
+    1: predicted at the end of the step), then force = m g, torque = 0."""
     half_dt = 0.5 * dt
+    c_pred = damping_prediction * half_dt
     for p in prange(v.shape[0]):
         a = inv_mass[p] * half_dt
         b = inv_inertia[p] * half_dt
@@ -47,8 +50,8 @@ def kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, ma
             v[p, c] += force[p, c] * a
             w[p, c] += torque[p, c] * b
             x[p, c] += v[p, c] * dt
-            vp[p, c] = v[p, c] + force[p, c] * a
-            wp[p, c] = w[p, c] + torque[p, c] * b
+            vp[p, c] = v[p, c] + force[p, c] * inv_mass[p] * c_pred
+            wp[p, c] = w[p, c] + torque[p, c] * inv_inertia[p] * c_pred
             force[p, c] = g * gravity[c]
             torque[p, c] = 0.0
 

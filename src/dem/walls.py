@@ -12,7 +12,7 @@ from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_f
                            tangential_force_damped, viscous_damping_coefficient)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point, wall_normal,
                          wall_velocity, wall_material, history, youngs_star, shear_star,
                          damping_ratio, static_friction, rolling_friction, dt, force, torque,
