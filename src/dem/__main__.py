@@ -36,6 +36,14 @@ def _cmd_bonds(args):
         print(f"{r['bond_radius_mm']:.3f} mm: {r['n_bonds']} bonds")
 
 
+def _cmd_sensor(args):
+    from .sensor import SensorSpec, read_sensor
+    spec = SensorSpec(noise_threshold=args.threshold_kpa * 1e3, saturation=args.saturation_mpa * 1e6,
+                      levels=args.levels)
+    r = read_sensor(args.run, scan_rate=args.scan_rate, phase=args.phase_ms * 1e-3, spec=spec)
+    print(json.dumps(r.summary()))
+
+
 def _cmd_drop(args):
     from .drop import run_drop_cli
     run_drop_cli(args)
@@ -73,9 +81,18 @@ def main(argv=None):
     drop = sub.add_parser("drop", help="drop a packed pot onto the steel plate")
     add_drop_arguments(drop)
 
+    sensor = sub.add_parser("sensor", help="what the Tekscan 5250 would read from a stored drop")
+    sensor.add_argument("run", help="drop output folder (plate_contacts.npz) or an npz file")
+    sensor.add_argument("--scan-rate", type=float, default=100.0, help="Hz (default 100)")
+    sensor.add_argument("--phase-ms", type=float, default=0.0, help="time of the first frame after the release")
+    sensor.add_argument("--saturation-mpa", type=float, default=0.179)
+    sensor.add_argument("--threshold-kpa", type=float, default=0.0, help="noise threshold")
+    sensor.add_argument("--levels", type=int, default=None, help="quantisation steps (8-bit: 255)")
+
     args = parser.parse_args(argv)
     try:
-        {"run": _cmd_run, "pot": _cmd_pot, "bonds": _cmd_bonds, "drop": _cmd_drop}[args.command](args)
+        {"run": _cmd_run, "pot": _cmd_pot, "bonds": _cmd_bonds, "drop": _cmd_drop,
+         "sensor": _cmd_sensor}[args.command](args)
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

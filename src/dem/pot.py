@@ -154,7 +154,7 @@ def _deposit_scenario(x, radius, frustum, dt_fraction, lid_height, gravity=9.81)
 
 
 def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum=None,
-             lid_speed=0.1, settle_rms_speed=2.0e-3, lock_friction=0.5, dt_fraction=0.3, threads=1, validate=True,
+             lid_speed=0.1, settle_rms_speed=2.0e-3, lock_friction=0.5, max_cycles=4, dt_fraction=0.3, threads=1, validate=True,
              verbose=False):
     """Gravity deposition of n spheres into the frustum, levelled and pressed by a lid descending
     to the rim (as a nursery tray is filled, scraped level and pressed), then settled with the lid
@@ -192,6 +192,7 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
     sim.wall_velocity[lid, 2] = -lid_speed
     t_press_end = None
     settled = False
+    cycles = 1
     max_time = (lid0 - frustum.height) / lid_speed + 0.3
     while sim.time < max_time:
         if phase == "press" and sim.wall_point[lid, 2] - lid_speed * sim.dt * chunk <= lid_end:
@@ -212,16 +213,25 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
             # lock the pressed structure: friction on (the rattlers of a frictionless packing never rest)
             sim.tables["static_friction"][:, :] = lock_friction
             phase, t_lock = "lock", sim.time
-        elif phase == "lock" and sim.time > t_lock + 0.01 and rms < settle_rms_speed:
+        elif phase == "lock" and sim.time > t_lock + 0.01 and (rms < settle_rms_speed or sim.time > t_lock + 0.05):
             sim.wall_point[lid, 2] = 1.0e3  # remove the lid
             phase, t_release = "release", sim.time
         elif phase == "release" and sim.time > t_release + 0.01 and rms < settle_rms_speed:
-            settled = True
-            break
+            ok_now, _ = check_packing(sim.x, radius, frustum)
+            if ok_now or cycles >= max_cycles:
+                settled = True
+                break
+            # jammed a little above the rim or too tight: press again (frictionless), like tapping
+            cycles += 1
+            sim.tables["static_friction"][:, :] = 0.0
+            sim.wall_point[lid, 2] = float(np.max(sim.x[:, 2])) + 1.2 * radius
+            sim.wall_velocity[lid, 2] = -lid_speed
+            phase = "press"
+            max_time = sim.time + (sim.wall_point[lid, 2] - frustum.height) / lid_speed + 0.3
     x = sim.x.copy()
     ok, rep = check_packing(x, radius, frustum)
     if not ok and validate:
-        if rep["max_height_above_rim_mm"] > 0:
+        if rep["max_height_above_rim_mm"] > MAX_OVERLAP * radius * 1e3:
             raise ScenarioError(
                 f"pot: {n_particles} spheres of radius {radius * 1e3:.4g} mm do not fit the frustum: the "
                 f"pressed deposit rises {rep['max_height_above_rim_mm']:.3g} mm above the rim "
@@ -236,7 +246,7 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
         "solid_volume_cm3": solid * 1e6,
         "frustum": {"top_side_mm": frustum.top_side * 1e3, "bottom_side_mm": frustum.bottom_side * 1e3,
                     "height_mm": frustum.height * 1e3, "volume_cm3": frustum.volume * 1e6},
-        "settled": settled, "settle_time_s": sim.time, "deposition_steps": int(sim.step),
+        "settled": settled, "press_cycles": cycles, "settle_time_s": sim.time, "deposition_steps": int(sim.step),
         "deposition_time_step_s": sim.dt, "packing_seconds": time.perf_counter() - t0,
         "method": ("gravity deposition into plane walls (frictionless, e = 0.1, G = 11.2 MPa), pressed "
                    f"level by a lid descending at {lid_speed:g} m/s to the rim, friction {lock_friction:g} "

@@ -104,3 +104,15 @@ def test_reads_a_stored_drop(tmp_path_factory):
     k = np.searchsorted(c["time"], r.times - 1e-12)
     np.testing.assert_allclose(r.force, compressive[k], rtol=1e-9, atol=1e-12)
     assert r.peak_force == pytest.approx(res.history["plate_force"].max(), rel=0.02)
+
+
+def test_sensor_cli_reads_a_stored_run(tmp_path, capsys):
+    import json
+    from dem.__main__ import main
+    rec, t0, dur, peak = triangle_pulse(peak=1.0)
+    rec["wall_names"] = np.array(["plate"])
+    np.savez(tmp_path / "plate_contacts.npz", **rec)
+    on_peak = (t0 + dur / 2) % 0.01
+    assert main(["sensor", str(tmp_path), "--phase-ms", str(on_peak * 1e3), "--saturation-mpa", "1e3"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["sensor_peak_force_N"] == pytest.approx(1.0, rel=1e-9) and out["n_frames"] == 5
