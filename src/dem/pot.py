@@ -154,7 +154,7 @@ def _deposit_scenario(x, radius, frustum, dt_fraction, lid_height, gravity=9.81)
 
 
 def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum=None,
-             lid_speed=0.1, settle_rms_speed=2.0e-3, lock_friction=0.5, max_cycles=4, dt_fraction=0.3, threads=1, validate=True,
+             lid_speed=0.1, settle_rms_speed=2.0e-3, lock_friction=0.5, min_cycles=3, max_cycles=5, dt_fraction=0.3, threads=1, validate=True,
              verbose=False):
     """Gravity deposition of n spheres into the frustum, levelled and pressed by a lid descending
     to the rim (as a nursery tray is filled, scraped level and pressed), then settled with the lid
@@ -218,10 +218,12 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
             phase, t_release = "release", sim.time
         elif phase == "release" and sim.time > t_release + 0.01 and rms < settle_rms_speed:
             ok_now, _ = check_packing(sim.x, radius, frustum)
-            if ok_now or cycles >= max_cycles:
+            if (ok_now and cycles >= min_cycles) or cycles >= max_cycles:
                 settled = True
                 break
-            # jammed a little above the rim or too tight: press again (frictionless), like tapping
+            # press again (frictionless), like tapping: every pot gets at least min_cycles presses, so
+            # that replicate seeds share one protocol (a jammed deposit that springs back above the
+            # rim gets more, up to max_cycles)
             cycles += 1
             sim.tables["static_friction"][:, :] = 0.0
             sim.wall_point[lid, 2] = float(np.max(sim.x[:, 2])) + 1.2 * radius
@@ -250,7 +252,8 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
         "deposition_time_step_s": sim.dt, "packing_seconds": time.perf_counter() - t0,
         "method": ("gravity deposition into plane walls (frictionless, e = 0.1, G = 11.2 MPa), pressed "
                    f"level by a lid descending at {lid_speed:g} m/s to the rim, friction {lock_friction:g} "
-                   f"switched on, lid removed, settled until rms speed < {settle_rms_speed * 1e3:g} mm/s"),
+                   f"switched on, lid removed, settled until rms speed < {settle_rms_speed * 1e3:g} mm/s; "
+                   f"{cycles} press cycles (at least {min_cycles})"),
         **rep,
     }
     return x, info
