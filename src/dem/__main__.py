@@ -27,10 +27,11 @@ def _cmd_pot(args):
 
 def _cmd_bonds(args):
     import numpy as np
-    from .pot import bond_count_table, read_pot, write_bond_table
+    from .pot import PAPER_RADIUS, bond_count_table, read_pot, write_bond_table
     x, radius, _ = read_pot(args.pot)
     radii = np.round(np.arange(args.min_mm, args.max_mm + 1e-9, args.step_mm), 4)
-    rows = bond_count_table(x, radius, radii)
+    # coarse pots: the paper's bond radii scaled by sphere radius / 1.3 mm (as drop --scale-bond-radius)
+    rows = bond_count_table(x, radius, radii, scale=1.0 if args.no_scale else radius / PAPER_RADIUS)
     write_bond_table(args.output, rows, plot=args.plot)
     for r in rows:
         print(f"{r['bond_radius_mm']:.3f} mm: {r['n_bonds']} bonds")
@@ -76,6 +77,8 @@ def main(argv=None):
     bonds.add_argument("--min-mm", type=float, default=1.56)
     bonds.add_argument("--max-mm", type=float, default=2.60)
     bonds.add_argument("--step-mm", type=float, default=0.13)
+    bonds.add_argument("--no-scale", action="store_true",
+                       help="use the bond radii as given also for a coarse pot (default: scaled by R / 1.3 mm)")
 
     from .drop import add_drop_arguments
     drop = sub.add_parser("drop", help="drop a packed pot onto the steel plate")

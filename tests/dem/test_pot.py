@@ -101,3 +101,13 @@ def test_cli_writes_pot(tmp_path):
     assert lines[0] == "x,y,z,radius,material,vx,vy,vz,wx,wy,wz" and len(lines) == 101
     assert main(["pot", "-o", str(tmp_path / "q"), "--n-particles", "5000", "--radius", "1.3"]) == 2
     assert not (tmp_path / "q" / "pot.json").exists()
+
+
+def test_bonds_cli_table_and_plot(tmp_path_factory, tmp_path):
+    from dem.__main__ import main
+    d, (x, r, info) = small_pot(tmp_path_factory)
+    out, png = tmp_path / "b.csv", tmp_path / "b.png"
+    assert main(["bonds", "--pot", d, "-o", str(out), "--plot", str(png)]) == 0
+    rows = out.read_text().splitlines()[1:]
+    assert [int(row.split(",")[2]) for row in rows] == [row["n_bonds"] for row in info["bond_counts"]]
+    assert png.stat().st_size > 1000
