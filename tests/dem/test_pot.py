@@ -111,3 +111,17 @@ def test_bonds_cli_table_and_plot(tmp_path_factory, tmp_path):
     rows = out.read_text().splitlines()[1:]
     assert [int(row.split(",")[2]) for row in rows] == [row["n_bonds"] for row in info["bond_counts"]]
     assert png.stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_paper_pot_packs_validly(tmp_path):
+    """The paper's pot: 2587 spheres of 1.3 mm, all inside, overlaps < 1 %, 15 g (about 20 s)."""
+    info = build_pot(tmp_path / "pot", seed=0)
+    x = np.loadtxt(tmp_path / "pot" / "particles.csv", delimiter=",", skiprows=1, usecols=(0, 1, 2))
+    ok, rep = check_packing(x, 1.3e-3, Frustum())
+    assert ok, rep
+    assert len(x) == info["n_particles"] == 2587
+    assert info["model_mass_kg"] == pytest.approx(0.015, rel=1e-9)
+    assert info["packing_fraction_of_pot"] == pytest.approx(0.567, abs=0.001)
+    n197 = count_bonds(x, 1.3e-3, 1.97e-3)
+    assert 15000 < n197 < 20000      # 17 441 for seed 0 (docs/dem.md); the paper's EDEM: 42 027
