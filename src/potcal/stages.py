@@ -218,7 +218,7 @@ KNOWN_PAPER_INCONSISTENCIES = {
 }
 
 
-def compare_with_paper(paper: dict, ours: dict, out_csv):
+def compare_with_paper(paper: dict, ours: dict, out_csv, mode="paper"):
     """``paper`` maps table1..table9 to the paper's CSVs; ``ours`` maps properties, force_summary,
     seedling_vs_pot, effects, interval, sa_responses, anova, coefficients, fit and selection to our files."""
     rt = compare.read_paper_text
@@ -289,7 +289,7 @@ def compare_with_paper(paper: dict, ours: dict, out_csv):
     parts.append(compare.compare_frame("Fit statistics", stats_paper, ours_stats, "statistic", ["value"]))
     out = pd.concat([p for p in parts if len(p)], ignore_index=True)
     out["note"] = ""
-    for (tab, row, col), note in KNOWN_PAPER_INCONSISTENCIES.items():
+    for (tab, row, col), note in (KNOWN_PAPER_INCONSISTENCIES.items() if mode == "paper" else ()):
         out.loc[(out.table == tab) & (out.row == row) & (out.column == col), "note"] = note
     sel = read_json(ours["selection"])
     out.attrs["selected"] = sel["selected"]

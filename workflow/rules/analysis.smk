@@ -80,6 +80,8 @@ rule compare_paper:
     output:
         comparison=report(TABLE_FILES["comparison"], caption="../report/paper_comparison.rst",
                           category="Paper comparison"),
+    params:
+        mode=MODE,
     log:
         f"{LOGS}/compare_paper.log",
     script:
