@@ -4,7 +4,7 @@
 raw_dir: data/raw            # measurement sheets (pots.csv, bounce.csv, tilt.csv, impacts.csv)
 results_dir: results         # output root
 paper_dir: data/raw/paper    # the paper's tables (replay mode and side-by-side comparison)
-responses: paper             # paper: replay the paper's Tables 4, 6, 8; dem: run our DEM (later issue)
+responses: dem               # dem: run our DEM drop test per design point and seed; paper: replay the paper's Tables 4, 6, 8
 
 # The DEM model (responses: dem): the paper's resolution and its 1 % time-step policy.
 dem:

@@ -83,7 +83,7 @@ def test_rerun_is_a_no_op_and_resumes(replay):
 
 
 def test_snakemake_report(replay):
-    res = snakemake(replay, "--report", "results/snakemake_report.html")
+    res = snakemake(replay, "--config", "responses=paper", "--report", "results/snakemake_report.html")
     assert res.returncode == 0, res.stderr[-3000:]
     assert (replay / "results" / "snakemake_report.html").stat().st_size > 10000
 

@@ -21,7 +21,7 @@ properties:
     description: >-
       Where the design points' responses come from. `paper` replays the paper's Tables 4, 6 and 8;
       `dem` runs our DEM drop test per design point and replicate packing.
-    default: paper
+    default: dem
   dem:
     type: object
     description: The DEM model of the pot and its drop test (responses = dem).
