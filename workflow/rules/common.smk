@@ -52,8 +52,8 @@ def run_ids(stage):
     """Run ids of a design, known once its checkpoint has run."""
     import pandas as pd
 
-    ck = {"pb": checkpoints.design_pb, "sa": checkpoints.design_steepest, "bbd": checkpoints.design_bbd,
-          "val": checkpoints.design_validation}[stage]
+    name = {"pb": "design_pb", "sa": "design_steepest", "bbd": "design_bbd", "val": "design_validation"}[stage]
+    ck = getattr(checkpoints, name)  # design_validation exists in DEM mode only
     path = ck.get().output.design
     points = pd.read_csv(path).run_id.tolist()
     if MODE == "dem":
