@@ -67,3 +67,35 @@ def test_validation_covers_every_measured_height(quick):
     pot = forces[forces.specimen == "pot"].sort_values("drop_height_mm")
     assert np.all(np.diff(pot.simulated.to_numpy()) > 0)
     assert (val.observable == "restitution").any()
+
+
+def test_killed_run_resumes_to_the_same_results(quick, tmp_path):
+    """SIGKILL in the middle of DEM runs, then the same command: the study finishes, identical to an
+    uninterrupted run (one thread per job is bitwise reproducible)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    work = copy_project(tmp_path / "p")
+    cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--configfile", "config/quick.yaml"]
+    proc = subprocess.Popen(cmd, cwd=work, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    runs = work / "results_quick" / "dem" / "runs"
+    deadline = time.time() + 300
+    while time.time() < deadline and len(list(runs.glob("*/summary.json"))) < 3:
+        time.sleep(0.5)
+    assert proc.poll() is None, "the workflow ended before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done_before = len(list(runs.glob("*/summary.json")))
+    res = subprocess.run(cmd, cwd=work, capture_output=True, text=True, timeout=1200)
+    assert res.returncode == 0, (res.stdout + res.stderr)[-4000:]
+    a = pd.read_csv(work / "results_quick" / "dem" / "runs.csv").set_index("run_id").sort_index()
+    b = pd.read_csv(quick / "dem" / "runs.csv").set_index("run_id").sort_index()
+    assert list(a.index) == list(b.index) and len(a) > done_before
+    assert (a.impact_force_N.to_numpy() == b.impact_force_N.to_numpy()).all()
+    for name in ("optimum.csv", "validation.csv", "bbd_anova.csv"):
+        assert (work / "results_quick" / "dem" / "tables" / name).read_text() == \
+            (quick / "dem" / "tables" / name).read_text(), name
