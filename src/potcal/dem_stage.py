@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from .errors import InputError
-from .io import read_json, write_csv, write_json
+from .io import read_json, write_csv
 
 UNIT_SUFFIX = {"-": "", "": "", "MPa": "_MPa", "MN/m3": "_MN_per_m3", "mm": "_mm", "GPa": "_GPa", "kPa": "_kPa"}
 RUN_ID = re.compile(r"^(?P<point>(?P<stage>[a-z]+)\d+-[0-9a-f]{8})-s(?P<seed>\d+)$")
@@ -153,7 +152,8 @@ def validation_table(val_responses_csv, val_observations_csv, force_summary_csv,
                      "measured": r.mean, "measured_sd": r.sd, "measured_n": r.n, "simulated": sim,
                      "simulated_sd": sim_sd, "simulated_n": len(sims),
                      "relative_error_pct": (sim - r.mean) / r.mean * 100.0,
-                     "simulated_as": "pot" if r.specimen == "seedling" else "pot"})
+                     # a seedling is simulated as its pot (the paper's premise); shoot_mass_g is not used yet
+                     "simulated_as": "pot"})
     for r in rest[rest.pair == "pot-steel"].itertuples():
         sims = obs[np.isclose(obs.drop_height_mm, r.drop_height_mm)].restitution.dropna()
         if sims.empty:

@@ -155,13 +155,18 @@ def _rsm_factors(bbd: pd.DataFrame, factor_entries):
     return out
 
 
-def rsm_fit(bbd_responses_csv, factor_entries, anova_csv, coef_csv, fit_json, fitted_csv):
-    d = pd.read_csv(bbd_responses_csv)
+def load_fit(responses_csv, factor_entries):
+    """The quadratic fitted to a response-surface table (one row per observation) and its factors."""
+    d = pd.read_csv(responses_csv)
     factors = _rsm_factors(d, factor_entries)
     syms = [f.symbol for f in factors]
     coded = d[[f"{s}_coded" for s in syms]]
     coded.columns = syms
-    fit = rsm.fit_quadratic(coded, d.impact_force_N, syms)
+    return rsm.fit_quadratic(coded, d.impact_force_N, syms), factors
+
+
+def rsm_fit(bbd_responses_csv, factor_entries, anova_csv, coef_csv, fit_json, fitted_csv):
+    fit, factors = load_fit(bbd_responses_csv, factor_entries)
     write_csv(fit.anova[["source", "sum_of_squares", "df", "mean_square", "F_value", "p_value"]], anova_csv)
     write_csv(pd.DataFrame({"term": fit.coefficients.index, "coefficient": fit.coefficients.to_numpy()}), coef_csv)
     fitrec = {k: fit.fit[k] for k in ("r2", "adj_r2", "pred_r2", "cv_pct", "adeq_precision", "lack_of_fit_p")}
@@ -169,17 +174,8 @@ def rsm_fit(bbd_responses_csv, factor_entries, anova_csv, coef_csv, fit_json, fi
     fitrec["factors"] = [{"symbol": f.symbol, "name": f.name, "unit": f.unit, "low": f.low, "high": f.high}
                          for f in factors]
     write_json(fitrec, fit_json)
-    write_csv(d.assign(predicted_force_N=fit.fitted), fitted_csv)
+    write_csv(pd.read_csv(bbd_responses_csv).assign(predicted_force_N=fit.fitted), fitted_csv)
     return fit
-
-
-def load_fit(bbd_responses_csv, factor_entries):
-    d = pd.read_csv(bbd_responses_csv)
-    factors = _rsm_factors(d, factor_entries)
-    syms = [f.symbol for f in factors]
-    coded = d[[f"{s}_coded" for s in syms]]
-    coded.columns = syms
-    return rsm.fit_quadratic(coded, d.impact_force_N, syms), factors
 
 
 def optimisation(bbd_responses_csv, factor_entries, props_json, opt_cfg, optimum_csv, level_set_csv,
