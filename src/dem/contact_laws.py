@@ -69,34 +69,8 @@ def tangential_force(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dt,
     limit and the history reset to h = -F/S_t (gross sliding: the spring carries the whole limit).
     Returns (fx, fy, fz, hx, hy, hz).
     """
-    hn = hx * nx + hy * ny + hz * nz
-    old2 = hx * hx + hy * hy + hz * hz
-    hx -= hn * nx
-    hy -= hn * ny
-    hz -= hn * nz
-    new2 = hx * hx + hy * hy + hz * hz
-    if new2 > 0.0:
-        scale = math.sqrt(old2 / new2)
-        hx *= scale
-        hy *= scale
-        hz *= scale
-    hx += vtx * dt
-    hy += vty * dt
-    hz += vtz * dt
-    fx = -tangential_stiffness * hx - tangential_damping * vtx
-    fy = -tangential_stiffness * hy - tangential_damping * vty
-    fz = -tangential_stiffness * hz - tangential_damping * vtz
-    f2 = fx * fx + fy * fy + fz * fz
-    if f2 > friction_limit * friction_limit:
-        scale = friction_limit / math.sqrt(f2)
-        fx *= scale
-        fy *= scale
-        fz *= scale
-        if tangential_stiffness > 0.0:
-            hx = -fx / tangential_stiffness
-            hy = -fy / tangential_stiffness
-            hz = -fz / tangential_stiffness
-    return fx, fy, fz, hx, hy, hz
+    return tangential_force_damped(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, vtx, vty, vtz, dt,
+                                   tangential_stiffness, tangential_damping, friction_limit)
 
 
 @njit(cache=True)
