@@ -70,14 +70,18 @@ def tangential_force(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dt,
     Returns (fx, fy, fz, hx, hy, hz).
     """
     return tangential_force_damped(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, vtx, vty, vtz, dt,
-                                   tangential_stiffness, tangential_damping, friction_limit)
+                                   tangential_stiffness, tangential_damping, friction_limit, 0)
 
 
 @njit(cache=True)
 def tangential_force_damped(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dx, dy, dz, dt,
-                            tangential_stiffness, tangential_damping, friction_limit):
+                            tangential_stiffness, tangential_damping, friction_limit, spring_limit):
     """As :func:`tangential_force`, but the damping acts on (dx, dy, dz), the tangential velocity
     predicted at the end of the step, while the spring is incremented with the mid-step vt*dt.
+
+    ``spring_limit`` = 0: |spring + damping| is capped at friction_limit (our default). 1: the spring
+    force alone is compared with the limit; when it exceeds it the spring is scaled to the limit and
+    no tangential damping acts (sliding), otherwise spring + damping act uncapped (LIGGGHTS' model).
     Returns (fx, fy, fz, hx, hy, hz)."""
     hn = hx * nx + hy * ny + hz * nz
     old2 = hx * hx + hy * hy + hz * hz
@@ -93,9 +97,26 @@ def tangential_force_damped(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dx, dy, dz, d
     hx += vtx * dt
     hy += vty * dt
     hz += vtz * dt
-    fx = -tangential_stiffness * hx - tangential_damping * dx
-    fy = -tangential_stiffness * hy - tangential_damping * dy
-    fz = -tangential_stiffness * hz - tangential_damping * dz
+    fx = -tangential_stiffness * hx
+    fy = -tangential_stiffness * hy
+    fz = -tangential_stiffness * hz
+    if spring_limit != 0:
+        f2 = fx * fx + fy * fy + fz * fz
+        if f2 > friction_limit * friction_limit:
+            scale = friction_limit / math.sqrt(f2)
+            fx *= scale
+            fy *= scale
+            fz *= scale
+            if tangential_stiffness > 0.0:
+                hx = -fx / tangential_stiffness
+                hy = -fy / tangential_stiffness
+                hz = -fz / tangential_stiffness
+            return fx, fy, fz, hx, hy, hz
+        return (fx - tangential_damping * dx, fy - tangential_damping * dy, fz - tangential_damping * dz,
+                hx, hy, hz)
+    fx -= tangential_damping * dx
+    fy -= tangential_damping * dy
+    fz -= tangential_damping * dz
     f2 = fx * fx + fy * fy + fz * fz
     if f2 > friction_limit * friction_limit:
         scale = friction_limit / math.sqrt(f2)

@@ -14,7 +14,7 @@ from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_f
 
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-               history, youngs_star, shear_star, damping_ratio, static_friction,
+               history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out):
     """Hertz-Mindlin force of candidate pair k (see :func:`sphere_contact_forces`)."""
     i = pair_i[k]
@@ -81,7 +81,7 @@ def pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pa
     c_t = viscous_damping_coefficient(beta, s_t, m_star)
     ftx, fty, ftz, hx, hy, hz = tangential_force_damped(
         nx, ny, nz, history[k, 0], history[k, 1], history[k, 2], vtx, vty, vtz,
-        px - pn * nx, py - pn * ny, pz - pn * nz, dt, s_t, c_t, static_friction[mi, mj] * abs(fn))
+        px - pn * nx, py - pn * ny, pz - pn * nz, dt, s_t, c_t, static_friction[mi, mj] * abs(fn), spring_limit)
     history[k, 0] = hx
     history[k, 1] = hy
     history[k, 2] = hz
@@ -107,7 +107,7 @@ def pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pa
 
 @njit(cache=True, parallel=True)
 def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-                          history, youngs_star, shear_star, damping_ratio, static_friction,
+                          history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                           rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out):
     """Per-pair Hertz-Mindlin forces.  history[k] is the tangential displacement of pair k.
 
@@ -116,7 +116,7 @@ def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mate
     damping instead of the first-order error of damping the mid-step velocity)."""
     for k in prange(pair_i.shape[0]):
         pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-                   history, youngs_star, shear_star, damping_ratio, static_friction,
+                   history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                    rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out)
 
 

@@ -26,7 +26,7 @@ STATUS_TOO_FAST = 3
 
 @njit(cache=True, parallel=True)
 def pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-                         history, youngs_star, shear_star, damping_ratio, static_friction,
+                         history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                          rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
                          bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt, area, polar,
                          kn, kt, k_twist, k_bend, bond_radius, normal_strength, shear_strength,
@@ -35,7 +35,7 @@ def pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mater
     over both was 30 % slower (one loop body too large to optimise well)."""
     for k in prange(pair_i.shape[0]):
         pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-                   history, youngs_star, shear_star, damping_ratio, static_friction,
+                   history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                    rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal)
     for b in prange(bond_i.shape[0]):
         bond_force(b, x, v, w, radius, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn,
@@ -49,7 +49,7 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
                      pair_i, pair_start, pair_index, pair_f, pair_ti, pair_tj,
                      bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
                      wall_point, wall_normal, wall_velocity, wall_material, wall_history,
-                     youngs_star, shear_star, damping_ratio, static_friction, rolling_friction,
+                     youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
                      dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction):
     """One parallel region per particle: gather its pair and bond forces (fixed order), its wall
     contacts, the closing half kick and the blow-up checks; with start_next also the next step's
@@ -67,7 +67,7 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
         if n_walls > 0:
             particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
                                  wall_normal, wall_velocity, wall_material, wall_history, youngs_star,
-                                 shear_star, damping_ratio, static_friction, rolling_friction, dt_inc,
+                                 shear_star, damping_ratio, static_friction, spring_limit, rolling_friction, dt_inc,
                                  force, torque, wall_force, wall_overlap, wall_fn)
         if kick:
             a = inv_mass[p] * half_dt
@@ -120,7 +120,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             x_ref, half_skin_sq,
             pair_i, pair_j, pair_start, pair_index, history, pair_f, pair_ti, pair_tj,
             pair_overlap, pair_normal,
-            youngs_star, shear_star, damping_ratio, static_friction, rolling_friction,
+            youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
             bond_i, bond_j, bond_start, bond_index, intact, bond_fn, bond_ft, bond_mn, bond_mt,
             bond_normal_stiffness, bond_shear_stiffness, bond_radius, bond_normal_strength,
             bond_shear_strength, broken_at, bond_f, bond_ti, bond_tj,
@@ -158,7 +158,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     while forces_only or done < n_steps:
         step = step0 + done + 1
         pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i,
-                             pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
+                             pair_j, history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                              rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
                              pair_normal, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt,
                              area, polar, kn, kt, k_twist, k_bend, bond_radius, bond_normal_strength,
@@ -170,7 +170,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             pair_i, pair_start, pair_index, pair_f, pair_ti, pair_tj,
             bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history,
-            youngs_star, shear_star, damping_ratio, static_friction, rolling_friction,
+            youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
             dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction)
         if n_walls > 0:
             sum_wall_forces(wall_force, wall_total)
@@ -273,6 +273,9 @@ class Simulation:
         # damps the mid-step velocity (LAMMPS, LIGGGHTS); 1 extrapolates to the end of the step
         # (tried: better for one contact at coarse steps, not for the pot drop; docs/dem.md)
         self.damping_prediction = 0.0
+        # Coulomb limit on the tangential force: 0 (default) caps spring + damping at mu |Fn|; 1 caps the
+        # spring alone and drops the tangential damping while sliding (LIGGGHTS' tangential history model)
+        self.spring_limit = 0
         self.vp = np.zeros((n, 3))
         self.wp = np.zeros((n, 3))
         self.step = 0
@@ -307,7 +310,7 @@ class Simulation:
             self.pair_i, self.pair_j, self.pair_start, self.pair_index, self.history, self.pair_f,
             self.pair_ti, self.pair_tj, self.pair_overlap, self.pair_normal,
             self.tables["youngs_star"], self.tables["shear_star"], self.tables["damping_ratio"],
-            self.tables["static_friction"], self.tables["rolling_friction"],
+            self.tables["static_friction"], self.spring_limit, self.tables["rolling_friction"],
             self.bond_i, self.bond_j, self.bond_start, self.bond_index, self.intact, self.bond_fn,
             self.bond_ft, self.bond_mn, self.bond_mt, float(bp["normal_stiffness"]),
             float(bp["shear_stiffness"]), float(bp["radius"]), float(bp["normal_strength"]),

@@ -75,6 +75,7 @@ def build_simulation(sc: Scenario, check_time_step=True):
                      sc.material, sc.fixed, sc.tables, sc.time_step, sc.gravity, walls=walls,
                      bonds=bonds, bond_params=bond_params, skin=sc.neighbour_skin)
     sim.stability_limit = limit
+    sim.spring_limit = 1 if sc.tangential_limit == "spring" else 0
     return sim
 
 

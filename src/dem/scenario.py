@@ -22,7 +22,7 @@ from .yaml12 import load_yaml
 
 TOP_REQUIRED = ("time_step", "duration", "gravity", "output_interval", "materials", "interactions",
                 "particles")
-TOP_OPTIONAL = ("threads", "walls", "bonds", "record_wall_contacts", "neighbour_skin", "name",
+TOP_OPTIONAL = ("threads", "walls", "bonds", "record_wall_contacts", "neighbour_skin", "tangential_limit", "name",
                 "description")
 MATERIAL_KEYS = ("density", "youngs_modulus", "shear_modulus", "poisson")
 INTERACTION_KEYS = ("materials", "restitution", "static_friction", "rolling_friction")
@@ -78,6 +78,7 @@ class Scenario:
     bonds: dict | None = None
     record_wall_contacts: bool = False
     neighbour_skin: float | None = None
+    tangential_limit: str = "total"    # Coulomb limit on spring + damping ("total") or on the spring ("spring")
     rayleigh_time_step: float = math.nan
 
 
@@ -182,6 +183,10 @@ def parse_scenario(data, source="scenario", base_dir=".") -> Scenario:
     threads = 1
     if "threads" in data:
         threads = int(_number(ctx, data, "threads", "", lo=1, integer=True))
+    tangential_limit = data.get("tangential_limit", "total")
+    if tangential_limit not in ("total", "spring"):
+        ctx.fail("tangential_limit", f"expected 'total' or 'spring', got {tangential_limit!r}", data,
+                 "tangential_limit")
     record = data.get("record_wall_contacts", False)
     if not isinstance(record, bool):
         ctx.fail("record_wall_contacts", f"expected true or false, got {record!r}", data, "record_wall_contacts")
@@ -351,7 +356,7 @@ def parse_scenario(data, source="scenario", base_dir=".") -> Scenario:
         wall_names=w_names, wall_point=np.array(w_point).reshape(-1, 3),
         wall_normal=np.array(w_normal).reshape(-1, 3), wall_velocity=np.array(w_vel).reshape(-1, 3),
         wall_material=np.array(w_mat, dtype=np.int64), bonds=bonds, record_wall_contacts=record,
-        neighbour_skin=skin, rayleigh_time_step=t_rayleigh)
+        neighbour_skin=skin, rayleigh_time_step=t_rayleigh, tangential_limit=tangential_limit)
     check_initial_overlaps(sc)
     return sc
 

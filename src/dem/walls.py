@@ -15,7 +15,7 @@ from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_f
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point, wall_normal,
                          wall_velocity, wall_material, history, youngs_star, shear_star,
-                         damping_ratio, static_friction, rolling_friction, dt, force, torque,
+                         damping_ratio, static_friction, spring_limit, rolling_friction, dt, force, torque,
                          wall_force, wall_overlap, wall_normal_force):
     """Wall contacts of particle p (see :func:`wall_contact_forces`)."""
     n_walls = wall_point.shape[0]
@@ -62,7 +62,7 @@ def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wa
         ftx, fty, ftz, hx, hy, hz = tangential_force_damped(
             nx, ny, nz, history[q, p, 0], history[q, p, 1], history[q, p, 2],
             vtx, vty, vtz, px - pn * nx, py - pn * ny, pz - pn * nz, dt, s_t, c_t,
-            static_friction[mp, mw] * abs(fn))
+            static_friction[mp, mw] * abs(fn), spring_limit)
         history[q, p, 0] = hx
         history[q, p, 1] = hy
         history[q, p, 2] = hz
@@ -87,14 +87,14 @@ def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wa
 @njit(cache=True, parallel=True)
 def wall_contact_forces(x, v, w, vp, wp, radius, mass, inertia, material, wall_point, wall_normal,
                         wall_velocity, wall_material, history, youngs_star, shear_star,
-                        damping_ratio, static_friction, rolling_friction, dt, force, torque,
+                        damping_ratio, static_friction, spring_limit, rolling_friction, dt, force, torque,
                         wall_force, wall_overlap, wall_normal_force):
     """Add wall forces to force/torque; per (wall, particle) force on the particle in wall_force."""
     n = x.shape[0]
     for p in prange(n):
         particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
                              wall_normal, wall_velocity, wall_material, history, youngs_star,
-                             shear_star, damping_ratio, static_friction, rolling_friction, dt, force,
+                             shear_star, damping_ratio, static_friction, spring_limit, rolling_friction, dt, force,
                              torque, wall_force, wall_overlap, wall_normal_force)
 
 

@@ -40,11 +40,22 @@ def test_frictionless_impact_matches_liggghts(tmp_path):
     check(mod.crosscheck(4, tmp_path))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "mu = 0.8: our peak wall force is 2.1 % below LIGGGHTS 3.8 and the final kinetic energy 2.7 % "
-    "above (KE history 2.6 % of KE0), just outside 2 %; frictionless agrees to 0.7 %, so the "
-    "difference is in the tangential / Coulomb handling (which of the two codes' conventions "
-    "differs is not yet resolved, see benchmarks/dem/peers/README.md)"))
-def test_frictional_impact_matches_liggghts(tmp_path):
+def test_frictional_impact_matches_liggghts_with_its_coulomb_limit(tmp_path):
+    """mu = 0.8 with LIGGGHTS' Coulomb-limit convention (`tangential_limit: spring`: the spring alone is
+    capped at mu |Fn| and no tangential damping acts while sliding, read in LIGGGHTS-PUBLIC
+    tangential_model_history.h): measured identical to 2e-7 in peak force and kinetic energy."""
     mod = load_crosscheck()
-    check(mod.crosscheck(4, tmp_path))
+    mod.TANGENTIAL_LIMIT = "spring"
+    c = mod.crosscheck(4, tmp_path)
+    check(c)
+    assert abs(c["peak_force_rel_diff"]) < 1e-4 and abs(c["ke_final_rel_diff"]) < 1e-4
+
+
+def test_our_default_coulomb_limit_differs_by_a_few_percent(tmp_path):
+    """Our default (`total`: spring + damping capped at mu |Fn|) loses a little more energy to friction than
+    LIGGGHTS' convention: measured peak -2.3 %, final KE +2.7 %. The two conventions are both Coulomb limits;
+    which one EDEM uses is not documented in the paper."""
+    mod = load_crosscheck()
+    mod.TANGENTIAL_LIMIT = "total"
+    c = mod.crosscheck(4, tmp_path)
+    assert 0.005 < abs(c["peak_force_rel_diff"]) < 0.05

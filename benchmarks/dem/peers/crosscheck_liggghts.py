@@ -75,9 +75,14 @@ def lattice(cells=4):
                      for i in range(cells) for j in range(cells) for k in range(cells) for b in basis])
 
 
+# Coulomb limit of our tangential model: "total" (default: spring + damping capped at mu |Fn|) or
+# "spring" (LIGGGHTS' tangential history model: the spring alone is capped, no damping while sliding)
+TANGENTIAL_LIMIT = "total"
+
+
 def run_ours(pos):
     from dem import run_scenario
-    sc = {"time_step": DT, "duration": STEPS * DT, "gravity": [0.0, 0.0, 0.0],
+    sc = {"tangential_limit": TANGENTIAL_LIMIT, "time_step": DT, "duration": STEPS * DT, "gravity": [0.0, 0.0, 0.0],
           "output_interval": EVERY * DT,
           "materials": {"p": {"density": DENSITY, "youngs_modulus": YOUNGS, "poisson": POISSON},
                         "steel": {"density": 7850.0, "youngs_modulus": STEEL_E, "poisson": STEEL_NU}},
@@ -192,7 +197,14 @@ def main(argv=None):
     ap.add_argument("--install", action="store_true", help="apt-get install liggghts if absent")
     ap.add_argument("--cells", type=int, default=4, help="FCC cells per edge (4 cells^3 spheres)")
     ap.add_argument("--keep", default=None, help="directory for the LIGGGHTS input, data and log")
+    ap.add_argument("--friction", type=float, default=None, help="override mu (default %(default)s: 0.8)")
+    ap.add_argument("--tangential-limit", choices=("total", "spring"), default="total",
+                    help="our Coulomb-limit convention (spring = LIGGGHTS')")
     args = ap.parse_args(argv)
+    global TANGENTIAL_LIMIT, FRICTION
+    TANGENTIAL_LIMIT = args.tangential_limit
+    if args.friction is not None:
+        FRICTION = args.friction
     c = crosscheck(args.cells, args.keep, args.install)
     if c is None:
         print("LIGGGHTS not found (apt-get install -y liggghts, or pass --install)")

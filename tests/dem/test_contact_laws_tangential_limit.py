@@ -1,0 +1,53 @@
+"""The two Coulomb-limit conventions of the tangential kernel, checked with scalars."""
+
+import math
+
+import pytest
+
+from dem.contact_laws import tangential_force_damped
+
+N = (0.0, 0.0, 1.0)
+
+
+def call(h, vt, limit, spring_limit, k=1000.0, c=2.0, dt=1e-4):
+    return tangential_force_damped(*N, h, 0.0, 0.0, vt, 0.0, 0.0, vt, 0.0, 0.0, dt, k, c, limit, spring_limit)
+
+
+@pytest.mark.parametrize("spring_limit", [0, 1])
+def test_sticking_below_the_limit_is_spring_plus_damping(spring_limit):
+    fx, _, _, hx, _, _ = call(1e-3, 0.1, 100.0, spring_limit)
+    assert hx == pytest.approx(1e-3 + 0.1 * 1e-4)
+    assert fx == pytest.approx(-1000.0 * hx - 2.0 * 0.1)
+
+
+def test_total_convention_caps_spring_plus_damping():
+    # spring 1.01 N + damping 0.2 N = 1.21 N > limit 1.1 N: the total is scaled to 1.1 N
+    fx, _, _, hx, _, _ = call(1e-3, 0.1, 1.1, 0)
+    assert abs(fx) == pytest.approx(1.1)
+    assert hx == pytest.approx(-fx / 1000.0)
+
+
+def test_spring_convention_caps_the_spring_and_drops_damping_when_sliding():
+    # spring 1.01 N < 1.1 N: not sliding, so spring + damping act uncapped (1.21 N > the limit)
+    fx, _, _, _, _, _ = call(1e-3, 0.1, 1.1, 1)
+    assert abs(fx) == pytest.approx(1.21)
+    # spring 1.01 N > 0.9 N: sliding, force = the limit exactly, no damping, spring reset to the limit
+    fx, _, _, hx, _, _ = call(1e-3, 0.1, 0.9, 1)
+    assert abs(fx) == pytest.approx(0.9) and hx == pytest.approx(0.9 / 1000.0)
+    assert math.copysign(1.0, fx) == -1.0
+
+
+def test_scenario_key_is_checked_and_reaches_the_simulation():
+    from dem_helpers import base_scenario
+
+    from dem import ScenarioError
+    from dem.runner import build_simulation
+    from dem.scenario import parse_scenario
+
+    sc = base_scenario()
+    sc["tangential_limit"] = "spring"
+    assert build_simulation(parse_scenario(sc)).spring_limit == 1
+    assert build_simulation(parse_scenario(base_scenario())).spring_limit == 0
+    sc["tangential_limit"] = "springs"
+    with pytest.raises(ScenarioError, match="tangential_limit: expected 'total' or 'spring'"):
+        parse_scenario(sc)
