@@ -17,6 +17,39 @@ import numba as _numba  # noqa: E402
 if "NUMBA_THREADING_LAYER" not in _os.environ and "NUMBA_THREADING_LAYER_PRIORITY" not in _os.environ:
     _numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
+
+
+def _drop_stale_numba_cache():
+    """numba's on-disk cache (cache=True) checks only the source file of the kernel it caches, not the
+    files of the kernels it calls, so an edit to contacts.py could leave integrator.py's cached code
+    stale. Keep a hash of every module of the package beside the cache; when it changes, drop the
+    package's cache files so every kernel is compiled from the current sources."""
+    import hashlib
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    cache = Path(_numba.config.CACHE_DIR) if _numba.config.CACHE_DIR else here / "__pycache__"
+    digest = hashlib.sha1()
+    for src in sorted(here.glob("*.py")):
+        digest.update(src.name.encode())
+        digest.update(src.read_bytes())
+    stamp = cache / "dem_sources.sha1"
+    try:
+        if stamp.exists() and stamp.read_text() == digest.hexdigest():
+            return
+        for f in list(cache.rglob("*.nbi")) + list(cache.rglob("*.nbc")):
+            if f.name.split(".")[0] in {p.stem for p in here.glob("*.py")}:
+                f.unlink(missing_ok=True)
+        cache.mkdir(parents=True, exist_ok=True)
+        tmp = stamp.with_name(f"{stamp.name}.{_os.getpid()}.tmp")
+        tmp.write_text(digest.hexdigest())
+        _os.replace(tmp, stamp)
+    except OSError:  # a read-only install: numba then recompiles or uses its own checks
+        pass
+
+
+_drop_stale_numba_cache()
+
 from .errors import BlowUpError, ScenarioError, TimeStepError  # noqa: E402
 from .runner import RunResult, run_scenario  # noqa: E402
 from .scenario import load_scenario  # noqa: E402
