@@ -100,25 +100,12 @@ def tangential_force_damped(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dx, dy, dz, d
     fx = -tangential_stiffness * hx
     fy = -tangential_stiffness * hy
     fz = -tangential_stiffness * hz
-    if spring_limit != 0:
-        f2 = fx * fx + fy * fy + fz * fz
-        if f2 > friction_limit * friction_limit:
-            scale = friction_limit / math.sqrt(f2)
-            fx *= scale
-            fy *= scale
-            fz *= scale
-            if tangential_stiffness > 0.0:
-                hx = -fx / tangential_stiffness
-                hy = -fy / tangential_stiffness
-                hz = -fz / tangential_stiffness
-            return fx, fy, fz, hx, hy, hz
-        return (fx - tangential_damping * dx, fy - tangential_damping * dy, fz - tangential_damping * dz,
-                hx, hy, hz)
-    fx -= tangential_damping * dx
-    fy -= tangential_damping * dy
-    fz -= tangential_damping * dz
+    if spring_limit == 0:  # the limit applies to spring + damping
+        fx -= tangential_damping * dx
+        fy -= tangential_damping * dy
+        fz -= tangential_damping * dz
     f2 = fx * fx + fy * fy + fz * fz
-    if f2 > friction_limit * friction_limit:
+    if f2 > friction_limit * friction_limit:  # sliding: scale to the limit, the spring carries it all
         scale = friction_limit / math.sqrt(f2)
         fx *= scale
         fy *= scale
@@ -127,6 +114,11 @@ def tangential_force_damped(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dx, dy, dz, d
             hx = -fx / tangential_stiffness
             hy = -fy / tangential_stiffness
             hz = -fz / tangential_stiffness
+        return fx, fy, fz, hx, hy, hz
+    if spring_limit != 0:  # the spring alone was within the limit: damping acts on top, uncapped
+        fx -= tangential_damping * dx
+        fy -= tangential_damping * dy
+        fz -= tangential_damping * dz
     return fx, fy, fz, hx, hy, hz
 
 

@@ -14,7 +14,7 @@ from numba import njit, prange
 
 from .bonds import bond_force, bond_section
 from .contacts import gather_particle, pair_force
-from .integrator import kick_drift_predict, predict_velocities, reset_forces
+from .integrator import kick_drift_particle, kick_drift_predict, predict_velocities, reset_forces
 from .neighbours import build_pair_list, carry_history, incident_lists, max_displacement_squared
 from .walls import move_walls, particle_wall_forces, sum_wall_forces
 
@@ -82,16 +82,10 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
             if not math.isfinite(s) or v2 * dt * dt > radius[p] * radius[p]:
                 n_bad += 1
             elif start_next:
-                g = mass[p] if inv_mass[p] > 0.0 else 0.0
+                kick_drift_particle(p, x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity,
+                                    dt, c_pred)
                 d2 = 0.0
                 for c in range(3):
-                    v[p, c] += force[p, c] * a
-                    w[p, c] += torque[p, c] * b
-                    x[p, c] += v[p, c] * dt
-                    vp[p, c] = v[p, c] + force[p, c] * inv_mass[p] * c_pred
-                    wp[p, c] = w[p, c] + torque[p, c] * inv_inertia[p] * c_pred
-                    force[p, c] = g * gravity[c]
-                    torque[p, c] = 0.0
                     d = x[p, c] - x_ref[p, c]
                     d2 += d * d
                 if d2 > half_skin_sq:

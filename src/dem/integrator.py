@@ -7,21 +7,21 @@ have inverse mass and inverse inertia 0, so their velocities never change.
 from numba import njit, prange
 
 
-@njit(cache=True, parallel=True)
-def half_kick(v, w, force, torque, inv_mass, inv_inertia, half_dt):
-    for p in prange(v.shape[0]):
-        a = inv_mass[p] * half_dt
-        b = inv_inertia[p] * half_dt
-        for c in range(3):
-            v[p, c] += force[p, c] * a
-            w[p, c] += torque[p, c] * b
-
-
-@njit(cache=True, parallel=True)
-def drift(x, v, dt):
-    for p in prange(x.shape[0]):
-        for c in range(3):
-            x[p, c] += v[p, c] * dt
+@njit(cache=True, inline="always")  # inlined: no per-call array refcounting
+def kick_drift_particle(p, x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt, c_pred):
+    """Particle p: opening half kick, drift, damping velocity vp = v + F dt c_pred / m, force = m g."""
+    half_dt = 0.5 * dt
+    a = inv_mass[p] * half_dt
+    b = inv_inertia[p] * half_dt
+    g = mass[p] if inv_mass[p] > 0.0 else 0.0
+    for c in range(3):
+        v[p, c] += force[p, c] * a
+        w[p, c] += torque[p, c] * b
+        x[p, c] += v[p, c] * dt
+        vp[p, c] = v[p, c] + force[p, c] * inv_mass[p] * c_pred
+        wp[p, c] = w[p, c] + torque[p, c] * inv_inertia[p] * c_pred
+        force[p, c] = g * gravity[c]
+        torque[p, c] = 0.0
 
 
 @njit(cache=True, parallel=True)
@@ -40,20 +40,9 @@ def kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, ma
     """One parallel region for the start of a step: half kick, drift, the damping velocity
     vp = v + damping_prediction F_old dt/(2m) (0: the mid-step velocity, as LAMMPS/LIGGGHTS;
     1: predicted at the end of the step), then force = m g, torque = 0."""
-    half_dt = 0.5 * dt
-    c_pred = damping_prediction * half_dt
+    c_pred = damping_prediction * (0.5 * dt)
     for p in prange(v.shape[0]):
-        a = inv_mass[p] * half_dt
-        b = inv_inertia[p] * half_dt
-        g = mass[p] if inv_mass[p] > 0.0 else 0.0
-        for c in range(3):
-            v[p, c] += force[p, c] * a
-            w[p, c] += torque[p, c] * b
-            x[p, c] += v[p, c] * dt
-            vp[p, c] = v[p, c] + force[p, c] * inv_mass[p] * c_pred
-            wp[p, c] = w[p, c] + torque[p, c] * inv_inertia[p] * c_pred
-            force[p, c] = g * gravity[c]
-            torque[p, c] = 0.0
+        kick_drift_particle(p, x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt, c_pred)
 
 
 @njit(cache=True, parallel=True)
