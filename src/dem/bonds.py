@@ -39,32 +39,118 @@ def bond_stresses(normal_force, shear_magnitude, twisting_magnitude, bending_mag
     return sigma, tau
 
 
-@njit(cache=True)
-def _to_bond_frame(ux, uy, uz, nx, ny, nz, cos_t, sin_t):
-    """Project u onto the plane normal to n keeping |u|, then rotate it about n by the twist angle."""
+@njit(cache=True, inline="always")
+def bond_constants(normal_stiffness, shear_stiffness, bond_radius, dt):
+    """Per-step increments kn = Sn A dt, kt = St A dt, k_twist = St J dt, k_bend = Sn J/2 dt and the
+    stress factors 1/A, 2 R_B/J (bending) and R_B/J (twisting) of :func:`bond_update`."""
+    area, polar = bond_section(bond_radius)
+    return (normal_stiffness * area * dt, shear_stiffness * area * dt, shear_stiffness * polar * dt,
+            normal_stiffness * 0.5 * polar * dt, 1.0 / area, 2.0 * bond_radius / polar,
+            bond_radius / polar)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _tangent_part(ux, uy, uz, nx, ny, nz):
+    """(u minus its part along n, e = (normal part / tangential part)^2; 0 when nothing is left)."""
     un = ux * nx + uy * ny + uz * nz
-    old2 = ux * ux + uy * uy + uz * uz
     ux -= un * nx
     uy -= un * ny
     uz -= un * nz
-    new2 = ux * ux + uy * uy + uz * uz
-    if new2 > 0.0:
-        s = math.sqrt(old2 / new2)
-        ux *= s
-        uy *= s
-        uz *= s
-    cx = ny * uz - nz * uy
-    cy = nz * ux - nx * uz
-    cz = nx * uy - ny * ux
-    return ux * cos_t + cx * sin_t, uy * cos_t + cy * sin_t, uz * cos_t + cz * sin_t
+    t2 = ux * ux + uy * uy + uz * uz
+    e = un * un / t2 if t2 > 0.0 else 0.0
+    return ux, uy, uz, e
 
 
-@njit(cache=True, inline="always")  # inlined: no per-call array refcounting
+@njit(cache=True, inline="always", error_model="numpy")
+def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
+                fn, fsx, fsy, fsz, mn, mbx, mby, mbz, kn, kt, k_twist, k_bend, dt, exact):
+    """One step of one bond from plain numbers (SI): centre distance (dx, dy, dz) from i to j,
+    radii, v_j - v_i, w_i, w_j and the stored normal force fn, shear force fs, twisting moment mn
+    and bending moment mb.
+
+    The stored vectors are carried with the bond frame: projected onto the new tangent plane,
+    rescaled to their old length by sqrt(1 + e), then turned about n by the mean spin times dt.
+    sqrt(1 + e) and the turn's cos/sin use their series when e < 1e-4 and |twist| < 1e-3 (error
+    below 5e-14 relative, i.e. within round-off); otherwise ``exact`` evaluates them in full and
+    ``series_ok`` comes back False (``exact`` False: the series regardless, for the vectorised
+    path, whose bond is then redone by the exact kernel).
+
+    Returns (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, force on j (3), torque on i (3), torque on j
+    (3), series_ok).
+    """
+    d = math.sqrt(dx * dx + dy * dy + dz * dz)
+    inv_d = 1.0 / d
+    nx = dx * inv_d
+    ny = dy * inv_d
+    nz = dz * inv_d
+    li = 0.5 * (d + ri - rj)  # centre of i to the bond point (middle of the gap/overlap)
+    lj = d - li
+    twist = 0.5 * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz) * dt
+    fsx, fsy, fsz, e_f = _tangent_part(fsx, fsy, fsz, nx, ny, nz)
+    mbx, mby, mbz, e_m = _tangent_part(mbx, mby, mbz, nx, ny, nz)
+    series_ok = abs(twist) < 1.0e-3 and e_f < 1.0e-4 and e_m < 1.0e-4
+    if exact and not series_ok:
+        cos_t = math.cos(twist)
+        sin_t = math.sin(twist)
+        s_f = math.sqrt(1.0 + e_f)
+        s_m = math.sqrt(1.0 + e_m)
+    else:
+        t2 = twist * twist
+        cos_t = 1.0 - 0.5 * t2 * (1.0 - t2 * (1.0 / 12.0))
+        sin_t = twist * (1.0 - t2 * (1.0 / 6.0))
+        s_f = 1.0 + e_f * (0.5 - e_f * (0.125 - e_f * 0.0625))
+        s_m = 1.0 + e_m * (0.5 - e_m * (0.125 - e_m * 0.0625))
+    fsx *= s_f
+    fsy *= s_f
+    fsz *= s_f
+    mbx *= s_m
+    mby *= s_m
+    mbz *= s_m
+    cx = ny * fsz - nz * fsy
+    cy = nz * fsx - nx * fsz
+    cz = nx * fsy - ny * fsx
+    fsx, fsy, fsz = fsx * cos_t + cx * sin_t, fsy * cos_t + cy * sin_t, fsz * cos_t + cz * sin_t
+    cx = ny * mbz - nz * mby
+    cy = nz * mbx - nx * mbz
+    cz = nx * mby - ny * mbx
+    mbx, mby, mbz = mbx * cos_t + cx * sin_t, mby * cos_t + cy * sin_t, mbz * cos_t + cz * sin_t
+    # relative velocity of j w.r.t. i at the bond point
+    vrx = dvx - (lj * (wjy * nz - wjz * ny) + li * (wiy * nz - wiz * ny))
+    vry = dvy - (lj * (wjz * nx - wjx * nz) + li * (wiz * nx - wix * nz))
+    vrz = dvz - (lj * (wjx * ny - wjy * nx) + li * (wix * ny - wiy * nx))
+    vn = vrx * nx + vry * ny + vrz * nz
+    wrx = wjx - wix
+    wry = wjy - wiy
+    wrz = wjz - wiz
+    wn = wrx * nx + wry * ny + wrz * nz
+    fn = fn - kn * vn
+    fsx -= kt * (vrx - vn * nx)
+    fsy -= kt * (vry - vn * ny)
+    fsz -= kt * (vrz - vn * nz)
+    mn = mn - k_twist * wn
+    mbx -= k_bend * (wrx - wn * nx)
+    mby -= k_bend * (wry - wn * ny)
+    mbz -= k_bend * (wrz - wn * nz)
+    # lever-arm moment of the shear force: on j (-lj n) x Fs, on i (li n) x (-Fs)
+    bx = ny * fsz - nz * fsy
+    by = nz * fsx - nx * fsz
+    bz = nx * fsy - ny * fsx
+    mx = mn * nx + mbx
+    my = mn * ny + mby
+    mz = mn * nz + mbz
+    return (fn, fsx, fsy, fsz, mn, mbx, mby, mbz,
+            fn * nx + fsx, fn * ny + fsy, fn * nz + fsz,
+            -mx - li * bx, -my - li * by, -mz - li * bz,
+            mx - lj * bx, my - lj * by, mz - lj * bz, series_ok)
+
+
+@njit(cache=True, inline="always", error_model="numpy")  # inlined: no per-call array refcounting
 def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
-               twisting_moment, bending_moment, area, polar, kn, kt, k_twist, k_bend, bond_radius,
-               normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i, torque_j):
-    """Update bond b by one step (see :func:`bond_forces`); kn = Sn A dt, kt = St A dt,
-    k_twist = St J dt, k_bend = Sn J/2 dt."""
+               twisting_moment, bending_moment, kn, kt, k_twist, k_bend, inv_area, edge_bend,
+               edge_twist, normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i,
+               torque_j):
+    """Update bond b by one step, exactly (the reference kernel; see :func:`bond_update` and
+    :func:`bond_constants`), and break it when an edge stress exceeds its strength."""
     if intact[b] == 0:
         for c in range(3):
             force_j[b, c] = 0.0
@@ -73,49 +159,15 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_f
         return
     i = bond_i[b]
     j = bond_j[b]
-    dx = x[j, 0] - x[i, 0]
-    dy = x[j, 1] - x[i, 1]
-    dz = x[j, 2] - x[i, 2]
-    d = math.sqrt(dx * dx + dy * dy + dz * dz)
-    nx = dx / d
-    ny = dy / d
-    nz = dz / d
-    ri = radius[i]
-    rj = radius[j]
-    li = 0.5 * (d + ri - rj)  # centre of i to the bond point (middle of the gap/overlap)
-    lj = d - li
-    # rotate stored vectors with the bond frame
-    twist = 0.5 * ((w[i, 0] + w[j, 0]) * nx + (w[i, 1] + w[j, 1]) * ny + (w[i, 2] + w[j, 2]) * nz) * dt
-    if abs(twist) < 1.0e-3:   # series to machine precision (|error| < t^4/24 < 5e-14), no cos/sin
-        t2 = twist * twist
-        cos_t = 1.0 - 0.5 * t2 * (1.0 - t2 / 12.0)
-        sin_t = twist * (1.0 - t2 / 6.0)
-    else:
-        cos_t = math.cos(twist)
-        sin_t = math.sin(twist)
-    fsx, fsy, fsz = _to_bond_frame(shear_force[b, 0], shear_force[b, 1], shear_force[b, 2],
-                                   nx, ny, nz, cos_t, sin_t)
-    mbx, mby, mbz = _to_bond_frame(bending_moment[b, 0], bending_moment[b, 1], bending_moment[b, 2],
-                                   nx, ny, nz, cos_t, sin_t)
-    # relative velocity of j w.r.t. i at the bond point
-    vrx = v[j, 0] - v[i, 0] - (lj * (w[j, 1] * nz - w[j, 2] * ny) + li * (w[i, 1] * nz - w[i, 2] * ny))
-    vry = v[j, 1] - v[i, 1] - (lj * (w[j, 2] * nx - w[j, 0] * nz) + li * (w[i, 2] * nx - w[i, 0] * nz))
-    vrz = v[j, 2] - v[i, 2] - (lj * (w[j, 0] * ny - w[j, 1] * nx) + li * (w[i, 0] * ny - w[i, 1] * nx))
-    vn = vrx * nx + vry * ny + vrz * nz
-    wrx = w[j, 0] - w[i, 0]
-    wry = w[j, 1] - w[i, 1]
-    wrz = w[j, 2] - w[i, 2]
-    wn = wrx * nx + wry * ny + wrz * nz
-    fn = normal_force[b] - kn * vn
-    fsx -= kt * (vrx - vn * nx)
-    fsy -= kt * (vry - vn * ny)
-    fsz -= kt * (vrz - vn * nz)
-    mn = twisting_moment[b] - k_twist * wn
-    mbx -= k_bend * (wrx - wn * nx)
-    mby -= k_bend * (wry - wn * ny)
-    mbz -= k_bend * (wrz - wn * nz)
-    sigma = -fn / area + 2.0 * math.sqrt(mbx * mbx + mby * mby + mbz * mbz) * bond_radius / polar
-    tau = math.sqrt(fsx * fsx + fsy * fsy + fsz * fsz) / area + abs(mn) * bond_radius / polar
+    (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz,
+     _) = bond_update(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], x[j, 2] - x[i, 2], radius[i], radius[j],
+                      v[j, 0] - v[i, 0], v[j, 1] - v[i, 1], v[j, 2] - v[i, 2],
+                      w[i, 0], w[i, 1], w[i, 2], w[j, 0], w[j, 1], w[j, 2],
+                      normal_force[b], shear_force[b, 0], shear_force[b, 1], shear_force[b, 2],
+                      twisting_moment[b], bending_moment[b, 0], bending_moment[b, 1],
+                      bending_moment[b, 2], kn, kt, k_twist, k_bend, dt, True)
+    sigma = -fn * inv_area + math.sqrt(mbx * mbx + mby * mby + mbz * mbz) * edge_bend
+    tau = math.sqrt(fsx * fsx + fsy * fsy + fsz * fsz) * inv_area + abs(mn) * edge_twist
     if sigma > normal_strength or tau > shear_strength:
         intact[b] = 0
         broken_at[b] = step
@@ -136,25 +188,109 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_f
     bending_moment[b, 0] = mbx
     bending_moment[b, 1] = mby
     bending_moment[b, 2] = mbz
-    force_j[b, 0] = fn * nx + fsx
-    force_j[b, 1] = fn * ny + fsy
-    force_j[b, 2] = fn * nz + fsz
-    # lever-arm moment of the shear force: on j (-lj n) x Fs, on i (li n) x (-Fs)
-    bx = ny * fsz - nz * fsy
-    by = nz * fsx - nx * fsz
-    bz = nx * fsy - ny * fsx
-    mx = mn * nx + mbx
-    my = mn * ny + mby
-    mz = mn * nz + mbz
-    torque_j[b, 0] = mx - lj * bx
-    torque_j[b, 1] = my - lj * by
-    torque_j[b, 2] = mz - lj * bz
-    torque_i[b, 0] = -mx - li * bx
-    torque_i[b, 1] = -my - li * by
-    torque_i[b, 2] = -mz - li * bz
+    force_j[b, 0] = fjx
+    force_j[b, 1] = fjy
+    force_j[b, 2] = fjz
+    torque_i[b, 0] = tix
+    torque_i[b, 1] = tiy
+    torque_i[b, 2] = tiz
+    torque_j[b, 0] = tjx
+    torque_j[b, 1] = tjy
+    torque_j[b, 2] = tjz
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, inline="always", error_model="numpy")  # inlined into the parallel loop
+def bond_block(block, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
+               twisting_moment, bending_moment, kn, kt, k_twist, k_bend, inv_area, edge_bend,
+               edge_twist, normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i,
+               torque_j):
+    """Bonds 64 block .. 64 block + 63 by one step, with the result of :func:`bond_force` to the
+    last bit, about twice as fast.
+
+    The per-bond arithmetic is latency-bound when done bond by bond; here it runs as three loops
+    over a block: (A) gather each bond's particle data and state into the rows of a small
+    scratch array, (B) :func:`bond_update` (series forms) and upper bounds of the edge stresses
+    over contiguous rows, which the compiler vectorises, (C) write the results back, except for
+    the bonds that are broken, may break (a bound reaches a strength: |u|_1 >= |u|) or need the
+    exact forms, which :func:`bond_force` redoes from their untouched state.  The block length
+    64 is a literal on purpose: with the scratch shape known at compile time the compiler can
+    prove the rows disjoint, and vectorises loop B (a run-time length stops it).
+    """
+    n_bonds = bond_i.shape[0]
+    b0 = 64 * block
+    m = min(64, n_bonds - b0)
+    s = np.empty((31, 64))
+    for k in range(m):   # A
+        b = b0 + k
+        i = bond_i[b]
+        j = bond_j[b]
+        for c in range(3):
+            s[c, k] = x[j, c] - x[i, c]
+            s[5 + c, k] = v[j, c] - v[i, c]
+            s[8 + c, k] = w[i, c]
+            s[11 + c, k] = w[j, c]
+            s[15 + c, k] = shear_force[b, c]
+            s[19 + c, k] = bending_moment[b, c]
+        s[3, k] = radius[i]
+        s[4, k] = radius[j]
+        s[14, k] = normal_force[b]
+        s[18, k] = twisting_moment[b]
+    for k in range(m, 64):   # the rest of a last, short block: a harmless dummy bond
+        for f in range(22):
+            s[f, k] = 0.0
+        s[0, k] = 1.0
+    for k in range(64):      # B
+        (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz,
+         series_ok) = bond_update(s[0, k], s[1, k], s[2, k], s[3, k], s[4, k], s[5, k], s[6, k],
+                                  s[7, k], s[8, k], s[9, k], s[10, k], s[11, k], s[12, k], s[13, k],
+                                  s[14, k], s[15, k], s[16, k], s[17, k], s[18, k], s[19, k],
+                                  s[20, k], s[21, k], kn, kt, k_twist, k_bend, dt, False)
+        sigma_bound = -fn * inv_area + (abs(mbx) + abs(mby) + abs(mbz)) * edge_bend
+        tau_bound = (abs(fsx) + abs(fsy) + abs(fsz)) * inv_area + abs(mn) * edge_twist
+        exact = sigma_bound > normal_strength or tau_bound > shear_strength or not series_ok
+        s[0, k] = 1.0 if exact else 0.0
+        s[1, k] = fn
+        s[2, k] = fsx
+        s[3, k] = fsy
+        s[4, k] = fsz
+        s[5, k] = mn
+        s[6, k] = mbx
+        s[7, k] = mby
+        s[8, k] = mbz
+        s[22, k] = fjx
+        s[23, k] = fjy
+        s[24, k] = fjz
+        s[25, k] = tix
+        s[26, k] = tiy
+        s[27, k] = tiz
+        s[28, k] = tjx
+        s[29, k] = tjy
+        s[30, k] = tjz
+    for k in range(m):       # C
+        b = b0 + k
+        if s[0, k] != 0.0 or intact[b] == 0:
+            bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
+                       twisting_moment, bending_moment, kn, kt, k_twist, k_bend, inv_area,
+                       edge_bend, edge_twist, normal_strength, shear_strength, dt, step, broken_at,
+                       force_j, torque_i, torque_j)
+            continue
+        normal_force[b] = s[1, k]
+        twisting_moment[b] = s[5, k]
+        for c in range(3):
+            shear_force[b, c] = s[2 + c, k]
+            bending_moment[b, c] = s[6 + c, k]
+            force_j[b, c] = s[22 + c, k]
+            torque_i[b, c] = s[25 + c, k]
+            torque_j[b, c] = s[28 + c, k]
+
+
+@njit(cache=True, inline="always")
+def bond_block_count(n_bonds):
+    """Number of :func:`bond_block` blocks covering n_bonds bonds."""
+    return (n_bonds + 63) // 64
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
 def bond_forces(x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
                 twisting_moment, bending_moment, normal_stiffness, shear_stiffness, bond_radius,
                 normal_strength, shear_strength, dt, step, broken_at,
@@ -164,16 +300,28 @@ def bond_forces(x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_for
     normal_stiffness, shear_stiffness are the per-area stiffnesses Sn, St (N/m^3).
     A bond that breaks in this step transmits nothing from this step on; broken_at[b] = step.
     """
-    area, polar = bond_section(bond_radius)
-    kn = normal_stiffness * area * dt
-    kt = shear_stiffness * area * dt
-    k_twist = shear_stiffness * polar * dt
-    k_bend = normal_stiffness * 0.5 * polar * dt
-    n_bonds = bond_i.shape[0]
-    for b in prange(n_bonds):
+    kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
+        normal_stiffness, shear_stiffness, bond_radius, dt)
+    for blk in prange(bond_block_count(bond_i.shape[0])):
+        bond_block(blk, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
+                   twisting_moment, bending_moment, kn, kt, k_twist, k_bend, inv_area, edge_bend,
+                   edge_twist, normal_strength, shear_strength, dt, step, broken_at, force_j,
+                   torque_i, torque_j)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def bond_forces_reference(x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
+                          twisting_moment, bending_moment, normal_stiffness, shear_stiffness,
+                          bond_radius, normal_strength, shear_strength, dt, step, broken_at,
+                          force_j, torque_i, torque_j):
+    """:func:`bond_forces` bond by bond with the exact kernel (for tests and benchmarks)."""
+    kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
+        normal_stiffness, shear_stiffness, bond_radius, dt)
+    for b in prange(bond_i.shape[0]):
         bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
-                   twisting_moment, bending_moment, area, polar, kn, kt, k_twist, k_bend, bond_radius,
-                   normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i, torque_j)
+                   twisting_moment, bending_moment, kn, kt, k_twist, k_bend, inv_area, edge_bend,
+                   edge_twist, normal_strength, shear_strength, dt, step, broken_at, force_j,
+                   torque_i, torque_j)
 
 
 def form_bonds(x, material, candidate_i, candidate_j, bonded_materials, formation_distance):
