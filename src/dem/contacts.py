@@ -26,27 +26,34 @@ def pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pa
     rj = radius[j]
     sum_r = ri + rj
     d2 = dx * dx + dy * dy + dz * dz
-    if d2 >= sum_r * sum_r or d2 == 0.0:
-        history[k, 0] = 0.0
-        history[k, 1] = 0.0
-        history[k, 2] = 0.0
-        force_j[k, 0] = 0.0
-        force_j[k, 1] = 0.0
-        force_j[k, 2] = 0.0
-        torque_i[k, 0] = 0.0
-        torque_i[k, 1] = 0.0
-        torque_i[k, 2] = 0.0
-        torque_j[k, 0] = 0.0
-        torque_j[k, 1] = 0.0
-        torque_j[k, 2] = 0.0
-        overlap_out[k] = 0.0
-        normal_out[k] = 0.0
+    d = 0.0
+    overlap = 0.0
+    if d2 < sum_r * sum_r and d2 != 0.0:
+        d = math.sqrt(d2)
+        overlap = sum_r - d
+    if overlap <= 0.0:
+        # no contact.  Invariant: overlap_out[k] == 0 and a zero history mean every output of k is
+        # already 0 (zero-initialised, or zeroed here), so an idle pair costs loads only, no stores
+        if (overlap_out[k] != 0.0 or history[k, 0] != 0.0 or history[k, 1] != 0.0
+                or history[k, 2] != 0.0):
+            history[k, 0] = 0.0
+            history[k, 1] = 0.0
+            history[k, 2] = 0.0
+            force_j[k, 0] = 0.0
+            force_j[k, 1] = 0.0
+            force_j[k, 2] = 0.0
+            torque_i[k, 0] = 0.0
+            torque_i[k, 1] = 0.0
+            torque_i[k, 2] = 0.0
+            torque_j[k, 0] = 0.0
+            torque_j[k, 1] = 0.0
+            torque_j[k, 2] = 0.0
+            overlap_out[k] = 0.0
+            normal_out[k] = 0.0
         return
-    d = math.sqrt(d2)
     nx = dx / d
     ny = dy / d
     nz = dz / d
-    overlap = sum_r - d
     mi = material[i]
     mj = material[j]
     r_star = ri * rj / sum_r
@@ -131,6 +138,43 @@ def gather_particle(p, incident_start, incident_pair, pair_i, force_j, torque_i,
     tz = 0.0
     for e in range(incident_start[p], incident_start[p + 1]):
         k = incident_pair[e]
+        if pair_i[k] == p:
+            fx -= force_j[k, 0]
+            fy -= force_j[k, 1]
+            fz -= force_j[k, 2]
+            tx += torque_i[k, 0]
+            ty += torque_i[k, 1]
+            tz += torque_i[k, 2]
+        else:
+            fx += force_j[k, 0]
+            fy += force_j[k, 1]
+            fz += force_j[k, 2]
+            tx += torque_j[k, 0]
+            ty += torque_j[k, 1]
+            tz += torque_j[k, 2]
+    force[p, 0] += fx
+    force[p, 1] += fy
+    force[p, 2] += fz
+    torque[p, 0] += tx
+    torque[p, 1] += ty
+    torque[p, 2] += tz
+
+
+@njit(cache=True, inline="always")  # inlined: no per-call array refcounting
+def gather_contacts(p, incident_start, incident_pair, pair_i, overlap, force_j, torque_i, torque_j,
+                    force, torque):
+    """:func:`gather_particle` for sphere-sphere pairs, skipping those out of contact
+    (overlap 0: all their outputs are 0, see :func:`pair_force`); same sums, same order."""
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    tx = 0.0
+    ty = 0.0
+    tz = 0.0
+    for e in range(incident_start[p], incident_start[p + 1]):
+        k = incident_pair[e]
+        if overlap[k] == 0.0:
+            continue
         if pair_i[k] == p:
             fx -= force_j[k, 0]
             fy -= force_j[k, 1]

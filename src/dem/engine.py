@@ -12,8 +12,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .bonds import bond_force, bond_section
-from .contacts import gather_particle, pair_force
+from .bonds import bond_block, bond_block_count, bond_constants
+from .contacts import gather_contacts, gather_particle, pair_force
 from .integrator import kick_drift_particle, kick_drift_predict, predict_velocities, reset_forces
 from .neighbours import build_pair_list, carry_history, incident_lists, max_displacement_squared
 from .walls import move_walls, particle_wall_forces, sum_wall_forces
@@ -24,29 +24,32 @@ STATUS_NOT_FINITE = 2
 STATUS_TOO_FAST = 3
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
                          history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                          rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
-                         bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt, area, polar,
-                         kn, kt, k_twist, k_bend, bond_radius, normal_strength, shear_strength,
-                         step, broken_at, bond_f, bond_ti, bond_tj):
-    """All candidate pairs, then all bonds (per-item outputs only).  Two loops: one fused loop
-    over both was 30 % slower (one loop body too large to optimise well)."""
+                         bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt,
+                         kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
+                         shear_strength, step, broken_at, bond_f, bond_ti, bond_tj):
+    """All candidate pairs, then all bonds in blocks of 64 (per-item outputs only).  Two loops:
+    one fused loop over both was 30 % slower (one loop body too large to optimise well).
+    error_model="numpy": no zero-division checks, which would stop the bond block vectorising
+    (a pair at zero distance is caught before; a bond at zero distance turns non-finite, which
+    the step's blow-up check reports)."""
     for k in prange(pair_i.shape[0]):
         pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
                    history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                    rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal)
-    for b in prange(bond_i.shape[0]):
-        bond_force(b, x, v, w, radius, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn,
-                   bond_mt, area, polar, kn, kt, k_twist, k_bend, bond_radius, normal_strength,
-                   shear_strength, dt, step, broken_at, bond_f, bond_ti, bond_tj)
+    for blk in prange(bond_block_count(bond_i.shape[0])):
+        bond_block(blk, x, v, w, radius, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn,
+                   bond_mt, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
+                   normal_strength, shear_strength, dt, step, broken_at, bond_f, bond_ti, bond_tj)
 
 
 @njit(cache=True, parallel=True)
 def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
                      inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq,
-                     pair_i, pair_start, pair_index, pair_f, pair_ti, pair_tj,
+                     pair_i, pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj,
                      bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
                      wall_point, wall_normal, wall_velocity, wall_material, wall_history,
                      youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
@@ -63,7 +66,8 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
     n_bad = 0
     n_far = 0
     for p in prange(n):
-        gather_particle(p, pair_start, pair_index, pair_i, pair_f, pair_ti, pair_tj, force, torque)
+        gather_contacts(p, pair_start, pair_index, pair_i, pair_overlap, pair_f, pair_ti, pair_tj, force,
+                        torque)
         gather_particle(p, bond_start, bond_index, bond_i, bond_f, bond_ti, bond_tj, force, torque)
         if n_walls > 0:
             particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
@@ -133,11 +137,8 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     """
     n_walls = wall_point.shape[0]
     dt_inc = 0.0 if forces_only else dt
-    area, polar = bond_section(bond_radius)
-    kn = bond_normal_stiffness * area * dt_inc
-    kt = bond_shear_stiffness * area * dt_inc
-    k_twist = bond_shear_stiffness * polar * dt_inc
-    k_bend = bond_normal_stiffness * 0.5 * polar * dt_inc
+    kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
+        bond_normal_stiffness, bond_shear_stiffness, bond_radius, dt_inc)
     if forces_only:
         predict_velocities(v, w, vp, wp, force, torque, inv_mass, inv_inertia, 0.0)
         reset_forces(force, torque, mass, inv_mass, gravity)
@@ -158,13 +159,14 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
                              pair_j, history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                              rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
                              pair_normal, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt,
-                             area, polar, kn, kt, k_twist, k_bend, bond_radius, bond_normal_strength,
-                             bond_shear_strength, step, broken_at, bond_f, bond_ti, bond_tj)
+                             kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
+                             bond_normal_strength, bond_shear_strength, step, broken_at, bond_f,
+                             bond_ti, bond_tj)
         start_next = (not forces_only) and done + 1 < n_steps
         n_bad, n_far = finish_and_start(
             not forces_only, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
             inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq,
-            pair_i, pair_start, pair_index, pair_f, pair_ti, pair_tj,
+            pair_i, pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj,
             bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history,
             youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,

@@ -36,15 +36,17 @@ def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wa
         r = radius[p]
         overlap = r - dist
         if overlap <= 0.0:
-            history[q, p, 0] = 0.0
-            history[q, p, 1] = 0.0
-            history[q, p, 2] = 0.0
-            history[q, p, 3] = 0.0
-            wall_force[q, p, 0] = 0.0
-            wall_force[q, p, 1] = 0.0
-            wall_force[q, p, 2] = 0.0
-            wall_overlap[q, p] = 0.0
-            wall_normal_force[q, p] = 0.0
+            # out of contact; an overlap of 0 from the last evaluation means all is 0 already
+            if wall_overlap[q, p] != 0.0:
+                history[q, p, 0] = 0.0
+                history[q, p, 1] = 0.0
+                history[q, p, 2] = 0.0
+                history[q, p, 3] = 0.0
+                wall_force[q, p, 0] = 0.0
+                wall_force[q, p, 1] = 0.0
+                wall_force[q, p, 2] = 0.0
+                wall_overlap[q, p] = 0.0
+                wall_normal_force[q, p] = 0.0
             continue
         mp = material[p]
         mw = wall_material[q]
