@@ -69,45 +69,61 @@ def build_pair_list(x, radius, radius_factor, extra):
     for p in range(n):
         members[fill[cell_of[p]]] = p
         fill[cell_of[p]] += 1
-    # two passes: count pairs per particle, then fill
+    # one pass in particle order, so each particle's pairs are contiguous; the buffers grow
+    # by doubling (a first guess of 8 pairs per particle fits dense packings)
     n_checks = 0
     per = np.zeros(n + 1, np.int64)
-    pair_i = np.empty(0, np.int64)
-    pair_j = np.empty(0, np.int64)
-    cursor = np.zeros(n, np.int64)
-    for pass_no in range(2):
-        if pass_no == 1:
-            for p in range(n):
-                per[p + 1] += per[p]
-            pair_i = np.empty(per[n], np.int64)
-            pair_j = np.empty(per[n], np.int64)
-            cursor = per[:-1].copy()
-        for p in range(n):
-            cp = cell_of[p]
-            cz = cp % dims[2]
-            cy = (cp // dims[2]) % dims[1]
-            cx = cp // (dims[2] * dims[1])
-            for ax in range(max(cx - 1, 0), min(cx + 2, dims[0])):
-                for ay in range(max(cy - 1, 0), min(cy + 2, dims[1])):
-                    for az in range(max(cz - 1, 0), min(cz + 2, dims[2])):
-                        q = (ax * dims[1] + ay) * dims[2] + az
-                        for e in range(start[q], start[q + 1]):
-                            o = members[e]
-                            if o <= p:
-                                continue
-                            if pass_no == 0:
-                                n_checks += 1
-                            dx = x[o, 0] - x[p, 0]
-                            dy = x[o, 1] - x[p, 1]
-                            dz = x[o, 2] - x[p, 2]
-                            cut = radius_factor * (radius[p] + radius[o]) + extra
-                            if dx * dx + dy * dy + dz * dz < cut * cut:
-                                if pass_no == 0:
-                                    per[p + 1] += 1
-                                else:
-                                    pair_i[cursor[p]] = p
-                                    pair_j[cursor[p]] = o
-                                    cursor[p] += 1
+    capacity = 8 * n
+    pair_i = np.empty(capacity, np.int64)
+    pair_j = np.empty(capacity, np.int64)
+    m = 0
+    for p in range(n):
+        cp = cell_of[p]
+        cz = cp % dims[2]
+        cy = (cp // dims[2]) % dims[1]
+        cx = cp // (dims[2] * dims[1])
+        xp = x[p, 0]
+        yp = x[p, 1]
+        zp = x[p, 2]
+        rp = radius[p]
+        x0 = max(cx - 1, 0)
+        x1 = min(cx + 2, dims[0])
+        y0 = max(cy - 1, 0)
+        y1 = min(cy + 2, dims[1])
+        z0 = max(cz - 1, 0)
+        z1 = min(cz + 2, dims[2])
+        room = 0   # at most every particle of the 27 cells
+        for ax in range(x0, x1):
+            for ay in range(y0, y1):
+                q = (ax * dims[1] + ay) * dims[2]
+                room += start[q + z1] - start[q + z0]
+        if m + room > capacity:
+            capacity = max(2 * capacity, m + room)
+            grown_i = np.empty(capacity, np.int64)
+            grown_j = np.empty(capacity, np.int64)
+            grown_i[:m] = pair_i[:m]
+            grown_j[:m] = pair_j[:m]
+            pair_i = grown_i
+            pair_j = grown_j
+        for ax in range(x0, x1):
+            for ay in range(y0, y1):
+                q = (ax * dims[1] + ay) * dims[2]
+                for e in range(start[q + z0], start[q + z1]):   # cells z0 .. z1-1 are contiguous
+                    o = members[e]
+                    if o <= p:
+                        continue
+                    n_checks += 1
+                    dx = x[o, 0] - xp
+                    dy = x[o, 1] - yp
+                    dz = x[o, 2] - zp
+                    cut = radius_factor * (rp + radius[o]) + extra
+                    if dx * dx + dy * dy + dz * dz < cut * cut:
+                        pair_i[m] = p
+                        pair_j[m] = o
+                        m += 1
+        per[p + 1] = m
+    pair_i = pair_i[:m].copy()
+    pair_j = pair_j[:m].copy()
     # sort j within each i (short runs: insertion sort)
     for p in range(n):
         a = per[p]
