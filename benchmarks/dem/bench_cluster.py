@@ -1,10 +1,13 @@
-"""Throughput benchmark: the peers' 2592-sphere FCC cluster hitting a steel plane at 2.6 m/s.
+"""Throughput benchmark: the peers' 2592-sphere FCC cluster (../shared/peers, copied here as numbers).
 
-Same geometry and parameters as /work/shared/peers (bench/gen_lattice.py, liggghts/in.rest,
-lammps/in.bonded): R = 1.3 mm, rho = 630 kg/m3, E = 3.836 MPa, nu = 0.37, e = 0.3, mu = 0.8,
-dt = 2e-6 s, 5000 steps; bonded variant: all pairs within 3.9 mm bonded (20 680 bonds).
+Same geometry and parameters as the peers' inputs (bench/gen_lattice.py, liggghts/in.cluster,
+liggghts/in.rest, lammps/in.bonded): R = 1.3 mm, rho = 630 kg/m3, E = 3.836 MPa, nu = 0.37,
+e = 0.3, mu = 0.8, dt = 2e-6 s, 5000 steps.  Variants:
+  hertz   the cluster hitting a steel plane at 2.6 m/s (Hertz-Mindlin; in.cluster)
+  settle  contact-dense: the cluster lowered 0.5 mm onto the plane, at rest, settling (in.rest)
+  bonded  the impact with all pairs within 3.9 mm bonded (20 680 bonds; in.bonded)
 
-    .venv/bin/python benchmarks/dem/bench_cluster.py [--threads N] [--steps 5000] [--variant both]
+    .venv/bin/python benchmarks/dem/bench_cluster.py [--threads N] [--steps 5000] [--variant all]
 
 Prints particle-steps per second of the timed loop (compilation excluded: it is reported apart).
 """
@@ -27,8 +30,11 @@ def lattice(nx=9, ny=9, nz=8, radius=1.3e-3, spacing=2.62e-3):
     return np.array(pts)
 
 
-def scenario(bonded, steps, threads):
+def scenario(bonded, steps, threads, settle=False):
     x = lattice()
+    speed = 0.0 if settle else -2.6
+    if settle:
+        x[:, 2] -= 0.5e-3   # lowest layer on the plane
     dt = 2.0e-6
     sc = {
         "time_step": dt, "duration": steps * dt, "gravity": [0, 0, -9.81],
@@ -39,7 +45,7 @@ def scenario(bonded, steps, threads):
             {"materials": ["pot", "pot"], "restitution": 0.3, "static_friction": 0.8, "rolling_friction": 0.0},
             {"materials": ["pot", "steel"], "restitution": 0.3, "static_friction": 0.8, "rolling_friction": 0.0}],
         "particles": [{"position": p.tolist(), "radius": 1.3e-3, "material": "pot",
-                       "velocity": [0.0, 0.0, -2.6]} for p in x],
+                       "velocity": [0.0, 0.0, speed]} for p in x],
         "walls": [{"name": "plate", "point": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"}],
         "neighbour_skin": 3.0e-4,
     }
@@ -54,12 +60,12 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--steps", type=int, default=5000)
-    ap.add_argument("--variant", choices=["hertz", "bonded", "both"], default="both")
+    ap.add_argument("--variant", choices=["hertz", "settle", "bonded", "all"], default="all")
     args = ap.parse_args()
-    variants = ["hertz", "bonded"] if args.variant == "both" else [args.variant]
+    variants = ["hertz", "settle", "bonded"] if args.variant == "all" else [args.variant]
     for v in variants:
         t0 = time.perf_counter()
-        res = run_scenario(scenario(v == "bonded", args.steps, args.threads))
+        res = run_scenario(scenario(v == "bonded", args.steps, args.threads, settle=v == "settle"))
         s = res.summary
         print(json.dumps({
             "variant": v, "threads": s["threads"], "particles": s["n_particles"], "steps": s["steps"],
