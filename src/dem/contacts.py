@@ -128,43 +128,13 @@ def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mate
 
 
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
-def gather_particle(p, incident_start, incident_pair, pair_i, force_j, torque_i, torque_j, force, torque):
-    """Add particle p's per-pair results to force[p], torque[p] in its fixed pair order."""
-    fx = 0.0
-    fy = 0.0
-    fz = 0.0
-    tx = 0.0
-    ty = 0.0
-    tz = 0.0
-    for e in range(incident_start[p], incident_start[p + 1]):
-        k = incident_pair[e]
-        if pair_i[k] == p:
-            fx -= force_j[k, 0]
-            fy -= force_j[k, 1]
-            fz -= force_j[k, 2]
-            tx += torque_i[k, 0]
-            ty += torque_i[k, 1]
-            tz += torque_i[k, 2]
-        else:
-            fx += force_j[k, 0]
-            fy += force_j[k, 1]
-            fz += force_j[k, 2]
-            tx += torque_j[k, 0]
-            ty += torque_j[k, 1]
-            tz += torque_j[k, 2]
-    force[p, 0] += fx
-    force[p, 1] += fy
-    force[p, 2] += fz
-    torque[p, 0] += tx
-    torque[p, 1] += ty
-    torque[p, 2] += tz
-
-
-@njit(cache=True, inline="always")  # inlined: no per-call array refcounting
-def gather_contacts(p, incident_start, incident_pair, pair_i, overlap, force_j, torque_i, torque_j,
+def gather_particle(p, incident_start, incident_pair, pair_i, active, force_j, torque_i, torque_j,
                     force, torque):
-    """:func:`gather_particle` for sphere-sphere pairs, skipping those out of contact
-    (overlap 0: all their outputs are 0, see :func:`pair_force`); same sums, same order."""
+    """Add particle p's per-item (pair or bond) results to force[p], torque[p] in its fixed order.
+
+    Items with active[k] == 0 are skipped: their outputs are 0 by construction (a pair out of
+    contact, active = its overlap, see :func:`pair_force`; a broken bond, active = intact), so
+    the sums are those over all items, in the same order, without the loads."""
     fx = 0.0
     fy = 0.0
     fz = 0.0
@@ -173,7 +143,7 @@ def gather_contacts(p, incident_start, incident_pair, pair_i, overlap, force_j, 
     tz = 0.0
     for e in range(incident_start[p], incident_start[p + 1]):
         k = incident_pair[e]
-        if overlap[k] == 0.0:
+        if active[k] == 0:
             continue
         if pair_i[k] == p:
             fx -= force_j[k, 0]
@@ -198,9 +168,10 @@ def gather_contacts(p, incident_start, incident_pair, pair_i, overlap, force_j, 
 
 
 @njit(cache=True, parallel=True)
-def gather_pair_forces(incident_start, incident_pair, pair_i, force_j, torque_i, torque_j,
+def gather_pair_forces(incident_start, incident_pair, pair_i, overlap, force_j, torque_i, torque_j,
                        force, torque):
     """Add the per-pair results to the particles, each particle in its own fixed pair order."""
     n = incident_start.shape[0] - 1
     for p in prange(n):
-        gather_particle(p, incident_start, incident_pair, pair_i, force_j, torque_i, torque_j, force, torque)
+        gather_particle(p, incident_start, incident_pair, pair_i, overlap, force_j, torque_i, torque_j,
+                        force, torque)
