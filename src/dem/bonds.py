@@ -49,6 +49,31 @@ def bond_constants(normal_stiffness, shear_stiffness, bond_radius, dt):
             bond_radius / polar)
 
 
+def bond_state_array(n_bonds):
+    """Zeroed bond state in blocks of 64 bonds: state[b // 64, f, b % 64] with rows f = normal
+    force, shear force (3), twisting moment, bending moment (3) (see :func:`bond_block`)."""
+    return np.zeros(((n_bonds + 63) // 64, 8, 64))
+
+
+def unpack_bond_state(state, n_bonds):
+    """(normal_force (n,), shear_force (n,3), twisting_moment (n,), bending_moment (n,3)) copies."""
+    flat = state.transpose(0, 2, 1).reshape(-1, 8)[:n_bonds]
+    return flat[:, 0].copy(), flat[:, 1:4].copy(), flat[:, 4].copy(), flat[:, 5:8].copy()
+
+
+def pack_bond_state(normal_force, shear_force, twisting_moment, bending_moment):
+    """Inverse of :func:`unpack_bond_state`."""
+    n = len(normal_force)
+    state = bond_state_array(n)
+    flat = np.zeros((state.shape[0] * 64, 8))
+    flat[:n, 0] = normal_force
+    flat[:n, 1:4] = shear_force
+    flat[:n, 4] = twisting_moment
+    flat[:n, 5:8] = bending_moment
+    state[:] = flat.reshape(-1, 64, 8).transpose(0, 2, 1)
+    return state
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _tangent_part(ux, uy, uz, nx, ny, nz):
     """(u minus its part along n, e = (normal part / tangential part)^2; 0 when nothing is left)."""
@@ -145,10 +170,9 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
 
 
 @njit(cache=True, inline="always", error_model="numpy")  # inlined: no per-call array refcounting
-def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
-               twisting_moment, bending_moment, kn, kt, k_twist, k_bend, inv_area, edge_bend,
-               edge_twist, normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i,
-               torque_j):
+def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
+               inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step, broken_at,
+               force_j, torque_i, torque_j):
     """Update bond b by one step, exactly (the reference kernel; see :func:`bond_update` and
     :func:`bond_constants`), and break it when an edge stress exceeds its strength."""
     if intact[b] == 0:
@@ -159,35 +183,35 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_f
         return
     i = bond_i[b]
     j = bond_j[b]
+    blk = b // 64
+    q = b % 64
     (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz,
      _) = bond_update(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], x[j, 2] - x[i, 2], radius[i], radius[j],
                       v[j, 0] - v[i, 0], v[j, 1] - v[i, 1], v[j, 2] - v[i, 2],
                       w[i, 0], w[i, 1], w[i, 2], w[j, 0], w[j, 1], w[j, 2],
-                      normal_force[b], shear_force[b, 0], shear_force[b, 1], shear_force[b, 2],
-                      twisting_moment[b], bending_moment[b, 0], bending_moment[b, 1],
-                      bending_moment[b, 2], kn, kt, k_twist, k_bend, dt, True)
+                      state[blk, 0, q], state[blk, 1, q], state[blk, 2, q], state[blk, 3, q],
+                      state[blk, 4, q], state[blk, 5, q], state[blk, 6, q], state[blk, 7, q],
+                      kn, kt, k_twist, k_bend, dt, True)
     sigma = -fn * inv_area + math.sqrt(mbx * mbx + mby * mby + mbz * mbz) * edge_bend
     tau = math.sqrt(fsx * fsx + fsy * fsy + fsz * fsz) * inv_area + abs(mn) * edge_twist
     if sigma > normal_strength or tau > shear_strength:
         intact[b] = 0
         broken_at[b] = step
-        normal_force[b] = 0.0
-        twisting_moment[b] = 0.0
+        for f in range(8):
+            state[blk, f, q] = 0.0
         for c in range(3):
-            shear_force[b, c] = 0.0
-            bending_moment[b, c] = 0.0
             force_j[b, c] = 0.0
             torque_i[b, c] = 0.0
             torque_j[b, c] = 0.0
         return
-    normal_force[b] = fn
-    shear_force[b, 0] = fsx
-    shear_force[b, 1] = fsy
-    shear_force[b, 2] = fsz
-    twisting_moment[b] = mn
-    bending_moment[b, 0] = mbx
-    bending_moment[b, 1] = mby
-    bending_moment[b, 2] = mbz
+    state[blk, 0, q] = fn
+    state[blk, 1, q] = fsx
+    state[blk, 2, q] = fsy
+    state[blk, 3, q] = fsz
+    state[blk, 4, q] = mn
+    state[blk, 5, q] = mbx
+    state[blk, 6, q] = mby
+    state[blk, 7, q] = mbz
     force_j[b, 0] = fjx
     force_j[b, 1] = fjy
     force_j[b, 2] = fjz
@@ -200,10 +224,9 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_f
 
 
 @njit(cache=True, inline="always", error_model="numpy")  # inlined into the parallel loop
-def bond_block(block, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
-               twisting_moment, bending_moment, kn, kt, k_twist, k_bend, inv_area, edge_bend,
-               edge_twist, normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i,
-               torque_j):
+def bond_block(block, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
+               inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step, broken_at,
+               force_j, torque_i, torque_j):
     """Bonds 64 block .. 64 block + 63 by one step, with the result of :func:`bond_force` to the
     last bit, about twice as fast.
 
@@ -229,16 +252,15 @@ def bond_block(block, x, v, w, radius, bond_i, bond_j, intact, normal_force, she
             s[5 + c, k] = v[j, c] - v[i, c]
             s[8 + c, k] = w[i, c]
             s[11 + c, k] = w[j, c]
-            s[15 + c, k] = shear_force[b, c]
-            s[19 + c, k] = bending_moment[b, c]
         s[3, k] = radius[i]
         s[4, k] = radius[j]
-        s[14, k] = normal_force[b]
-        s[18, k] = twisting_moment[b]
     for k in range(m, 64):   # the rest of a last, short block: a harmless dummy bond
-        for f in range(22):
+        for f in range(14):
             s[f, k] = 0.0
         s[0, k] = 1.0
+    for f in range(8):       # the block's state, row by row (its unused tail is 0)
+        for k in range(64):
+            s[14 + f, k] = state[block, f, k]
     for k in range(64):      # B
         (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz,
          series_ok) = bond_update(s[0, k], s[1, k], s[2, k], s[3, k], s[4, k], s[5, k], s[6, k],
@@ -266,19 +288,19 @@ def bond_block(block, x, v, w, radius, bond_i, bond_j, intact, normal_force, she
         s[28, k] = tjx
         s[29, k] = tjy
         s[30, k] = tjz
-    for k in range(m):       # C
+    for f in range(8):       # C: the new state, row by row
+        for k in range(m):
+            state[block, f, k] = s[1 + f, k]
+    for k in range(m):
         b = b0 + k
         if s[0, k] != 0.0 or intact[b] == 0:
-            bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
-                       twisting_moment, bending_moment, kn, kt, k_twist, k_bend, inv_area,
-                       edge_bend, edge_twist, normal_strength, shear_strength, dt, step, broken_at,
-                       force_j, torque_i, torque_j)
+            for f in range(8):   # back to the old state, for the exact kernel
+                state[block, f, k] = s[14 + f, k]
+            bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
+                       inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step,
+                       broken_at, force_j, torque_i, torque_j)
             continue
-        normal_force[b] = s[1, k]
-        twisting_moment[b] = s[5, k]
         for c in range(3):
-            shear_force[b, c] = s[2 + c, k]
-            bending_moment[b, c] = s[6 + c, k]
             force_j[b, c] = s[22 + c, k]
             torque_i[b, c] = s[25 + c, k]
             torque_j[b, c] = s[28 + c, k]
@@ -291,37 +313,34 @@ def bond_block_count(n_bonds):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def bond_forces(x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
-                twisting_moment, bending_moment, normal_stiffness, shear_stiffness, bond_radius,
-                normal_strength, shear_strength, dt, step, broken_at,
+def bond_forces(x, v, w, radius, bond_i, bond_j, intact, state, normal_stiffness, shear_stiffness,
+                bond_radius, normal_strength, shear_strength, dt, step, broken_at,
                 force_j, torque_i, torque_j):
     """Update every intact bond by one step; write its force on j and moments on i and j.
 
-    normal_stiffness, shear_stiffness are the per-area stiffnesses Sn, St (N/m^3).
+    normal_stiffness, shear_stiffness are the per-area stiffnesses Sn, St (N/m^3); state is the
+    bond state in blocks (:func:`bond_state_array`).
     A bond that breaks in this step transmits nothing from this step on; broken_at[b] = step.
     """
     kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
         normal_stiffness, shear_stiffness, bond_radius, dt)
     for blk in prange(bond_block_count(bond_i.shape[0])):
-        bond_block(blk, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
-                   twisting_moment, bending_moment, kn, kt, k_twist, k_bend, inv_area, edge_bend,
-                   edge_twist, normal_strength, shear_strength, dt, step, broken_at, force_j,
-                   torque_i, torque_j)
+        bond_block(blk, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
+                   inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step,
+                   broken_at, force_j, torque_i, torque_j)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def bond_forces_reference(x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
-                          twisting_moment, bending_moment, normal_stiffness, shear_stiffness,
-                          bond_radius, normal_strength, shear_strength, dt, step, broken_at,
-                          force_j, torque_i, torque_j):
+def bond_forces_reference(x, v, w, radius, bond_i, bond_j, intact, state, normal_stiffness,
+                          shear_stiffness, bond_radius, normal_strength, shear_strength, dt, step,
+                          broken_at, force_j, torque_i, torque_j):
     """:func:`bond_forces` bond by bond with the exact kernel (for tests and benchmarks)."""
     kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
         normal_stiffness, shear_stiffness, bond_radius, dt)
     for b in prange(bond_i.shape[0]):
-        bond_force(b, x, v, w, radius, bond_i, bond_j, intact, normal_force, shear_force,
-                   twisting_moment, bending_moment, kn, kt, k_twist, k_bend, inv_area, edge_bend,
-                   edge_twist, normal_strength, shear_strength, dt, step, broken_at, force_j,
-                   torque_i, torque_j)
+        bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
+                   inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step,
+                   broken_at, force_j, torque_i, torque_j)
 
 
 def form_bonds(x, material, candidate_i, candidate_j, bonded_materials, formation_distance):

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .bonds import bond_block, bond_block_count, bond_constants
+from .bonds import bond_block, bond_block_count, bond_constants, bond_state_array, unpack_bond_state
 from .contacts import gather_particle, pair_force
 from .integrator import kick_drift_particle, kick_drift_predict, predict_velocities, reset_forces
 from .neighbours import build_pair_list, carry_history, incident_lists, max_displacement_squared
@@ -28,7 +28,7 @@ STATUS_TOO_FAST = 3
 def pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
                          history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                          rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
-                         bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt,
+                         bond_i, bond_j, intact, bond_state,
                          kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
                          shear_strength, step, broken_at, bond_f, bond_ti, bond_tj):
     """All candidate pairs, then all bonds in blocks of 64 (per-item outputs only).  Two loops:
@@ -41,8 +41,8 @@ def pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mater
                    history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                    rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal)
     for blk in prange(bond_block_count(bond_i.shape[0])):
-        bond_block(blk, x, v, w, radius, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn,
-                   bond_mt, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
+        bond_block(blk, x, v, w, radius, bond_i, bond_j, intact, bond_state, kn, kt, k_twist,
+                   k_bend, inv_area, edge_bend, edge_twist,
                    normal_strength, shear_strength, dt, step, broken_at, bond_f, bond_ti, bond_tj)
 
 
@@ -121,7 +121,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             pair_i, pair_j, pair_start, pair_index, history, pair_f, pair_ti, pair_tj,
             pair_overlap, pair_normal,
             youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
-            bond_i, bond_j, bond_start, bond_index, intact, bond_fn, bond_ft, bond_mn, bond_mt,
+            bond_i, bond_j, bond_start, bond_index, intact, bond_state,
             bond_normal_stiffness, bond_shear_stiffness, bond_radius, bond_normal_strength,
             bond_shear_strength, broken_at, bond_f, bond_ti, bond_tj,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history, wall_force,
@@ -158,7 +158,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
         pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i,
                              pair_j, history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                              rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
-                             pair_normal, bond_i, bond_j, intact, bond_fn, bond_ft, bond_mn, bond_mt,
+                             pair_normal, bond_i, bond_j, intact, bond_state,
                              kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
                              bond_normal_strength, bond_shear_strength, step, broken_at, bond_f,
                              bond_ti, bond_tj)
@@ -258,10 +258,7 @@ class Simulation:
         self.bond_params = bp
         self.bond_start, self.bond_index = incident_lists(n, self.bond_i, self.bond_j)
         self.intact = np.ones(nb, np.uint8)
-        self.bond_fn = np.zeros(nb)
-        self.bond_ft = np.zeros((nb, 3))
-        self.bond_mn = np.zeros(nb)
-        self.bond_mt = np.zeros((nb, 3))
+        self.bond_state = bond_state_array(nb)   # normal, shear force, twisting, bending moment
         self.broken_at = np.full(nb, -1, np.int64)
         self.bond_f = np.zeros((nb, 3))
         self.bond_ti = np.zeros((nb, 3))
@@ -315,8 +312,8 @@ class Simulation:
             self.pair_ti, self.pair_tj, self.pair_overlap, self.pair_normal,
             self.tables["youngs_star"], self.tables["shear_star"], self.tables["damping_ratio"],
             self.tables["static_friction"], self.spring_limit, self.tables["rolling_friction"],
-            self.bond_i, self.bond_j, self.bond_start, self.bond_index, self.intact, self.bond_fn,
-            self.bond_ft, self.bond_mn, self.bond_mt, float(bp["normal_stiffness"]),
+            self.bond_i, self.bond_j, self.bond_start, self.bond_index, self.intact, self.bond_state,
+            float(bp["normal_stiffness"]),
             float(bp["shear_stiffness"]), float(bp["radius"]), float(bp["normal_strength"]),
             float(bp["shear_strength"]), self.broken_at, self.bond_f, self.bond_ti, self.bond_tj,
             self.wall_point, self.wall_normal, self.wall_velocity, self.wall_material,
@@ -362,6 +359,26 @@ class Simulation:
 
     def n_contacts(self):
         return int(np.count_nonzero(self.pair_overlap > 0.0) + np.count_nonzero(self.wall_overlap > 0.0))
+
+    @property
+    def bond_fn(self):
+        """Normal force of each bond (N, compression positive; a copy of the block state)."""
+        return unpack_bond_state(self.bond_state, self.bond_i.shape[0])[0]
+
+    @property
+    def bond_ft(self):
+        """Shear force of each bond (N, (n,3); a copy)."""
+        return unpack_bond_state(self.bond_state, self.bond_i.shape[0])[1]
+
+    @property
+    def bond_mn(self):
+        """Twisting moment of each bond (N m; a copy)."""
+        return unpack_bond_state(self.bond_state, self.bond_i.shape[0])[2]
+
+    @property
+    def bond_mt(self):
+        """Bending moment of each bond (N m, (n,3); a copy)."""
+        return unpack_bond_state(self.bond_state, self.bond_i.shape[0])[3]
 
     def n_intact_bonds(self):
         return int(np.count_nonzero(self.intact))

@@ -3,7 +3,8 @@ independent numpy transcription of the parallel-bond update (to round-off)."""
 import numpy as np
 import pytest
 
-from dem.bonds import bond_forces, bond_forces_reference, bond_section
+from dem.bonds import (bond_forces, bond_forces_reference, bond_section, pack_bond_state,
+                       unpack_bond_state)
 
 R = 1.0e-3
 SN = 1.0e10
@@ -61,12 +62,14 @@ def random_bonds(seed, n_bonds=64 * 5 + 37):
 
 def run(kernel, st, step=7):
     nb = st["bond_i"].shape[0]
-    out = dict(intact=st["intact"].copy(), fn=st["fn"].copy(), ft=st["ft"].copy(),
-               mn=st["mn"].copy(), mt=st["mt"].copy(), broken_at=np.full(nb, -1, np.int64),
+    out = dict(intact=st["intact"].copy(), broken_at=np.full(nb, -1, np.int64),
                f=np.full((nb, 3), np.nan), ti=np.full((nb, 3), np.nan), tj=np.full((nb, 3), np.nan))
+    state = pack_bond_state(st["fn"], st["ft"], st["mn"], st["mt"])
     kernel(st["x"], st["v"], st["w"], st["radius"], st["bond_i"], st["bond_j"], out["intact"],
-           out["fn"], out["ft"], out["mn"], out["mt"], SN, ST, BOND_RADIUS, st["strength"], 1e12, DT,
-           step, out["broken_at"], out["f"], out["ti"], out["tj"])
+           state, SN, ST, BOND_RADIUS, st["strength"], 1e12, DT, step, out["broken_at"], out["f"],
+           out["ti"], out["tj"])
+    out["fn"], out["ft"], out["mn"], out["mt"] = unpack_bond_state(state, nb)
+    out["state"] = state
     return out
 
 
@@ -82,6 +85,13 @@ def test_block_equals_bond_by_bond_kernel_bitwise(seed):
     assert newly_broken.sum() >= 3 and np.all(a["broken_at"][newly_broken] == 7)
     assert np.all(a["f"][st["intact"] == 0] == 0.0)
     assert np.all(np.isfinite(a["f"]))
+
+
+def test_bond_state_packs_and_unpacks():
+    st = random_bonds(5, n_bonds=130)
+    back = unpack_bond_state(pack_bond_state(st["fn"], st["ft"], st["mn"], st["mt"]), 130)
+    for a, b in zip(back, (st["fn"], st["ft"], st["mn"], st["mt"])):
+        assert np.array_equal(a, b)
 
 
 def numpy_bond_update(st):
