@@ -128,9 +128,11 @@ def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mate
 
 
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
-def gather_particle(p, incident_start, incident_pair, pair_i, active, force_j, torque_i, torque_j,
-                    force, torque):
-    """Add particle p's per-item (pair or bond) results to force[p], torque[p] in its fixed order.
+def gather_particle(p, incident_start, incident_pair, active, force_j, torque_i, torque_j, force,
+                    torque):
+    """Add particle p's per-item (pair or bond) results to force[p], torque[p] in its fixed order
+    (incident_pair from ``neighbours.incident_lists``: k where p is item k's i, -(k + 1) where p
+    is its j).
 
     Items with active[k] == 0 are skipped: their outputs are 0 by construction (a pair out of
     contact, active = its overlap, see :func:`pair_force`; a broken bond, active = intact), so
@@ -143,16 +145,19 @@ def gather_particle(p, incident_start, incident_pair, pair_i, active, force_j, t
     tz = 0.0
     for e in range(incident_start[p], incident_start[p + 1]):
         k = incident_pair[e]
-        if active[k] == 0:
-            continue
-        if pair_i[k] == p:
+        if k >= 0:   # p is the pair's i
+            if active[k] == 0:
+                continue
             fx -= force_j[k, 0]
             fy -= force_j[k, 1]
             fz -= force_j[k, 2]
             tx += torque_i[k, 0]
             ty += torque_i[k, 1]
             tz += torque_i[k, 2]
-        else:
+        else:        # p is its j: k = -(pair + 1)
+            k = -k - 1
+            if active[k] == 0:
+                continue
             fx += force_j[k, 0]
             fy += force_j[k, 1]
             fz += force_j[k, 2]
@@ -168,10 +173,10 @@ def gather_particle(p, incident_start, incident_pair, pair_i, active, force_j, t
 
 
 @njit(cache=True, parallel=True)
-def gather_pair_forces(incident_start, incident_pair, pair_i, overlap, force_j, torque_i, torque_j,
-                       force, torque):
+def gather_pair_forces(incident_start, incident_pair, overlap, force_j, torque_i, torque_j, force,
+                       torque):
     """Add the per-pair results to the particles, each particle in its own fixed pair order."""
     n = incident_start.shape[0] - 1
     for p in prange(n):
-        gather_particle(p, incident_start, incident_pair, pair_i, overlap, force_j, torque_i, torque_j,
-                        force, torque)
+        gather_particle(p, incident_start, incident_pair, overlap, force_j, torque_i, torque_j, force,
+                        torque)

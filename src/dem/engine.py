@@ -66,9 +66,8 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
     n_bad = 0
     n_far = 0
     for p in prange(n):
-        gather_particle(p, pair_start, pair_index, pair_i, pair_overlap, pair_f, pair_ti, pair_tj, force,
-                        torque)
-        gather_particle(p, bond_start, bond_index, bond_i, intact, bond_f, bond_ti, bond_tj, force, torque)
+        gather_particle(p, pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj, force, torque)
+        gather_particle(p, bond_start, bond_index, intact, bond_f, bond_ti, bond_tj, force, torque)
         if n_walls > 0:
             particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
                                  wall_normal, wall_velocity, wall_material, wall_history, youngs_star,

@@ -140,7 +140,10 @@ def build_pair_list(x, radius, radius_factor, extra):
 
 @njit(cache=True)
 def incident_lists(n, pair_i, pair_j):
-    """CSR of the pairs touching each particle, in increasing pair index: (start[n+1], pair_index)."""
+    """CSR of the pairs touching each particle, in increasing pair index: (start[n+1], index).
+
+    index holds k where the particle is pair k's i and -(k + 1) where it is its j, so that a
+    gather knows the side without loading pair_i."""
     m = pair_i.shape[0]
     start = np.zeros(n + 1, np.int64)
     for k in range(m):
@@ -153,7 +156,7 @@ def incident_lists(n, pair_i, pair_j):
     for k in range(m):
         index[cursor[pair_i[k]]] = k
         cursor[pair_i[k]] += 1
-        index[cursor[pair_j[k]]] = k
+        index[cursor[pair_j[k]]] = -(k + 1)
         cursor[pair_j[k]] += 1
     return start, index
 
