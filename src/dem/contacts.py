@@ -135,8 +135,9 @@ def gather_particle(p, incident_start, incident_pair, active, force_j, torque_i,
     is its j).
 
     Items with active[k] == 0 are skipped: their outputs are 0 by construction (a pair out of
-    contact, active = its overlap, see :func:`pair_force`; a broken bond, active = intact), so
-    the sums are those over all items, in the same order, without the loads."""
+    contact, active = its overlap, see :func:`pair_force`), so the sums are those over all
+    items, in the same order, without the loads.  active None: no test (bonds, nearly all
+    intact; a broken bond's outputs are 0 as well)."""
     fx = 0.0
     fy = 0.0
     fz = 0.0
@@ -146,7 +147,7 @@ def gather_particle(p, incident_start, incident_pair, active, force_j, torque_i,
     for e in range(incident_start[p], incident_start[p + 1]):
         k = incident_pair[e]
         if k >= 0:   # p is the pair's i
-            if active[k] == 0:
+            if active is not None and active[k] == 0:
                 continue
             fx -= force_j[k, 0]
             fy -= force_j[k, 1]
@@ -156,7 +157,7 @@ def gather_particle(p, incident_start, incident_pair, active, force_j, torque_i,
             tz += torque_i[k, 2]
         else:        # p is its j: k = -(pair + 1)
             k = -k - 1
-            if active[k] == 0:
+            if active is not None and active[k] == 0:
                 continue
             fx += force_j[k, 0]
             fy += force_j[k, 1]

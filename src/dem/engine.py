@@ -50,7 +50,7 @@ def pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mater
 def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
                      inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq,
                      pair_i, pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj,
-                     bond_i, bond_start, bond_index, intact, bond_f, bond_ti, bond_tj,
+                     bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
                      wall_point, wall_normal, wall_velocity, wall_material, wall_history,
                      youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
                      yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn,
@@ -67,7 +67,7 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
     n_far = 0
     for p in prange(n):
         gather_particle(p, pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj, force, torque)
-        gather_particle(p, bond_start, bond_index, intact, bond_f, bond_ti, bond_tj, force, torque)
+        gather_particle(p, bond_start, bond_index, None, bond_f, bond_ti, bond_tj, force, torque)
         if n_walls > 0:
             particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
                                  wall_normal, wall_velocity, wall_material, wall_history, youngs_star,
@@ -166,7 +166,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             not forces_only, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
             inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq,
             pair_i, pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj,
-            bond_i, bond_start, bond_index, intact, bond_f, bond_ti, bond_tj,
+            bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history,
             youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
             yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction)
