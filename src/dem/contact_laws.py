@@ -201,8 +201,10 @@ def rolling_friction_torque(wx, wy, wz, rolling_friction, normal_force, lever_ar
     angular velocity.  The magnitude is capped at I |w| / dt so that the torque alone cannot
     reverse the spin within one step (the model's chatter at rest is removed).
     """
+    if rolling_friction == 0.0:
+        return 0.0, 0.0, 0.0
     wm = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if wm == 0.0 or rolling_friction == 0.0:
+    if wm == 0.0:
         return 0.0, 0.0, 0.0
     magnitude = rolling_friction * abs(normal_force) * lever_arm
     if dt > 0.0:

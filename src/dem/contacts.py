@@ -32,10 +32,10 @@ def pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pa
         d = math.sqrt(d2)
         overlap = sum_r - d
     if overlap <= 0.0:
-        # no contact.  Invariant: overlap_out[k] == 0 and a zero history mean every output of k is
-        # already 0 (zero-initialised, or zeroed here), so an idle pair costs loads only, no stores
-        if (overlap_out[k] != 0.0 or history[k, 0] != 0.0 or history[k, 1] != 0.0
-                or history[k, 2] != 0.0):
+        # no contact.  Invariant: overlap_out[k] == 0 means every output and the history of k
+        # are already 0 (zero-initialised, zeroed here, or carried so by Simulation.rebuild), so
+        # an idle pair costs a few loads and no stores
+        if overlap_out[k] != 0.0:
             history[k, 0] = 0.0
             history[k, 1] = 0.0
             history[k, 2] = 0.0

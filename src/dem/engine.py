@@ -287,14 +287,20 @@ class Simulation:
     # ------------------------------------------------------------------ neighbour list
     def rebuild(self):
         new_i, new_j, checks = build_pair_list(self.x, self.radius, 1.0, self.skin)
-        self.history = carry_history(self.pair_i, self.pair_j, self.history, new_i, new_j)
+        # the tangential history and the last overlap travel together: a pair with overlap 0 has
+        # all its outputs and history 0 (contacts.pair_force relies on it)
+        old = np.empty((self.pair_i.shape[0], 4))
+        old[:, :3] = self.history
+        old[:, 3] = self.pair_overlap if self.pair_i.shape[0] else 0.0
+        carried = carry_history(self.pair_i, self.pair_j, old, new_i, new_j)
+        self.history = np.ascontiguousarray(carried[:, :3])
+        self.pair_overlap = np.ascontiguousarray(carried[:, 3])
         self.pair_i, self.pair_j = new_i, new_j
         self.pair_start, self.pair_index = incident_lists(self.n, new_i, new_j)
         m = new_i.shape[0]
         self.pair_f = np.zeros((m, 3))
         self.pair_ti = np.zeros((m, 3))
         self.pair_tj = np.zeros((m, 3))
-        self.pair_overlap = np.zeros(m)
         self.pair_normal = np.zeros(m)
         self.x_ref = self.x.copy()
         self.n_rebuilds += 1
