@@ -13,10 +13,12 @@ from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_f
 
 
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
-def pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-               history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
-               rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out):
-    """Hertz-Mindlin force of candidate pair k (see :func:`sphere_contact_forces`)."""
+def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
+               pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
+               spring_limit, rolling_friction, dt, force_j, torque_i, torque_j, overlap_out,
+               normal_out):
+    """Hertz-Mindlin force of candidate pair k (see :func:`sphere_contact_forces`).  predicted
+    False: vp, wp equal v, w (``Simulation.damping_prediction`` 0, the default) and are not read."""
     i = pair_i[k]
     j = pair_j[k]
     dx = x[j, 0] - x[i, 0]
@@ -77,10 +79,16 @@ def pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pa
     vty = vry - vn * ny
     vtz = vrz - vn * nz
     # predicted end-of-step relative velocity (damping)
-    px = vp[j, 0] - vp[i, 0] - (lj * (wp[j, 1] * nz - wp[j, 2] * ny) + li * (wp[i, 1] * nz - wp[i, 2] * ny))
-    py = vp[j, 1] - vp[i, 1] - (lj * (wp[j, 2] * nx - wp[j, 0] * nz) + li * (wp[i, 2] * nx - wp[i, 0] * nz))
-    pz = vp[j, 2] - vp[i, 2] - (lj * (wp[j, 0] * ny - wp[j, 1] * nx) + li * (wp[i, 0] * ny - wp[i, 1] * nx))
-    pn = px * nx + py * ny + pz * nz
+    if predicted:
+        px = vp[j, 0] - vp[i, 0] - (lj * (wp[j, 1] * nz - wp[j, 2] * ny) + li * (wp[i, 1] * nz - wp[i, 2] * ny))
+        py = vp[j, 1] - vp[i, 1] - (lj * (wp[j, 2] * nx - wp[j, 0] * nz) + li * (wp[i, 2] * nx - wp[i, 0] * nz))
+        pz = vp[j, 2] - vp[i, 2] - (lj * (wp[j, 0] * ny - wp[j, 1] * nx) + li * (wp[i, 0] * ny - wp[i, 1] * nx))
+        pn = px * nx + py * ny + pz * nz
+    else:   # the same numbers, not computed twice
+        px = vrx
+        py = vry
+        pz = vrz
+        pn = vn
     beta = damping_ratio[mi, mj]
     f_el, s_n = hertz_normal(youngs_star[mi, mj], r_star, overlap)
     fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * pn  # along n, on j; no clamp
@@ -122,9 +130,10 @@ def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mate
     at the end of the step, v + F_old dt / (2m), on which the damping acts (second-order accurate
     damping instead of the first-order error of damping the mid-step velocity)."""
     for k in prange(pair_i.shape[0]):
-        pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-                   history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
-                   rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out)
+        pair_force(k, x, v, w, vp, wp, True, radius, mass, inv_mass, inertia, material, pair_i,
+                   pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
+                   spring_limit, rolling_friction, dt, force_j, torque_i, torque_j, overlap_out,
+                   normal_out)
 
 
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting

@@ -25,8 +25,8 @@ STATUS_TOO_FAST = 3
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-                         history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
+def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material,
+                         pair_i, pair_j, history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                          rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
                          bond_i, bond_j, intact, bond_state,
                          kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
@@ -35,10 +35,10 @@ def pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mater
     one fused loop over both was 30 % slower (one loop body too large to optimise well).
     error_model="numpy": no zero-division checks, which would stop the bond block vectorising
     (a pair at zero distance is caught before; a bond at zero distance turns non-finite, which
-    the step's blow-up check reports)."""
+    the step's blow-up check reports).  predicted: damping velocities vp, wp differ from v, w."""
     for k in prange(pair_i.shape[0]):
-        pair_force(k, x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-                   history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
+        pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
+                   pair_j, history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                    rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal)
     for blk in prange(bond_block_count(bond_i.shape[0])):
         bond_block(blk, x, v, w, radius, bond_i, bond_j, intact, bond_state, kn, kt, k_twist,
@@ -154,7 +154,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     done = 0
     while forces_only or done < n_steps:
         step = step0 + done + 1
-        pair_and_bond_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i,
+        pair_and_bond_forces(x, v, w, vp, wp, damping_prediction != 0.0, radius, mass, inv_mass, inertia, material, pair_i,
                              pair_j, history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                              rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
                              pair_normal, bond_i, bond_j, intact, bond_state,
