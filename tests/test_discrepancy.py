@@ -15,18 +15,10 @@ import pytest
 from potcal.discrepancy import CATALOGUE, Emulator, analyse, observations
 from potcal.errors import InputError
 from potcal.sheets import read_raw_dir
-from potcal.synthesize import REFERENCE_EMULATOR, synthesize
+from potcal.synthesize import REFERENCE_EMULATOR, STATED_DETECTION, synthesize
 
 # effect: (near the detection limit, clear)
-MAGNITUDES = {
-    "sensor_sampling": (0.2, 0.3),
-    "sensor_saturation": (0.12, 0.25),
-    "rate_dependent_damping": (0.08, 0.2),
-    "plastic_yield": (0.05, 0.15),
-    "added_mass": (0.12, 0.25),
-    "water_content": (0.15, 0.3),
-    "sensor_drift": (0.15, 0.3),
-}
+MAGNITUDES = STATED_DETECTION
 SEED = 11
 
 

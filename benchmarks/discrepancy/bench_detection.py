@@ -21,17 +21,11 @@ sys.path.insert(0, str(ROOT / "src"))
 
 from potcal.discrepancy import CANDIDATES, Emulator, analyse, observations  # noqa: E402
 from potcal.sheets import read_raw_dir  # noqa: E402
-from potcal.synthesize import REFERENCE_EMULATOR, synthesize  # noqa: E402
+from potcal.synthesize import REFERENCE_EMULATOR, STATED_DETECTION, synthesize  # noqa: E402
 
 # the stated detection limits (near-limit magnitude) and a clear magnitude, per effect
-DEFAULT_CASES = ["none:0", "force_offset:-0.25", "force_offset:0.25",
-                 "sensor_sampling:0.2", "sensor_sampling:0.3",
-                 "sensor_saturation:0.12", "sensor_saturation:0.25",
-                 "rate_dependent_damping:0.08", "rate_dependent_damping:0.2",
-                 "plastic_yield:0.05", "plastic_yield:0.15",
-                 "added_mass:0.12", "added_mass:0.25",
-                 "water_content:0.15", "water_content:0.3",
-                 "sensor_drift:0.15", "sensor_drift:0.3"]
+DEFAULT_CASES = (["none:0", "force_offset:-0.25", "force_offset:0.25"]
+                 + [f"{effect}:{m}" for effect, ms in STATED_DETECTION.items() for m in ms])
 
 
 def _case(args):

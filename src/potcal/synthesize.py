@@ -33,6 +33,18 @@ OUTSIDE = {"force_offset": ("reading offset as a fraction of the 350 mm pot forc
 EFFECTS = ("none",) + tuple(CANDIDATES) + tuple(OUTSIDE)
 MAGNITUDES = {**{k: (c.magnitude, c.magnitude_range) for k, c in CANDIDATES.items()}, **OUTSIDE,
               "none": ("nothing is planted; the magnitude must be 0", (0.0, 0.0))}
+
+# per candidate: (its stated detection limit, a clear magnitude) -- what the tests and
+# benchmarks/discrepancy/bench_detection.py plant, and the README's detection table states
+STATED_DETECTION = {
+    "sensor_sampling": (0.2, 0.3),
+    "sensor_saturation": (0.12, 0.25),
+    "rate_dependent_damping": (0.08, 0.2),
+    "plastic_yield": (0.05, 0.15),
+    "added_mass": (0.12, 0.25),
+    "water_content": (0.15, 0.3),
+    "sensor_drift": (0.15, 0.3),
+}
 WATER_RANGE = (58.78, 62.47)
 N_PHASES = 256
 
