@@ -30,13 +30,21 @@ def bond_section(bond_radius):
     return area, 0.5 * math.pi * bond_radius ** 4
 
 
+@njit(cache=True, inline="always")
+def edge_stresses(normal_force, shear_magnitude, twisting_magnitude, bending_magnitude, inv_area,
+                  edge_bend, edge_twist):
+    """(sigma, tau) at the disc edge from the factors of :func:`bond_constants`; sigma is
+    tensile-positive: sigma = -Fn/A + |Mt| 2 R_B/J, tau = |Ft|/A + |Mn| R_B/J."""
+    return (-normal_force * inv_area + bending_magnitude * edge_bend,
+            shear_magnitude * inv_area + twisting_magnitude * edge_twist)
+
+
 @njit(cache=True)
 def bond_stresses(normal_force, shear_magnitude, twisting_magnitude, bending_magnitude, bond_radius):
-    """(sigma, tau) at the disc edge; sigma is tensile-positive."""
+    """(sigma, tau) at the disc edge of a bond of radius bond_radius; sigma is tensile-positive."""
     area, polar = bond_section(bond_radius)
-    sigma = -normal_force / area + 2.0 * bending_magnitude * bond_radius / polar
-    tau = shear_magnitude / area + twisting_magnitude * bond_radius / polar
-    return sigma, tau
+    return edge_stresses(normal_force, shear_magnitude, twisting_magnitude, bending_magnitude,
+                         1.0 / area, 2.0 * bond_radius / polar, bond_radius / polar)
 
 
 @njit(cache=True, inline="always")
@@ -49,10 +57,16 @@ def bond_constants(normal_stiffness, shear_stiffness, bond_radius, dt):
             bond_radius / polar)
 
 
+@njit(cache=True, inline="always")
+def bond_block_count(n_bonds):
+    """Number of :func:`bond_block` blocks covering n_bonds bonds."""
+    return (n_bonds + 63) // 64
+
+
 def bond_state_array(n_bonds):
     """Zeroed bond state in blocks of 64 bonds: state[b // 64, f, b % 64] with rows f = normal
     force, shear force (3), twisting moment, bending moment (3) (see :func:`bond_block`)."""
-    return np.zeros(((n_bonds + 63) // 64, 8, 64))
+    return np.zeros((bond_block_count(n_bonds), 8, 64))
 
 
 def unpack_bond_state(state, n_bonds):
@@ -169,6 +183,14 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
             mx - lj * bx, my - lj * by, mz - lj * bz, series_ok)
 
 
+@njit(cache=True, inline="always")
+def _no_bond_output(b, force_j, torque_i, torque_j):
+    for c in range(3):
+        force_j[b, c] = 0.0
+        torque_i[b, c] = 0.0
+        torque_j[b, c] = 0.0
+
+
 @njit(cache=True, inline="always", error_model="numpy")  # inlined: no per-call array refcounting
 def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
                inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step, broken_at,
@@ -176,10 +198,7 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twis
     """Update bond b by one step, exactly (the reference kernel; see :func:`bond_update` and
     :func:`bond_constants`), and break it when an edge stress exceeds its strength."""
     if intact[b] == 0:
-        for c in range(3):
-            force_j[b, c] = 0.0
-            torque_i[b, c] = 0.0
-            torque_j[b, c] = 0.0
+        _no_bond_output(b, force_j, torque_i, torque_j)
         return
     i = bond_i[b]
     j = bond_j[b]
@@ -192,17 +211,15 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twis
                       state[blk, 0, q], state[blk, 1, q], state[blk, 2, q], state[blk, 3, q],
                       state[blk, 4, q], state[blk, 5, q], state[blk, 6, q], state[blk, 7, q],
                       kn, kt, k_twist, k_bend, dt, True)
-    sigma = -fn * inv_area + math.sqrt(mbx * mbx + mby * mby + mbz * mbz) * edge_bend
-    tau = math.sqrt(fsx * fsx + fsy * fsy + fsz * fsz) * inv_area + abs(mn) * edge_twist
+    sigma, tau = edge_stresses(fn, math.sqrt(fsx * fsx + fsy * fsy + fsz * fsz), abs(mn),
+                               math.sqrt(mbx * mbx + mby * mby + mbz * mbz), inv_area, edge_bend,
+                               edge_twist)
     if sigma > normal_strength or tau > shear_strength:
         intact[b] = 0
         broken_at[b] = step
         for f in range(8):
             state[blk, f, q] = 0.0
-        for c in range(3):
-            force_j[b, c] = 0.0
-            torque_i[b, c] = 0.0
-            torque_j[b, c] = 0.0
+        _no_bond_output(b, force_j, torque_i, torque_j)
         return
     state[blk, 0, q] = fn
     state[blk, 1, q] = fsx
@@ -267,8 +284,9 @@ def bond_block(block, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_
                                   s[7, k], s[8, k], s[9, k], s[10, k], s[11, k], s[12, k], s[13, k],
                                   s[14, k], s[15, k], s[16, k], s[17, k], s[18, k], s[19, k],
                                   s[20, k], s[21, k], kn, kt, k_twist, k_bend, dt, False)
-        sigma_bound = -fn * inv_area + (abs(mbx) + abs(mby) + abs(mbz)) * edge_bend
-        tau_bound = (abs(fsx) + abs(fsy) + abs(fsz)) * inv_area + abs(mn) * edge_twist
+        sigma_bound, tau_bound = edge_stresses(fn, abs(fsx) + abs(fsy) + abs(fsz), abs(mn),
+                                               abs(mbx) + abs(mby) + abs(mbz), inv_area,
+                                               edge_bend, edge_twist)
         exact = sigma_bound > normal_strength or tau_bound > shear_strength or not series_ok
         s[0, k] = 1.0 if exact else 0.0
         s[1, k] = fn
@@ -304,12 +322,6 @@ def bond_block(block, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_
             force_j[b, c] = s[22 + c, k]
             torque_i[b, c] = s[25 + c, k]
             torque_j[b, c] = s[28 + c, k]
-
-
-@njit(cache=True, inline="always")
-def bond_block_count(n_bonds):
-    """Number of :func:`bond_block` blocks covering n_bonds bonds."""
-    return (n_bonds + 63) // 64
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

@@ -220,8 +220,9 @@ def _bond_energy(sim):
     a, j = bond_section(bp["radius"])
     on = sim.intact > 0
     sn, st = bp["normal_stiffness"], bp["shear_stiffness"]
-    e = (sim.bond_fn[on] ** 2 / (2 * sn * a) + np.sum(sim.bond_ft[on] ** 2, axis=1) / (2 * st * a)
-         + sim.bond_mn[on] ** 2 / (2 * st * j) + np.sum(sim.bond_mt[on] ** 2, axis=1) / (sn * j))
+    fn, ft, mn, mt = (load[on] for load in sim.bond_loads())
+    e = (fn ** 2 / (2 * sn * a) + np.sum(ft ** 2, axis=1) / (2 * st * a)
+         + mn ** 2 / (2 * st * j) + np.sum(mt ** 2, axis=1) / (sn * j))
     return float(np.sum(e))
 
 

@@ -26,9 +26,9 @@ STATUS_TOO_FAST = 3
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material,
-                         pair_i, pair_j, history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
-                         rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
-                         bond_i, bond_j, intact, bond_state,
+                         pair_i, pair_j, history, youngs_star, shear_star, damping_ratio,
+                         static_friction, spring_limit, rolling_friction, dt, pair_f, pair_ti,
+                         pair_tj, pair_overlap, pair_normal, bond_i, bond_j, intact, bond_state,
                          kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
                          shear_strength, step, broken_at, bond_f, bond_ti, bond_tj):
     """All candidate pairs, then all bonds in blocks of 64 (per-item outputs only).  Two loops:
@@ -38,8 +38,9 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
     the step's blow-up check reports).  predicted: damping velocities vp, wp differ from v, w."""
     for k in prange(pair_i.shape[0]):
         pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
-                   pair_j, history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
-                   rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal)
+                   pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
+                   spring_limit, rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap,
+                   pair_normal)
     for blk in prange(bond_block_count(bond_i.shape[0])):
         bond_block(blk, x, v, w, radius, bond_i, bond_j, intact, bond_state, kn, kt, k_twist,
                    k_bend, inv_area, edge_bend, edge_twist,
@@ -49,8 +50,8 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
 @njit(cache=True, parallel=True)
 def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
                      inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq,
-                     pair_i, pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj,
-                     bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
+                     pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj,
+                     bond_start, bond_index, bond_f, bond_ti, bond_tj,
                      wall_point, wall_normal, wall_velocity, wall_material, wall_history,
                      youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
                      yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn,
@@ -66,7 +67,8 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
     n_bad = 0
     n_far = 0
     for p in prange(n):
-        gather_particle(p, pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj, force, torque)
+        gather_particle(p, pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj, force,
+                        torque)
         gather_particle(p, bond_start, bond_index, None, bond_f, bond_ti, bond_tj, force, torque)
         if n_walls > 0:
             particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
@@ -154,8 +156,9 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     done = 0
     while forces_only or done < n_steps:
         step = step0 + done + 1
-        pair_and_bond_forces(x, v, w, vp, wp, damping_prediction != 0.0, radius, mass, inv_mass, inertia, material, pair_i,
-                             pair_j, history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
+        pair_and_bond_forces(x, v, w, vp, wp, damping_prediction != 0.0, radius, mass, inv_mass,
+                             inertia, material, pair_i, pair_j, history, youngs_star, shear_star,
+                             damping_ratio, static_friction, spring_limit,
                              rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
                              pair_normal, bond_i, bond_j, intact, bond_state,
                              kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
@@ -165,8 +168,8 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
         n_bad, n_far = finish_and_start(
             not forces_only, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
             inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq,
-            pair_i, pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj,
-            bond_i, bond_start, bond_index, bond_f, bond_ti, bond_tj,
+            pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj,
+            bond_start, bond_index, bond_f, bond_ti, bond_tj,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history,
             youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
             yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction)
@@ -365,25 +368,10 @@ class Simulation:
     def n_contacts(self):
         return int(np.count_nonzero(self.pair_overlap > 0.0) + np.count_nonzero(self.wall_overlap > 0.0))
 
-    @property
-    def bond_fn(self):
-        """Normal force of each bond (N, compression positive; a copy of the block state)."""
-        return unpack_bond_state(self.bond_state, self.bond_i.shape[0])[0]
-
-    @property
-    def bond_ft(self):
-        """Shear force of each bond (N, (n,3); a copy)."""
-        return unpack_bond_state(self.bond_state, self.bond_i.shape[0])[1]
-
-    @property
-    def bond_mn(self):
-        """Twisting moment of each bond (N m; a copy)."""
-        return unpack_bond_state(self.bond_state, self.bond_i.shape[0])[2]
-
-    @property
-    def bond_mt(self):
-        """Bending moment of each bond (N m, (n,3); a copy)."""
-        return unpack_bond_state(self.bond_state, self.bond_i.shape[0])[3]
+    def bond_loads(self):
+        """(normal force (n,), shear force (n,3), twisting moment (n,), bending moment (n,3)) of
+        every bond, SI, normal force positive in compression: copies of the block state."""
+        return unpack_bond_state(self.bond_state, self.bond_i.shape[0])
 
     def n_intact_bonds(self):
         return int(np.count_nonzero(self.intact))

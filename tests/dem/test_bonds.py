@@ -103,8 +103,9 @@ def _pull(strength, shear=False, steps=6000, speed=PULL_SPEED):
         sim.run_steps(1)
         if not sim.intact[0]:
             break
-        sigma, tau = bond_stresses(sim.bond_fn[0], np.linalg.norm(sim.bond_ft[0]), abs(sim.bond_mn[0]),
-                                   np.linalg.norm(sim.bond_mt[0]), BOND_RADIUS)
+        fn, ft, mn, mt = sim.bond_loads()
+        sigma, tau = bond_stresses(fn[0], np.linalg.norm(ft[0]), abs(mn[0]), np.linalg.norm(mt[0]),
+                                   BOND_RADIUS)
         stresses.append(tau if shear else sigma)
     return sim, np.array(stresses)
 
@@ -133,7 +134,7 @@ def test_broken_bond_never_reforms():
     assert sim.intact[0] == 0
     sim.v[:] = -sim.v    # bring the particles back together
     sim.run_steps(3000)
-    assert sim.intact[0] == 0 and sim.bond_fn[0] == 0.0
+    assert sim.intact[0] == 0 and sim.bond_loads()[0][0] == 0.0
 
 
 def test_cantilever_euler_bernoulli():
