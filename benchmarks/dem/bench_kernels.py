@@ -3,9 +3,11 @@
     .venv/bin/python benchmarks/dem/bench_kernels.py [--repeats 500]
 
 Runs the bonded impact and the settling scenario of bench_cluster.py for 2000 steps, then times,
-on that state: the bond kernel (vectorised blocks, and the bond-by-bond reference kernel it must
-equal), one neighbour-list build, the pair kernel (per candidate pair and per pair in contact) and
-the per-particle pass (gathers, wall contacts, kicks).  The kernels are called repeatedly on a copy
+on that state: the bond kernel with per-bond outputs (vectorised blocks, and the bond-by-bond
+reference kernel it must equal) and their per-particle gather, one neighbour-list build, the pair
+kernel with per-pair outputs (per candidate pair and per pair in contact), the engine's force pass
+as it runs (pairs and bonds added to the particle sums as they are done, one chunk) and the
+per-particle pass (the sums, wall contacts, kicks).  The kernels are called repeatedly on a copy
 of the state (the state drifts a little; the timings do not depend on it).  Prints one JSON line per
 figure; docs/dem.md quotes them.
 """
@@ -22,9 +24,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_cluster import scenario  # noqa: E402
 
-from dem.bonds import bond_forces, bond_forces_reference  # noqa: E402
+from dem.bonds import bond_constants, bond_forces, bond_forces_reference  # noqa: E402
 from dem.contacts import gather_pair_forces, sphere_contact_forces  # noqa: E402
-from dem.engine import finish_and_start  # noqa: E402
+from dem.engine import finish_and_start, pair_and_bond_forces  # noqa: E402
 from dem.neighbours import build_pair_list  # noqa: E402
 from dem.runner import build_simulation  # noqa: E402
 from dem.scenario import parse_scenario  # noqa: E402
@@ -83,15 +85,33 @@ def particle_pass_figures(sim, repeats):
     s = copy.deepcopy(sim)
     tb = s.tables
     args = (True, True, s.dt, s.gravity, s.x, s.v, s.w, s.vp, s.wp, s.force, s.torque, s.radius, s.mass,
-            s.inv_mass, s.inertia, s.inv_inertia, s.material, s.x_ref, 1e300,
-            s.pair_start, s.pair_index, s.pair_overlap, s.pair_f, s.pair_ti, s.pair_tj,
-            s.bond_start, s.bond_index, s.bond_f, s.bond_ti, s.bond_tj,
+            s.inv_mass, s.inertia, s.inv_inertia, s.material, s.x_ref, 1e300, s.particle_sums,
             s.wall_point, s.wall_normal, s.wall_velocity, s.wall_material, s.wall_history,
             tb["youngs_star"], tb["shear_star"], tb["damping_ratio"], tb["static_friction"],
             s.spring_limit, tb["rolling_friction"], tb["yield_pressure"], tb["damping_time"], s.dt,
             s.wall_force, s.wall_overlap, s.wall_fn, 0.0)
     sec = seconds_per_call(finish_and_start, args, repeats)
     return {"particle_pass_us_per_step": sec * 1e6, "particle_pass_ns_per_particle": sec / s.n * 1e9}
+
+
+def step_forces_figures(sim, repeats):
+    """The engine's force pass as it runs (one chunk: pairs and bonds each added to the particle
+    sums as they are done, engine.pair_and_bond_forces)."""
+    s = copy.deepcopy(sim)
+    s._split()
+    tb, bp = s.tables, s.bond_params
+    consts = bond_constants(float(bp["normal_stiffness"]), float(bp["shear_stiffness"]),
+                            float(bp["radius"]), s.dt)
+    args = (s.x, s.v, s.w, s.vp, s.wp, False, s.radius, s.mass, s.inv_mass, s.inertia, s.material,
+            s.pair_i, s.pair_j, s.pair_start, s.pair_index, s.pair_chunks, s.pair_cross, s.history,
+            tb["youngs_star"], tb["shear_star"], tb["damping_ratio"], tb["static_friction"],
+            s.spring_limit, tb["rolling_friction"], s.dt, s.pair_f, s.pair_ti, s.pair_tj,
+            s.pair_overlap, s.pair_normal, s.bond_i, s.bond_j, s.bond_start, s.bond_index,
+            s.bond_chunks, s.bond_cross, s.intact, s.bond_state, *consts,
+            float(bp["normal_strength"]), float(bp["shear_strength"]), 1, s.broken_at, s.bond_f,
+            s.bond_ti, s.bond_tj, s.particle_sums)
+    sec = seconds_per_call(pair_and_bond_forces, args, repeats)
+    return {"force_pass_us_per_step": sec * 1e6}
 
 
 def main():
@@ -105,6 +125,7 @@ def main():
         if sim.bond_i.size:
             row.update(bond_figures(sim, args.repeats))
         row.update(pair_figures(sim, args.repeats))
+        row.update(step_forces_figures(sim, args.repeats))
         row.update(particle_pass_figures(sim, args.repeats))
         print(json.dumps({k: (round(v, 2) if isinstance(v, float) else v) for k, v in row.items()}),
               flush=True)

@@ -17,6 +17,16 @@ import numba as _numba  # noqa: E402
 if "NUMBA_THREADING_LAYER" not in _os.environ and "NUMBA_THREADING_LAYER_PRIORITY" not in _os.environ:
     _numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
 
+# The per-chunk kernels (contacts.pair_chunk, bonds.bond_chunk, ...) are called from inside the
+# parallel loops and are compiled with parallel=True although they have no parallel loop: numba's
+# parallel pipeline keeps the arrays of their inner loops free of reference counting, which made
+# the same code 25x slower when compiled without it (2.8 ms instead of 0.11 ms for the settling
+# cluster's pairs).  numba warns that nothing was parallelised; for these kernels that is intended.
+import warnings as _warnings  # noqa: E402
+
+_warnings.filterwarnings("ignore", message=r"(?s).*parallel=True.*no transformation for parallel execution",
+                         category=_numba.NumbaPerformanceWarning)
+
 
 
 def _drop_stale_numba_cache():

@@ -22,6 +22,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .contacts import gather_earlier_chunks, scatter_i, scatter_item, scatter_j
+
 
 @njit(cache=True)
 def bond_section(bond_radius):
@@ -240,10 +242,28 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twis
     torque_j[b, 2] = tjz
 
 
+@njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py
+def bond_run(lo, hi, listed, use_list, p_hi, to_sums, x, v, w, radius, bond_i, bond_j, intact,
+             state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
+             shear_strength, dt, step, broken_at, force_j, torque_i, torque_j, sums):
+    """The bonds b = listed[e] (use_list) or b = e, lo <= e < hi, one by one by the exact kernel
+    :func:`bond_force`, except those with bond_j[b] >= p_hi (done beforehand); with to_sums each
+    is then added to sums (:func:`bond_to_sums`).  For the few bonds not done in whole blocks:
+    one compiled copy of bond_force for all of them, called once per run of bonds."""
+    for e in range(lo, hi):
+        b = listed[e] if use_list else e
+        if bond_j[b] < p_hi:
+            bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
+                       inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step,
+                       broken_at, force_j, torque_i, torque_j)
+        if to_sums:
+            bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums)
+
+
 @njit(cache=True, inline="always", error_model="numpy")  # inlined into the parallel loop
-def bond_block(block, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
-               inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step, broken_at,
-               force_j, torque_i, torque_j):
+def bond_block(block, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
+               k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step,
+               broken_at, force_j, torque_i, torque_j, sums):
     """Bonds 64 block .. 64 block + 63 by one step, with the result of :func:`bond_force` to the
     last bit, about twice as fast.
 
@@ -254,11 +274,20 @@ def bond_block(block, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_
     the bonds that are broken, may break (a bound reaches a strength: |u|_1 >= |u|) or need the
     exact forms, which :func:`bond_force` redoes from their untouched state.  The block length
     64 is a literal on purpose: with the scratch shape known at compile time the compiler can
-    prove the rows disjoint, and vectorises loop B (a run-time length stops it).
+    prove the rows disjoint, and vectorises loop B (a run-time length stops it; so does a loop C
+    that starts anywhere but at the block's first bond, which is why a block is done whole).
+
+    sums None: the results go to force_j, torque_i, torque_j (row b); p_hi must exceed every
+    bond_j.  Otherwise they are added to the particles' rows of sums (:func:`bond_to_sums`) bond
+    by bond in order, and a bond with bond_j[b] >= p_hi (its j in a later chunk, see
+    ``engine.pair_and_bond_forces``) was done beforehand: its new state is kept and only its i's
+    share is added, from its outputs.
     """
     n_bonds = bond_i.shape[0]
+    n_particles = x.shape[0]
     b0 = 64 * block
     m = min(64, n_bonds - b0)
+    off = m < 0   # False as a run-time value (a literal would compile bond_run once more)
     s = np.empty((31, 64))
     for k in range(m):   # A
         b = b0 + k
@@ -311,17 +340,74 @@ def bond_block(block, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_
             state[block, f, k] = s[1 + f, k]
     for k in range(m):
         b = b0 + k
+        if sums is not None and bond_j[b] >= p_hi:   # done beforehand: keep its new state
+            for f in range(8):
+                state[block, f, k] = s[14 + f, k]
+            bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums)
+            continue
         if s[0, k] != 0.0 or intact[b] == 0:
             for f in range(8):   # back to the old state, for the exact kernel
                 state[block, f, k] = s[14 + f, k]
-            bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
-                       inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step,
-                       broken_at, force_j, torque_i, torque_j)
+            bond_run(b, b + 1, bond_i, off, n_particles, off, x, v, w, radius, bond_i,
+                     bond_j, intact, state, kn, kt, k_twist, k_bend, inv_area, edge_bend,
+                     edge_twist, normal_strength, shear_strength, dt, step, broken_at, force_j,
+                     torque_i, torque_j, force_j)   # (the last: an unused stand-in for sums)
+            if sums is not None:
+                bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums)
+            continue
+        if sums is not None:
+            scatter_item(bond_i[b], bond_j[b], 6, s[22, k], s[23, k], s[24, k], s[25, k], s[26, k],
+                         s[27, k], s[28, k], s[29, k], s[30, k], sums)
             continue
         for c in range(3):
             force_j[b, c] = s[22 + c, k]
             torque_i[b, c] = s[25 + c, k]
             torque_j[b, c] = s[28 + c, k]
+
+
+@njit(cache=True, inline="always")
+def bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums):
+    """Add bond b's outputs to its particles' sums (columns 6-8 the force, 9-11 the torque); only
+    to i's when j >= p_hi (j in a later chunk, which gathers its share itself)."""
+    scatter_i(bond_i[b], 6, force_j[b, 0], force_j[b, 1], force_j[b, 2], torque_i[b, 0],
+              torque_i[b, 1], torque_i[b, 2], sums)
+    j = bond_j[b]
+    if j < p_hi:
+        scatter_j(j, 6, force_j[b, 0], force_j[b, 1], force_j[b, 2], torque_j[b, 0],
+                  torque_j[b, 1], torque_j[b, 2], sums)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py
+def bond_chunk(p_lo, p_hi, lo, hi, x, v, w, radius, bond_i, bond_j, incident_start, incident_pair,
+               intact, state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
+               normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i, torque_j,
+               sums):
+    """The bonds of one chunk (particles p_lo <= p < p_hi, bonds lo <= b < hi, see
+    ``engine.pair_and_bond_forces``) into the chunk's particles' sums (columns 6-11): first the
+    shares of the earlier chunks' bonds, then the chunk's bonds in order (see
+    :func:`bond_block`): the whole blocks by :func:`bond_block`, the bonds of blocks that [lo, hi)
+    shares with a neighbouring chunk one by one by :func:`bond_force` (the same numbers)."""
+    for p in range(p_lo, p_hi):
+        gather_earlier_chunks(p, lo, incident_start, incident_pair, None, force_j, torque_j, 6,
+                              sums)
+    n_bonds = bond_i.shape[0]
+    first = (lo + 63) // 64            # the chunk's first whole block
+    last = hi // 64 if hi < n_bonds else bond_block_count(n_bonds)   # one past its last
+    whole_lo = min(64 * first, hi)
+    whole_hi = max(64 * last, whole_lo) if last > first else whole_lo
+    on = hi >= lo   # True and False as run-time values (literals: bond_run compiled again)
+    # bonds in blocks shared with a neighbouring chunk one by one, the whole blocks in between
+    bond_run(lo, whole_lo, bond_i, not on, p_hi, on, x, v, w, radius, bond_i, bond_j, intact,
+             state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
+             shear_strength, dt, step, broken_at, force_j, torque_i, torque_j, sums)
+    for blk in range(first, last):
+        bond_block(blk, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
+                   k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt,
+                   step, broken_at, force_j, torque_i, torque_j, sums)
+    bond_run(max(whole_hi, lo), hi, bond_i, not on, p_hi, on, x, v, w, radius, bond_i, bond_j,
+             intact, state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
+             normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i, torque_j,
+             sums)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -336,10 +422,11 @@ def bond_forces(x, v, w, radius, bond_i, bond_j, intact, state, normal_stiffness
     """
     kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
         normal_stiffness, shear_stiffness, bond_radius, dt)
+    p_hi = x.shape[0]
     for blk in prange(bond_block_count(bond_i.shape[0])):
-        bond_block(blk, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
-                   inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step,
-                   broken_at, force_j, torque_i, torque_j)
+        bond_block(blk, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
+                   k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt,
+                   step, broken_at, force_j, torque_i, torque_j, None)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

@@ -2,7 +2,9 @@
 
 ``sphere_contact_forces`` loops over the candidate pairs of the neighbour list (in parallel) and
 writes, per pair, the force on j and the torques on i and j; ``gather_pair_forces`` then sums them
-per particle in a fixed order, so that the result does not depend on the number of threads.
+per particle in a fixed order, so that the result does not depend on the number of threads.  The
+engine instead adds each pair to its particles' sums as it is done (``pair_chunk``, in chunks of
+particles, see ``engine.pair_and_bond_forces``), which gives the gather's numbers to the last bit.
 """
 import math
 
@@ -136,6 +138,38 @@ def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mate
                    normal_out)
 
 
+@njit(cache=True, inline="always")
+def scatter_i(i, col, fjx, fjy, fjz, tix, tiy, tiz, sums):
+    """Add an item's (pair's or bond's) share of its particle i to i's running sums: minus the
+    force on j, and the torque on i (columns col..col+2 the force, col+3..col+5 the torque)."""
+    sums[i, col] -= fjx
+    sums[i, col + 1] -= fjy
+    sums[i, col + 2] -= fjz
+    sums[i, col + 3] += tix
+    sums[i, col + 4] += tiy
+    sums[i, col + 5] += tiz
+
+
+@njit(cache=True, inline="always")
+def scatter_j(j, col, fjx, fjy, fjz, tjx, tjy, tjz, sums):
+    """Add an item's share of its particle j to j's running sums: the force and torque on j."""
+    sums[j, col] += fjx
+    sums[j, col + 1] += fjy
+    sums[j, col + 2] += fjz
+    sums[j, col + 3] += tjx
+    sums[j, col + 4] += tjy
+    sums[j, col + 5] += tjz
+
+
+@njit(cache=True, inline="always")
+def scatter_item(i, j, col, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, sums):
+    """:func:`scatter_i` and :func:`scatter_j` of one item.  Done item by item in item order into
+    sums that start at 0, this is :func:`gather_particle`'s arithmetic, operation for
+    operation: the same numbers to the last bit."""
+    scatter_i(i, col, fjx, fjy, fjz, tix, tiy, tiz, sums)
+    scatter_j(j, col, fjx, fjy, fjz, tjx, tjy, tjz, sums)
+
+
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def gather_particle(p, incident_start, incident_pair, active, force_j, torque_i, torque_j, force,
                     torque):
@@ -180,6 +214,56 @@ def gather_particle(p, incident_start, incident_pair, active, force_j, torque_i,
     torque[p, 0] += tx
     torque[p, 1] += ty
     torque[p, 2] += tz
+
+
+@njit(cache=True, inline="always")
+def gather_earlier_chunks(p, first_item, incident_start, incident_pair, active, force_j, torque_j,
+                          col, sums):
+    """Add to sums[p] (columns col..col+5) the shares of particle p in the items before
+    first_item, the first item of p's chunk: p is their j (items sorted by i, i < j), and they
+    come first in p's incident list, which is in item order.  active as in
+    :func:`gather_particle`."""
+    for e in range(incident_start[p], incident_start[p + 1]):
+        k = -incident_pair[e] - 1
+        if k < 0 or k >= first_item:   # p is the item's i, or the item is of p's chunk
+            break
+        if active is not None and active[k] == 0:
+            continue
+        scatter_j(p, col, force_j[k, 0], force_j[k, 1], force_j[k, 2], torque_j[k, 0],
+                  torque_j[k, 1], torque_j[k, 2], sums)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py
+def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radius, mass, inv_mass,
+               inertia, material, pair_i, pair_j, incident_start, incident_pair, history,
+               youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
+               rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out, sums):
+    """The pairs of one chunk (particles p_lo <= p < p_hi, pairs k_lo <= k < k_hi, see
+    ``engine.pair_and_bond_forces``) into the chunk's particles' sums (columns 0-5): first the
+    shares of the earlier chunks' pairs, then the chunk's pairs in order, each added as it is
+    done; a pair whose j is beyond p_hi was done beforehand and only its i's share is added.
+
+    listed True: instead, the pairs incident_pair[e] for k_lo <= e < k_hi (there a list of pair
+    indices) are only done, with their per-pair outputs (p_lo = p_hi; nothing is added to sums).
+    One function for both, so that pair_force is compiled once."""
+    for p in range(p_lo, p_hi):
+        gather_earlier_chunks(p, k_lo, incident_start, incident_pair, overlap_out, force_j,
+                              torque_j, 0, sums)
+    for e in range(k_lo, k_hi):
+        k = incident_pair[e] if listed else e
+        j = pair_j[k]
+        if listed or j < p_hi:
+            pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material,
+                       pair_i, pair_j, history, youngs_star, shear_star, damping_ratio,
+                       static_friction, spring_limit, rolling_friction, dt, force_j, torque_i,
+                       torque_j, overlap_out, normal_out)
+        if listed or overlap_out[k] == 0.0:
+            continue
+        scatter_i(pair_i[k], 0, force_j[k, 0], force_j[k, 1], force_j[k, 2], torque_i[k, 0],
+                  torque_i[k, 1], torque_i[k, 2], sums)
+        if j < p_hi:
+            scatter_j(j, 0, force_j[k, 0], force_j[k, 1], force_j[k, 2], torque_j[k, 0],
+                      torque_j[k, 1], torque_j[k, 2], sums)
 
 
 @njit(cache=True, parallel=True)

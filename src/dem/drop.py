@@ -300,8 +300,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
         return _elastic_energy(sim) + _bond_energy(sim)
 
     def energies():
-        ke = sim.kinetic_energy()
-        re = sim.rotational_energy()
+        ke, re = sim.kinetic_energies()
         pe = float(np.sum(mass * GRAVITY * sim.x[:, 2]))
         return ke, re, pe
 

@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit, prange
 
-from .bonds import bond_block, bond_block_count, bond_constants, bond_state_array, unpack_bond_state
-from .contacts import gather_particle, pair_force
+from .bonds import bond_chunk, bond_constants, bond_run, bond_state_array, unpack_bond_state
+from .contacts import pair_chunk
 from .integrator import kick_drift_particle, kick_drift_predict, predict_velocities, reset_forces
-from .neighbours import build_pair_list, carry_history, incident_lists, max_displacement_squared
+from .neighbours import (build_pair_list, carry_history, incident_lists, item_chunks,
+                         max_displacement_squared)
 from .walls import move_walls, particle_wall_forces, sum_wall_forces
 
 STATUS_DONE = 0
@@ -26,37 +28,69 @@ STATUS_TOO_FAST = 3
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material,
-                         pair_i, pair_j, history, youngs_star, shear_star, damping_ratio,
-                         static_friction, spring_limit, rolling_friction, dt, pair_f, pair_ti,
-                         pair_tj, pair_overlap, pair_normal, bond_i, bond_j, intact, bond_state,
-                         kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
-                         shear_strength, step, broken_at, bond_f, bond_ti, bond_tj):
-    """All candidate pairs, then all bonds in blocks of 64 (per-item outputs only).  Two loops:
-    one fused loop over both was 30 % slower (one loop body too large to optimise well).
+                         pair_i, pair_j, pair_start, pair_index, pair_chunks, pair_cross, history,
+                         youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
+                         rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
+                         bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact,
+                         bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
+                         normal_strength, shear_strength, step, broken_at, bond_f, bond_ti, bond_tj,
+                         sums):
+    """Every candidate pair and every bond by one step, their forces and torques summed per
+    particle into sums (n, 12), zero on entry: pairs in columns 0-5, bonds in 6-11.
+
+    Each particle's sums are taken in its items' order, so that the result does not depend on
+    the number of threads, to the last bit.  The items are split into chunks of consecutive
+    particles (``neighbours.item_chunks``, pair_chunks / bond_chunks), one per thread; a chunk
+    owns the items whose i it owns.  (1) The items whose j lies in a later chunk (pair_cross,
+    bond_cross) are done first, with per-item outputs (pair_f, pair_ti, pair_tj; bond_f, bond_ti,
+    bond_tj).  (2) Per chunk: each particle's shares of the earlier chunks' items, which come
+    first in its order, are gathered from those outputs; then the chunk's items in order, each
+    added to its particles' sums as it is done (the bonds in blocks of 64).  With one chunk
+    that is a single pass over the items, without storing and gathering per-item results.
+    The bonds' per-item outputs are written only for the cross items and the bonds that the
+    exact kernel redid.
+
     error_model="numpy": no zero-division checks, which would stop the bond block vectorising
     (a pair at zero distance is caught before; a bond at zero distance turns non-finite, which
     the step's blow-up check reports).  predicted: damping velocities vp, wp differ from v, w."""
-    for k in prange(pair_i.shape[0]):
-        pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
-                   pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
-                   spring_limit, rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap,
-                   pair_normal)
-    for blk in prange(bond_block_count(bond_i.shape[0])):
-        bond_block(blk, x, v, w, radius, bond_i, bond_j, intact, bond_state, kn, kt, k_twist,
-                   k_bend, inv_area, edge_bend, edge_twist,
-                   normal_strength, shear_strength, dt, step, broken_at, bond_f, bond_ti, bond_tj)
+    n_chunks = pair_chunks.shape[1] - 1
+    n_pair_cross = pair_cross.shape[0]
+    n_bond_cross = bond_cross.shape[0]
+    zero = pair_chunks[0, 0]   # 0 and True as run-time values (literals: a second compilation)
+    listed = zero == 0
+    for t in prange(n_chunks):     # (1), the cross items shared out evenly
+        pair_chunk(zero, zero, t * n_pair_cross // n_chunks, (t + 1) * n_pair_cross // n_chunks,
+                   listed, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
+                   pair_j, pair_start, pair_cross, history, youngs_star, shear_star, damping_ratio,
+                   static_friction, spring_limit, rolling_friction, dt, pair_f, pair_ti, pair_tj,
+                   pair_overlap, pair_normal, sums)
+        bond_run(t * n_bond_cross // n_chunks, (t + 1) * n_bond_cross // n_chunks, bond_cross,
+                 listed, x.shape[0], not listed, x, v, w, radius, bond_i, bond_j, intact,
+                 bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
+                 normal_strength, shear_strength, dt, step, broken_at, bond_f, bond_ti, bond_tj,
+                 sums)
+    for t in prange(n_chunks):     # (2)
+        pair_chunk(pair_chunks[0, t], pair_chunks[0, t + 1], pair_chunks[1, t],
+                   pair_chunks[1, t + 1], not listed, x, v, w, vp, wp, predicted, radius, mass,
+                   inv_mass, inertia, material, pair_i, pair_j, pair_start, pair_index, history, youngs_star,
+                   shear_star, damping_ratio, static_friction, spring_limit, rolling_friction, dt,
+                   pair_f, pair_ti, pair_tj, pair_overlap, pair_normal, sums)
+        bond_chunk(bond_chunks[0, t], bond_chunks[0, t + 1], bond_chunks[1, t],
+                   bond_chunks[1, t + 1], x, v, w, radius, bond_i, bond_j, bond_start, bond_index,
+                   intact, bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
+                   normal_strength, shear_strength, dt, step, broken_at, bond_f, bond_ti, bond_tj,
+                   sums)
 
 
 @njit(cache=True, parallel=True)
 def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
-                     inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq,
-                     pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj,
-                     bond_start, bond_index, bond_f, bond_ti, bond_tj,
+                     inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq, sums,
                      wall_point, wall_normal, wall_velocity, wall_material, wall_history,
                      youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
                      yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn,
                      damping_prediction):
-    """One parallel region per particle: gather its pair and bond forces (fixed order), its wall
+    """One parallel region per particle: add its pair and bond sums (:func:`pair_and_bond_forces`)
+    to its force and torque and zero them, its wall
     contacts, the closing half kick and the blow-up checks; with start_next also the next step's
     half kick, drift, velocity prediction and force reset, and the Verlet-list displacement check.
     Returns (particles that failed the checks, particles beyond half the skin)."""
@@ -67,9 +101,14 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
     n_bad = 0
     n_far = 0
     for p in prange(n):
-        gather_particle(p, pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj, force,
-                        torque)
-        gather_particle(p, bond_start, bond_index, None, bond_f, bond_ti, bond_tj, force, torque)
+        for c in range(3):   # the pairs' sums, then the bonds'
+            force[p, c] += sums[p, c]
+            torque[p, c] += sums[p, 3 + c]
+        for c in range(3):
+            force[p, c] += sums[p, 6 + c]
+            torque[p, c] += sums[p, 9 + c]
+        for c in range(12):
+            sums[p, c] = 0.0
         if n_walls > 0:
             particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
                                  wall_normal, wall_velocity, wall_material, wall_history, youngs_star,
@@ -101,6 +140,18 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
 
 
 @njit(cache=True)
+def kinetic_energies(mass, inertia, fixed, v, w):
+    """(sum m v^2 / 2, sum I w^2 / 2) over the particles that are not fixed."""
+    translational = 0.0
+    rotational = 0.0
+    for p in range(v.shape[0]):
+        if not fixed[p]:
+            translational += mass[p] * (v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2])
+            rotational += inertia[p] * (w[p, 0] * w[p, 0] + w[p, 1] * w[p, 1] + w[p, 2] * w[p, 2])
+    return 0.5 * translational, 0.5 * rotational
+
+
+@njit(cache=True)
 def _first_bad(x, v, w, radius, dt):
     """(status, particle) of the first particle failing the blow-up checks."""
     for p in range(x.shape[0]):
@@ -119,19 +170,20 @@ def _first_bad(x, v, w, radius, dt):
 def advance(n_steps, resume, forces_only, step0, dt, gravity,
             x, v, w, vp, wp, force, torque, radius, mass, inv_mass, inertia, inv_inertia, material,
             x_ref, half_skin_sq,
-            pair_i, pair_j, pair_start, pair_index, history, pair_f, pair_ti, pair_tj,
-            pair_overlap, pair_normal,
+            pair_i, pair_j, pair_start, pair_index, pair_chunks, pair_cross, history, pair_f,
+            pair_ti, pair_tj, pair_overlap, pair_normal,
             youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
-            bond_i, bond_j, bond_start, bond_index, intact, bond_state,
+            bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact, bond_state,
             bond_normal_stiffness, bond_shear_stiffness, bond_radius, bond_normal_strength,
             bond_shear_strength, broken_at, bond_f, bond_ti, bond_tj,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history, wall_force,
             wall_overlap, wall_fn, wall_total, wall_peak, wall_peak_step, work, damping_prediction,
-            yield_pressure, damping_time):
+            yield_pressure, damping_time, sums):
     """Run up to n_steps steps.  Returns (steps_done, status, particle).
 
-    Two parallel regions per step: all pair and bond forces, then per particle the gather, wall
-    contacts, closing half kick and the next step's opening half kick and drift.
+    Three parallel regions per step: all pair and bond forces and their per-particle sums (two,
+    :func:`pair_and_bond_forces`), then per particle the sums, wall contacts, closing half kick
+    and the next step's opening half kick and drift.
     resume: the first step's half kick and drift were already done (after a rebuild).
     forces_only: evaluate the forces at the current state without moving (history increments 0).
     work[0] accumulates the work done by moving walls on the particles.
@@ -157,19 +209,19 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     while forces_only or done < n_steps:
         step = step0 + done + 1
         pair_and_bond_forces(x, v, w, vp, wp, damping_prediction != 0.0, radius, mass, inv_mass,
-                             inertia, material, pair_i, pair_j, history, youngs_star, shear_star,
+                             inertia, material, pair_i, pair_j, pair_start, pair_index,
+                             pair_chunks, pair_cross, history, youngs_star, shear_star,
                              damping_ratio, static_friction, spring_limit,
                              rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
-                             pair_normal, bond_i, bond_j, intact, bond_state,
+                             pair_normal, bond_i, bond_j, bond_start, bond_index, bond_chunks,
+                             bond_cross, intact, bond_state,
                              kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
                              bond_normal_strength, bond_shear_strength, step, broken_at, bond_f,
-                             bond_ti, bond_tj)
+                             bond_ti, bond_tj, sums)
         start_next = (not forces_only) and done + 1 < n_steps
         n_bad, n_far = finish_and_start(
             not forces_only, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
-            inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq,
-            pair_start, pair_index, pair_overlap, pair_f, pair_ti, pair_tj,
-            bond_start, bond_index, bond_f, bond_ti, bond_tj,
+            inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq, sums,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history,
             youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
             yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction)
@@ -279,6 +331,14 @@ class Simulation:
         # Coulomb limit on the tangential force: 0 (default) caps spring + damping at mu |Fn|; 1 caps the
         # spring alone and drops the tangential damping while sliding (LIGGGHTS' tangential history model)
         self.spring_limit = 0
+        # per-particle sums of the pair (columns 0-5) and bond (6-11) forces and torques, filled
+        # item by item and emptied each step; items split into chunks of consecutive particles,
+        # one per thread unless n_chunks says otherwise (pair_and_bond_forces); the results do
+        # not depend on the split
+        self.particle_sums = np.zeros((n, 12))
+        self.n_chunks = None
+        self.bond_chunks = None
+        self.pair_chunks = None
         self.vp = np.zeros((n, 3))
         self.wp = np.zeros((n, 3))
         self.step = 0
@@ -305,29 +365,41 @@ class Simulation:
         self.pair_ti = np.zeros((m, 3))
         self.pair_tj = np.zeros((m, 3))
         self.pair_normal = np.zeros(m)
+        self.pair_chunks = None   # split again before the next step
         self.x_ref = self.x.copy()
         self.n_rebuilds += 1
         self.n_distance_checks += checks
 
     # ------------------------------------------------------------------ stepping
+    def _split(self):
+        """(Re)split pairs and bonds into one chunk per thread (engine.pair_and_bond_forces)."""
+        chunks = self.n_chunks or numba.get_num_threads()
+        if self.bond_chunks is None or self.bond_chunks.shape[1] != chunks + 1:
+            self.bond_chunks, self.bond_cross = item_chunks(self.bond_i, self.bond_j, self.n, chunks)
+        if self.pair_chunks is None or self.pair_chunks.shape[1] != chunks + 1:
+            self.pair_chunks, self.pair_cross = item_chunks(self.pair_i, self.pair_j, self.n, chunks)
+
     def _advance(self, n_steps, resume=False, forces_only=False):
+        self._split()
         bp = self.bond_params
         return advance(
             n_steps, resume, forces_only, self.step, self.dt, self.gravity,
             self.x, self.v, self.w, self.vp, self.wp, self.force, self.torque, self.radius, self.mass, self.inv_mass,
             self.inertia, self.inv_inertia, self.material, self.x_ref, 0.25 * self.skin ** 2,
-            self.pair_i, self.pair_j, self.pair_start, self.pair_index, self.history, self.pair_f,
-            self.pair_ti, self.pair_tj, self.pair_overlap, self.pair_normal,
+            self.pair_i, self.pair_j, self.pair_start, self.pair_index, self.pair_chunks,
+            self.pair_cross, self.history, self.pair_f, self.pair_ti, self.pair_tj,
+            self.pair_overlap, self.pair_normal,
             self.tables["youngs_star"], self.tables["shear_star"], self.tables["damping_ratio"],
             self.tables["static_friction"], self.spring_limit, self.tables["rolling_friction"],
-            self.bond_i, self.bond_j, self.bond_start, self.bond_index, self.intact, self.bond_state,
+            self.bond_i, self.bond_j, self.bond_start, self.bond_index, self.bond_chunks,
+            self.bond_cross, self.intact, self.bond_state,
             float(bp["normal_stiffness"]),
             float(bp["shear_stiffness"]), float(bp["radius"]), float(bp["normal_strength"]),
             float(bp["shear_strength"]), self.broken_at, self.bond_f, self.bond_ti, self.bond_tj,
             self.wall_point, self.wall_normal, self.wall_velocity, self.wall_material,
             self.wall_history, self.wall_force, self.wall_overlap, self.wall_fn, self.wall_total,
             self.wall_peak, self.wall_peak_step, self.work, self.damping_prediction,
-            self.tables["yield_pressure"], self.tables["damping_time"])
+            self.tables["yield_pressure"], self.tables["damping_time"], self.particle_sums)
 
     def compute_initial_forces(self):
         self._advance(0, forces_only=True)
@@ -357,13 +429,17 @@ class Simulation:
     def time(self):
         return self.step * self.dt
 
+    def kinetic_energies(self):
+        """(translational, rotational) kinetic energy of the free particles (J)."""
+        return kinetic_energies(self.mass, self.inertia, self.fixed, self.v, self.w)
+
     def kinetic_energy(self):
-        free = ~self.fixed
-        return 0.5 * float(np.sum(self.mass[free] * np.einsum("ij,ij->i", self.v[free], self.v[free])))
+        """Translational kinetic energy of the free particles (J)."""
+        return self.kinetic_energies()[0]
 
     def rotational_energy(self):
-        free = ~self.fixed
-        return 0.5 * float(np.sum(self.inertia[free] * np.einsum("ij,ij->i", self.w[free], self.w[free])))
+        """Rotational kinetic energy of the free particles (J)."""
+        return self.kinetic_energies()[1]
 
     def n_contacts(self):
         return int(np.count_nonzero(self.pair_overlap > 0.0) + np.count_nonzero(self.wall_overlap > 0.0))

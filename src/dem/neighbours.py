@@ -162,6 +162,49 @@ def incident_lists(n, pair_i, pair_j):
 
 
 @njit(cache=True)
+def item_chunks(item_i, item_j, n_particles, n_chunks):
+    """Split items (pairs or bonds, sorted by i, i < j) into n_chunks chunks of consecutive
+    particles with about equal numbers of items, for ``engine.pair_and_bond_forces``.
+
+    Chunk t owns particles bounds[0, t] <= p < bounds[0, t + 1] and the items whose i it owns,
+    bounds[1, t] <= k < bounds[1, t + 1].  Returns (bounds (2, n_chunks + 1) int64, cross): cross
+    lists, in order, the items whose j lies in a later chunk than their i.
+    """
+    m = item_i.shape[0]
+    before = np.zeros(n_particles + 1, np.int64)   # before[p]: items whose i is below p
+    for k in range(m):
+        if item_i[k] >= item_j[k] or (k > 0 and item_i[k] < item_i[k - 1]):
+            raise ValueError("item_chunks: items must be sorted by i, with i < j")
+        before[item_i[k] + 1] += 1
+    for p in range(n_particles):
+        before[p + 1] += before[p]
+    bounds = np.empty((2, n_chunks + 1), np.int64)
+    p = 0
+    for t in range(n_chunks + 1):
+        target = (t * m + n_chunks - 1) // n_chunks
+        while p < n_particles and before[p] < target:
+            p += 1
+        bounds[0, t] = p
+    bounds[0, 0] = 0
+    bounds[0, n_chunks] = n_particles
+    for t in range(n_chunks + 1):
+        bounds[1, t] = before[bounds[0, t]]
+    n_cross = 0
+    for t in range(n_chunks):
+        for k in range(bounds[1, t], bounds[1, t + 1]):
+            if item_j[k] >= bounds[0, t + 1]:
+                n_cross += 1
+    cross = np.empty(n_cross, np.int64)
+    n_cross = 0
+    for t in range(n_chunks):
+        for k in range(bounds[1, t], bounds[1, t + 1]):
+            if item_j[k] >= bounds[0, t + 1]:
+                cross[n_cross] = k
+                n_cross += 1
+    return bounds, cross
+
+
+@njit(cache=True)
 def carry_history(old_i, old_j, old_history, new_i, new_j):
     """History of the new (sorted) pair list, copied from the old (sorted) list by a linear merge."""
     m = new_i.shape[0]

@@ -162,8 +162,7 @@ def _run(sc: Scenario, threads=None, check_time_step=True):
     contacts = [] if sc.record_wall_contacts else None
 
     def sample():
-        ke = sim.kinetic_energy()
-        re = sim.rotational_energy()
+        ke, re = sim.kinetic_energies()
         row = [sim.time]
         for q in range(n_walls):
             row.extend(sim.wall_total[q].tolist())
