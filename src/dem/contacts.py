@@ -246,7 +246,7 @@ def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radiu
     listed True: instead, the pairs incident_pair[e] for k_lo <= e < k_hi (there a list of pair
     indices) are only done, with their per-pair outputs (p_lo = p_hi; nothing is added to sums).
     One function for both, so that pair_force is compiled once."""
-    for p in range(p_lo, p_hi):
+    for p in range(p_lo, p_hi if k_lo > 0 else p_lo):   # the first chunk has no earlier items
         gather_earlier_chunks(p, k_lo, incident_start, incident_pair, overlap_out, force_j,
                               torque_j, 0, sums)
     for e in range(k_lo, k_hi):

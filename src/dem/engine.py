@@ -58,7 +58,7 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
     n_bond_cross = bond_cross.shape[0]
     zero = pair_chunks[0, 0]   # 0 and True as run-time values (literals: a second compilation)
     listed = zero == 0
-    for t in prange(n_chunks):     # (1), the cross items shared out evenly
+    for t in prange(n_chunks if n_pair_cross + n_bond_cross > 0 else 0):   # (1), shared out evenly
         pair_chunk(zero, zero, t * n_pair_cross // n_chunks, (t + 1) * n_pair_cross // n_chunks,
                    listed, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
                    pair_j, pair_start, pair_cross, history, youngs_star, shear_star, damping_ratio,
