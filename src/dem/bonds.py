@@ -392,19 +392,18 @@ def bond_chunk(p_lo, p_hi, lo, hi, x, v, w, radius, bond_i, bond_j, incident_sta
                               sums)
     n_bonds = bond_i.shape[0]
     first = (lo + 63) // 64            # the chunk's first whole block
-    last = hi // 64 if hi < n_bonds else bond_block_count(n_bonds)   # one past its last
-    whole_lo = min(64 * first, hi)
-    whole_hi = max(64 * last, whole_lo) if last > first else whole_lo
+    last = max(first, hi // 64 if hi < n_bonds else bond_block_count(n_bonds))   # one past its last
+    head_end = min(64 * first, hi)     # [lo, head_end) and [tail_start, hi): bonds one by one
+    tail_start = max(min(64 * last, hi), head_end)
     on = hi >= lo   # True and False as run-time values (literals: bond_run compiled again)
-    # bonds in blocks shared with a neighbouring chunk one by one, the whole blocks in between
-    bond_run(lo, whole_lo, bond_i, not on, p_hi, on, x, v, w, radius, bond_i, bond_j, intact,
+    bond_run(lo, head_end, bond_i, not on, p_hi, on, x, v, w, radius, bond_i, bond_j, intact,
              state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
              shear_strength, dt, step, broken_at, force_j, torque_i, torque_j, sums)
     for blk in range(first, last):
         bond_block(blk, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
                    k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt,
                    step, broken_at, force_j, torque_i, torque_j, sums)
-    bond_run(max(whole_hi, lo), hi, bond_i, not on, p_hi, on, x, v, w, radius, bond_i, bond_j,
+    bond_run(tail_start, hi, bond_i, not on, p_hi, on, x, v, w, radius, bond_i, bond_j,
              intact, state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
              normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i, torque_j,
              sums)

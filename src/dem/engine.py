@@ -89,10 +89,10 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
                      youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
                      yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn,
                      damping_prediction):
-    """One parallel region per particle: add its pair and bond sums (:func:`pair_and_bond_forces`)
-    to its force and torque and zero them, its wall
-    contacts, the closing half kick and the blow-up checks; with start_next also the next step's
-    half kick, drift, velocity prediction and force reset, and the Verlet-list displacement check.
+    """One parallel region per particle: its pair and bond sums (:func:`pair_and_bond_forces`)
+    added to its force and torque and zeroed, its wall contacts, the closing half kick and the
+    blow-up checks; with start_next also the next step's half kick, drift, velocity prediction
+    and force reset, and the Verlet-list displacement check.
     Returns (particles that failed the checks, particles beyond half the skin)."""
     n = x.shape[0]
     n_walls = wall_point.shape[0]
@@ -181,7 +181,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             yield_pressure, damping_time, sums):
     """Run up to n_steps steps.  Returns (steps_done, status, particle).
 
-    Three parallel regions per step: all pair and bond forces and their per-particle sums (two,
+    Three parallel regions per step (two on one thread, with no cross items): all pair and bond forces and their per-particle sums (two,
     :func:`pair_and_bond_forces`), then per particle the sums, wall contacts, closing half kick
     and the next step's opening half kick and drift.
     resume: the first step's half kick and drift were already done (after a rebuild).

@@ -189,19 +189,14 @@ def item_chunks(item_i, item_j, n_particles, n_chunks):
     bounds[0, n_chunks] = n_particles
     for t in range(n_chunks + 1):
         bounds[1, t] = before[bounds[0, t]]
-    n_cross = 0
-    for t in range(n_chunks):
-        for k in range(bounds[1, t], bounds[1, t + 1]):
-            if item_j[k] >= bounds[0, t + 1]:
-                n_cross += 1
-    cross = np.empty(n_cross, np.int64)
+    cross = np.empty(m, np.int64)
     n_cross = 0
     for t in range(n_chunks):
         for k in range(bounds[1, t], bounds[1, t + 1]):
             if item_j[k] >= bounds[0, t + 1]:
                 cross[n_cross] = k
                 n_cross += 1
-    return bounds, cross
+    return bounds, cross[:n_cross].copy()
 
 
 @njit(cache=True)

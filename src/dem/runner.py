@@ -157,7 +157,7 @@ def _run(sc: Scenario, threads=None, check_time_step=True):
     free = ~sc.fixed
     x0 = sim.x.copy()
     energy_check = not np.any(np.linalg.norm(sc.velocity[sc.fixed], axis=1) > 0) if np.any(sc.fixed) else True
-    e_start = sim.kinetic_energy() + sim.rotational_energy() + _elastic_energy(sim)
+    e_start = sum(sim.kinetic_energies()) + _elastic_energy(sim)
     rows = []
     contacts = [] if sc.record_wall_contacts else None
 
