@@ -85,7 +85,8 @@ def particle_pass_figures(sim, repeats):
     s = copy.deepcopy(sim)
     tb = s.tables
     args = (True, True, s.dt, s.gravity, s.x, s.v, s.w, s.vp, s.wp, s.force, s.torque, s.radius, s.mass,
-            s.inv_mass, s.inertia, s.inv_inertia, s.material, s.x_ref, 1e300, s.particle_sums,
+            s.inv_mass, s.inertia, s.inv_inertia, s.material, s.x_ref, s.reference_shift, 1e300,
+            s.particle_sums,
             s.wall_point, s.wall_normal, s.wall_velocity, s.wall_material, s.wall_history,
             tb["youngs_star"], tb["shear_star"], tb["damping_ratio"], tb["static_friction"],
             s.spring_limit, tb["rolling_friction"], tb["yield_pressure"], tb["damping_time"], s.dt,

@@ -58,7 +58,10 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
     n_bond_cross = bond_cross.shape[0]
     zero = pair_chunks[0, 0]   # 0 and True as run-time values (literals: a second compilation)
     listed = zero == 0
-    for t in prange(n_chunks if n_pair_cross + n_bond_cross > 0 else 0):   # (1), shared out evenly
+    # (1), shared out evenly; no tasks without cross items.  (Arithmetic, not a conditional
+    # expression: with one, numba silently ran this loop serially.)
+    n_cross_tasks = n_chunks * min(1, n_pair_cross + n_bond_cross)
+    for t in prange(n_cross_tasks):
         pair_chunk(zero, zero, t * n_pair_cross // n_chunks, (t + 1) * n_pair_cross // n_chunks,
                    listed, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
                    pair_j, pair_start, pair_cross, history, youngs_star, shear_star, damping_ratio,
@@ -84,7 +87,7 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
 
 @njit(cache=True, parallel=True)
 def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
-                     inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq, sums,
+                     inv_mass, inertia, inv_inertia, material, x_ref, shift, half_skin_sq, sums,
                      wall_point, wall_normal, wall_velocity, wall_material, wall_history,
                      youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
                      yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn,
@@ -92,14 +95,22 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
     """One parallel region per particle: its pair and bond sums (:func:`pair_and_bond_forces`)
     added to its force and torque and zeroed, its wall contacts, the closing half kick and the
     blow-up checks; with start_next also the next step's half kick, drift, velocity prediction
-    and force reset, and the Verlet-list displacement check.
-    Returns (particles that failed the checks, particles beyond half the skin)."""
+    and force reset, and the Verlet-list displacement check: a particle is beyond half the skin
+    when its displacement since the last build, less the common shift (3,), is.
+    Returns (particles that failed the checks, particles beyond half the skin, then the smallest
+    and the largest displacement component along x, y, z: lo_x, lo_y, lo_z, hi_x, hi_y, hi_z)."""
     n = x.shape[0]
     n_walls = wall_point.shape[0]
     half_dt = 0.5 * dt
     c_pred = damping_prediction * half_dt
     n_bad = 0
     n_far = 0
+    lo_x = np.inf    # min and max reductions: exact, so independent of the threads
+    lo_y = np.inf
+    lo_z = np.inf
+    hi_x = -np.inf
+    hi_y = -np.inf
+    hi_z = -np.inf
     for p in prange(n):
         for c in range(3):   # the pairs' sums, then the bonds'
             force[p, c] += sums[p, c]
@@ -130,13 +141,21 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
             elif start_next:
                 kick_drift_particle(p, x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity,
                                     dt, c_pred)
-                d2 = 0.0
-                for c in range(3):
-                    d = x[p, c] - x_ref[p, c]
-                    d2 += d * d
-                if d2 > half_skin_sq:
+                ux = x[p, 0] - x_ref[p, 0]
+                uy = x[p, 1] - x_ref[p, 1]
+                uz = x[p, 2] - x_ref[p, 2]
+                lo_x = min(lo_x, ux)
+                lo_y = min(lo_y, uy)
+                lo_z = min(lo_z, uz)
+                hi_x = max(hi_x, ux)
+                hi_y = max(hi_y, uy)
+                hi_z = max(hi_z, uz)
+                ux -= shift[0]
+                uy -= shift[1]
+                uz -= shift[2]
+                if ux * ux + uy * uy + uz * uz > half_skin_sq:
                     n_far += 1
-    return n_bad, n_far
+    return n_bad, n_far, lo_x, lo_y, lo_z, hi_x, hi_y, hi_z
 
 
 @njit(cache=True)
@@ -169,7 +188,7 @@ def _first_bad(x, v, w, radius, dt):
 @njit(cache=True)
 def advance(n_steps, resume, forces_only, step0, dt, gravity,
             x, v, w, vp, wp, force, torque, radius, mass, inv_mass, inertia, inv_inertia, material,
-            x_ref, half_skin_sq,
+            x_ref, shift, half_skin_sq,
             pair_i, pair_j, pair_start, pair_index, pair_chunks, pair_cross, history, pair_f,
             pair_ti, pair_tj, pair_overlap, pair_normal,
             youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
@@ -202,7 +221,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
         kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt,
                            damping_prediction)
         move_walls(wall_point, wall_velocity, dt)
-        if max_displacement_squared(x, x_ref) > half_skin_sq:
+        if max_displacement_squared(x, x_ref, shift) > half_skin_sq:
             return 0, STATUS_REBUILD, -1
     # on resume (after a rebuild) the kick, drift and force reset were done before returning
     done = 0
@@ -219,9 +238,9 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
                              bond_normal_strength, bond_shear_strength, step, broken_at, bond_f,
                              bond_ti, bond_tj, sums)
         start_next = (not forces_only) and done + 1 < n_steps
-        n_bad, n_far = finish_and_start(
+        n_bad, n_far, lo_x, lo_y, lo_z, hi_x, hi_y, hi_z = finish_and_start(
             not forces_only, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
-            inv_mass, inertia, inv_inertia, material, x_ref, half_skin_sq, sums,
+            inv_mass, inertia, inv_inertia, material, x_ref, shift, half_skin_sq, sums,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history,
             youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
             yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction)
@@ -245,6 +264,10 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             move_walls(wall_point, wall_velocity, dt)
             if n_far > 0:
                 return done, STATUS_REBUILD, -1
+            # the next check's common shift: the middle of the displacements' range
+            shift[0] = 0.5 * (lo_x + hi_x)
+            shift[1] = 0.5 * (lo_y + hi_y)
+            shift[2] = 0.5 * (lo_z + hi_z)
     return done, STATUS_DONE, -1
 
 
@@ -367,6 +390,7 @@ class Simulation:
         self.pair_normal = np.zeros(m)
         self.pair_chunks = None   # split again before the next step
         self.x_ref = self.x.copy()
+        self.reference_shift = np.zeros(3)
         self.n_rebuilds += 1
         self.n_distance_checks += checks
 
@@ -385,7 +409,7 @@ class Simulation:
         return advance(
             n_steps, resume, forces_only, self.step, self.dt, self.gravity,
             self.x, self.v, self.w, self.vp, self.wp, self.force, self.torque, self.radius, self.mass, self.inv_mass,
-            self.inertia, self.inv_inertia, self.material, self.x_ref, 0.25 * self.skin ** 2,
+            self.inertia, self.inv_inertia, self.material, self.x_ref, self.reference_shift, 0.25 * self.skin ** 2,
             self.pair_i, self.pair_j, self.pair_start, self.pair_index, self.pair_chunks,
             self.pair_cross, self.history, self.pair_f, self.pair_ti, self.pair_tj,
             self.pair_overlap, self.pair_normal,

@@ -217,12 +217,15 @@ def carry_history(old_i, old_j, old_history, new_i, new_j):
 
 
 @njit(cache=True)
-def max_displacement_squared(x, x_ref):
+def max_displacement_squared(x, x_ref, shift):
+    """Largest |x - x_ref - shift|^2 over the particles: the displacements since the last build
+    less a common shift (3,).  The list stays valid while this is below (skin / 2)^2, for any
+    shift: two particles then moved by at most the skin relative to each other."""
     best = 0.0
     for p in range(x.shape[0]):
-        dx = x[p, 0] - x_ref[p, 0]
-        dy = x[p, 1] - x_ref[p, 1]
-        dz = x[p, 2] - x_ref[p, 2]
+        dx = x[p, 0] - x_ref[p, 0] - shift[0]
+        dy = x[p, 1] - x_ref[p, 1] - shift[1]
+        dz = x[p, 2] - x_ref[p, 2] - shift[2]
         d2 = dx * dx + dy * dy + dz * dz
         if d2 > best:
             best = d2
