@@ -17,10 +17,15 @@ from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_f
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
                pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
-               spring_limit, rolling_friction, dt, force_j, torque_i, torque_j, overlap_out,
+               spring_limit, rolling_friction, dt, store, force_j, torque_i, torque_j, overlap_out,
                normal_out):
     """Hertz-Mindlin force of candidate pair k (see :func:`sphere_contact_forces`).  predicted
-    False: vp, wp equal v, w (``Simulation.damping_prediction`` 0, the default) and are not read."""
+    False: vp, wp equal v, w (``Simulation.damping_prediction`` 0, the default) and are not read.
+
+    Returns (in contact, force on j (3), torque on i (3), torque on j (3)), all 0 out of contact.
+    The history, overlap_out[k] and normal_out[k] are always updated; force_j, torque_i and
+    torque_j[k] only with store (otherwise, for a pair in contact, they are left stale: the
+    caller uses the returned numbers)."""
     i = pair_i[k]
     j = pair_j[k]
     dx = x[j, 0] - x[i, 0]
@@ -54,7 +59,7 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
             torque_j[k, 2] = 0.0
             overlap_out[k] = 0.0
             normal_out[k] = 0.0
-        return
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     nx = dx / d
     ny = dy / d
     nz = dz / d
@@ -102,9 +107,9 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
     history[k, 0] = hx
     history[k, 1] = hy
     history[k, 2] = hz
-    force_j[k, 0] = fn * nx + ftx
-    force_j[k, 1] = fn * ny + fty
-    force_j[k, 2] = fn * nz + ftz
+    fjx = fn * nx + ftx
+    fjy = fn * ny + fty
+    fjz = fn * nz + ftz
     # torque on j: (-lj n) x Ft ; on i: (li n) x (-Ft)  (both equal -l (n x Ft))
     bx = ny * ftz - nz * fty
     by = nz * ftx - nx * ftz
@@ -112,14 +117,25 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
     mu_r = rolling_friction[mi, mj]
     rix, riy, riz = rolling_friction_torque(w[i, 0], w[i, 1], w[i, 2], mu_r, f_el, li, inertia[i], dt)
     rjx, rjy, rjz = rolling_friction_torque(w[j, 0], w[j, 1], w[j, 2], mu_r, f_el, lj, inertia[j], dt)
-    torque_i[k, 0] = -li * bx + rix
-    torque_i[k, 1] = -li * by + riy
-    torque_i[k, 2] = -li * bz + riz
-    torque_j[k, 0] = -lj * bx + rjx
-    torque_j[k, 1] = -lj * by + rjy
-    torque_j[k, 2] = -lj * bz + rjz
+    tix = -li * bx + rix
+    tiy = -li * by + riy
+    tiz = -li * bz + riz
+    tjx = -lj * bx + rjx
+    tjy = -lj * by + rjy
+    tjz = -lj * bz + rjz
+    if store:
+        force_j[k, 0] = fjx
+        force_j[k, 1] = fjy
+        force_j[k, 2] = fjz
+        torque_i[k, 0] = tix
+        torque_i[k, 1] = tiy
+        torque_i[k, 2] = tiz
+        torque_j[k, 0] = tjx
+        torque_j[k, 1] = tjy
+        torque_j[k, 2] = tjz
     overlap_out[k] = overlap
     normal_out[k] = fn
+    return True, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz
 
 
 @njit(cache=True, parallel=True)
@@ -134,8 +150,8 @@ def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mate
     for k in prange(pair_i.shape[0]):
         pair_force(k, x, v, w, vp, wp, True, radius, mass, inv_mass, inertia, material, pair_i,
                    pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
-                   spring_limit, rolling_friction, dt, force_j, torque_i, torque_j, overlap_out,
-                   normal_out)
+                   spring_limit, rolling_friction, dt, True, force_j, torque_i, torque_j,
+                   overlap_out, normal_out)
 
 
 @njit(cache=True, inline="always")
@@ -252,18 +268,17 @@ def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radiu
     for e in range(k_lo, k_hi):
         k = incident_pair[e] if listed else e
         j = pair_j[k]
-        if listed or j < p_hi:
-            pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material,
-                       pair_i, pair_j, history, youngs_star, shear_star, damping_ratio,
-                       static_friction, spring_limit, rolling_friction, dt, force_j, torque_i,
-                       torque_j, overlap_out, normal_out)
-        if listed or overlap_out[k] == 0.0:
-            continue
-        scatter_i(pair_i[k], 0, force_j[k, 0], force_j[k, 1], force_j[k, 2], torque_i[k, 0],
-                  torque_i[k, 1], torque_i[k, 2], sums)
-        if j < p_hi:
-            scatter_j(j, 0, force_j[k, 0], force_j[k, 1], force_j[k, 2], torque_j[k, 0],
-                      torque_j[k, 1], torque_j[k, 2], sums)
+        if listed or j < p_hi:   # listed: stored, nothing added; else added, not stored
+            (touching, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz) = pair_force(
+                k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
+                pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
+                spring_limit, rolling_friction, dt, listed, force_j, torque_i, torque_j,
+                overlap_out, normal_out)
+            if touching and not listed:
+                scatter_item(pair_i[k], j, 0, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, sums)
+        elif overlap_out[k] != 0.0:   # done beforehand, j in a later chunk: i's share only
+            scatter_i(pair_i[k], 0, force_j[k, 0], force_j[k, 1], force_j[k, 2], torque_i[k, 0],
+                      torque_i[k, 1], torque_i[k, 2], sums)
 
 
 @njit(cache=True, parallel=True)
