@@ -104,7 +104,8 @@ def step_forces_figures(sim, repeats):
     consts = bond_constants(float(bp["normal_stiffness"]), float(bp["shear_stiffness"]),
                             float(bp["radius"]), s.dt)
     args = (s.x, s.v, s.w, s.vp, s.wp, False, s.radius, s.mass, s.inv_mass, s.inertia, s.material,
-            s.pair_i, s.pair_j, s.pair_start, s.pair_index, s.pair_chunks, s.pair_cross, s.history,
+            s.pair_i, s.pair_j, s.pair_start, s.pair_index, s.pair_chunks, s.pair_cross, s.pair_todo,
+            s.history,
             tb["youngs_star"], tb["shear_star"], tb["damping_ratio"], tb["static_friction"],
             s.spring_limit, tb["rolling_friction"], s.dt, s.pair_f, s.pair_ti, s.pair_tj,
             s.pair_overlap, s.pair_normal, s.bond_i, s.bond_j, s.bond_start, s.bond_index,

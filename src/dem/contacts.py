@@ -8,6 +8,8 @@ particles, see ``engine.pair_and_bond_forces``), which gives the gather's number
 """
 import math
 
+import numpy as np
+
 from numba import njit, prange
 
 from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_friction_torque,
@@ -251,7 +253,7 @@ def gather_earlier_chunks(p, first_item, incident_start, incident_pair, active, 
 
 @njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py
 def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radius, mass, inv_mass,
-               inertia, material, pair_i, pair_j, incident_start, incident_pair, history,
+               inertia, material, pair_i, pair_j, incident_start, incident_pair, todo, history,
                youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out, sums):
     """The pairs of one chunk (particles p_lo <= p < p_hi, pairs k_lo <= k < k_hi, see
@@ -261,12 +263,31 @@ def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radiu
 
     listed True: instead, the pairs incident_pair[e] for k_lo <= e < k_hi (there a list of pair
     indices) are only done, with their per-pair outputs (p_lo = p_hi; nothing is added to sums).
-    One function for both, so that pair_force is compiled once."""
+    One function for both, so that pair_force is compiled once.  todo: int64 scratch with a slot
+    per pair (chunks use disjoint slots; unused when listed)."""
     for p in range(p_lo, p_hi if k_lo > 0 else p_lo):   # the first chunk has no earlier items
         gather_earlier_chunks(p, k_lo, incident_start, incident_pair, overlap_out, force_j,
                               torque_j, 0, sums)
-    for e in range(k_lo, k_hi):
-        k = incident_pair[e] if listed else e
+    # chunk: (a) a branch-free pre-pass lists in todo[k_lo:] (scratch, one slot per pair) the
+    # pairs that may touch, were touching at the last evaluation (to be zeroed if they left) or
+    # were done beforehand and touch; (b) those are done in order.  listed: the pairs
+    # incident_pair[k_lo:k_hi].  One loop calls pair_force (compiled once).
+    e_hi = k_hi
+    if not listed:
+        e_hi = k_lo
+        for k in range(k_lo, k_hi):
+            i = pair_i[k]
+            j = pair_j[k]
+            dx = x[j, 0] - x[i, 0]
+            dy = x[j, 1] - x[i, 1]
+            dz = x[j, 2] - x[i, 2]
+            sum_r = radius[i] + radius[j]
+            near = dx * dx + dy * dy + dz * dz < sum_r * sum_r
+            todo[e_hi] = k
+            e_hi += (near and j < p_hi) or overlap_out[k] != 0.0
+    listing = incident_pair if listed else todo
+    for e in range(k_lo, e_hi):
+        k = listing[e]
         j = pair_j[k]
         if listed or j < p_hi:   # listed: stored, nothing added; else added, not stored
             (touching, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz) = pair_force(
@@ -276,7 +297,7 @@ def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radiu
                 overlap_out, normal_out)
             if touching and not listed:
                 scatter_item(pair_i[k], j, 0, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, sums)
-        elif overlap_out[k] != 0.0:   # done beforehand, j in a later chunk: i's share only
+        else:   # done beforehand, j in a later chunk, touching: i's share only
             scatter_i(pair_i[k], 0, force_j[k, 0], force_j[k, 1], force_j[k, 2], torque_i[k, 0],
                       torque_i[k, 1], torque_i[k, 2], sums)
 

@@ -28,8 +28,8 @@ STATUS_TOO_FAST = 3
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material,
-                         pair_i, pair_j, pair_start, pair_index, pair_chunks, pair_cross, history,
-                         youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
+                         pair_i, pair_j, pair_start, pair_index, pair_chunks, pair_cross, pair_todo,
+                         history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
                          rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
                          bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact,
                          bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
@@ -58,31 +58,42 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
     n_bond_cross = bond_cross.shape[0]
     zero = pair_chunks[0, 0]   # 0 and True as run-time values (literals: a second compilation)
     listed = zero == 0
-    # (1), shared out evenly; no tasks without cross items.  (Arithmetic, not a conditional
-    # expression: with one, numba silently ran this loop serially.)
-    n_cross_tasks = n_chunks * min(1, n_pair_cross + n_bond_cross)
-    for t in prange(n_cross_tasks):
-        pair_chunk(zero, zero, t * n_pair_cross // n_chunks, (t + 1) * n_pair_cross // n_chunks,
-                   listed, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
-                   pair_j, pair_start, pair_cross, history, youngs_star, shear_star, damping_ratio,
-                   static_friction, spring_limit, rolling_friction, dt, pair_f, pair_ti, pair_tj,
-                   pair_overlap, pair_normal, sums)
-        bond_run(t * n_bond_cross // n_chunks, (t + 1) * n_bond_cross // n_chunks, bond_cross,
-                 listed, x.shape[0], not listed, x, v, w, radius, bond_i, bond_j, intact,
-                 bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
-                 normal_strength, shear_strength, dt, step, broken_at, bond_f, bond_ti, bond_tj,
-                 sums)
-    for t in prange(n_chunks):     # (2)
-        pair_chunk(pair_chunks[0, t], pair_chunks[0, t + 1], pair_chunks[1, t],
-                   pair_chunks[1, t + 1], not listed, x, v, w, vp, wp, predicted, radius, mass,
-                   inv_mass, inertia, material, pair_i, pair_j, pair_start, pair_index, history, youngs_star,
-                   shear_star, damping_ratio, static_friction, spring_limit, rolling_friction, dt,
-                   pair_f, pair_ti, pair_tj, pair_overlap, pair_normal, sums)
-        bond_chunk(bond_chunks[0, t], bond_chunks[0, t + 1], bond_chunks[1, t],
-                   bond_chunks[1, t + 1], x, v, w, radius, bond_i, bond_j, bond_start, bond_index,
-                   intact, bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
-                   normal_strength, shear_strength, dt, step, broken_at, bond_f, bond_ti, bond_tj,
-                   sums)
+    # two rounds of one parallel loop (one compiled loop body, two regions): (1) the cross
+    # items, shared out evenly, skipped when there are none; (2) the chunks.  (Round bounds and
+    # loop length in arithmetic: with a conditional expression as its bound, numba silently ran
+    # a prange serially.)
+    for r in range(1 - min(1, n_pair_cross + n_bond_cross), 2):
+        cross = r == 0
+        for t in prange(n_chunks):
+            if cross:
+                p_lo = zero
+                p_hi = zero
+                k_lo = t * n_pair_cross // n_chunks
+                k_hi = (t + 1) * n_pair_cross // n_chunks
+                todo = pair_cross
+            else:
+                todo = pair_index
+                p_lo = pair_chunks[0, t]
+                p_hi = pair_chunks[0, t + 1]
+                k_lo = pair_chunks[1, t]
+                k_hi = pair_chunks[1, t + 1]
+            pair_chunk(p_lo, p_hi, k_lo, k_hi, cross, x, v, w, vp, wp, predicted, radius, mass,
+                       inv_mass, inertia, material, pair_i, pair_j, pair_start, todo, pair_todo,
+                       history, youngs_star, shear_star,
+                       damping_ratio, static_friction, spring_limit, rolling_friction, dt, pair_f,
+                       pair_ti, pair_tj, pair_overlap, pair_normal, sums)
+            if cross:
+                bond_run(t * n_bond_cross // n_chunks, (t + 1) * n_bond_cross // n_chunks,
+                         bond_cross, listed, x.shape[0], not listed, x, v, w, radius, bond_i,
+                         bond_j, intact, bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend,
+                         edge_twist, normal_strength, shear_strength, dt, step, broken_at, bond_f,
+                         bond_ti, bond_tj, sums)
+            else:
+                bond_chunk(bond_chunks[0, t], bond_chunks[0, t + 1], bond_chunks[1, t],
+                           bond_chunks[1, t + 1], x, v, w, radius, bond_i, bond_j, bond_start,
+                           bond_index, intact, bond_state, kn, kt, k_twist, k_bend, inv_area,
+                           edge_bend, edge_twist, normal_strength, shear_strength, dt, step,
+                           broken_at, bond_f, bond_ti, bond_tj, sums)
 
 
 @njit(cache=True, parallel=True)
@@ -97,20 +108,13 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
     blow-up checks; with start_next also the next step's half kick, drift, velocity prediction
     and force reset, and the Verlet-list displacement check: a particle is beyond half the skin
     when its displacement since the last build, less the common shift (3,), is.
-    Returns (particles that failed the checks, particles beyond half the skin, then the smallest
-    and the largest displacement component along x, y, z: lo_x, lo_y, lo_z, hi_x, hi_y, hi_z)."""
+    Returns (particles that failed the checks, particles beyond half the skin)."""
     n = x.shape[0]
     n_walls = wall_point.shape[0]
     half_dt = 0.5 * dt
     c_pred = damping_prediction * half_dt
     n_bad = 0
     n_far = 0
-    lo_x = np.inf    # min and max reductions: exact, so independent of the threads
-    lo_y = np.inf
-    lo_z = np.inf
-    hi_x = -np.inf
-    hi_y = -np.inf
-    hi_z = -np.inf
     for p in prange(n):
         for c in range(3):   # the pairs' sums, then the bonds'
             force[p, c] += sums[p, c]
@@ -141,21 +145,13 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
             elif start_next:
                 kick_drift_particle(p, x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity,
                                     dt, c_pred)
-                ux = x[p, 0] - x_ref[p, 0]
-                uy = x[p, 1] - x_ref[p, 1]
-                uz = x[p, 2] - x_ref[p, 2]
-                lo_x = min(lo_x, ux)
-                lo_y = min(lo_y, uy)
-                lo_z = min(lo_z, uz)
-                hi_x = max(hi_x, ux)
-                hi_y = max(hi_y, uy)
-                hi_z = max(hi_z, uz)
-                ux -= shift[0]
-                uy -= shift[1]
-                uz -= shift[2]
-                if ux * ux + uy * uy + uz * uz > half_skin_sq:
+                d2 = 0.0
+                for c in range(3):
+                    d = x[p, c] - x_ref[p, c] - shift[c]
+                    d2 += d * d
+                if d2 > half_skin_sq:
                     n_far += 1
-    return n_bad, n_far, lo_x, lo_y, lo_z, hi_x, hi_y, hi_z
+    return n_bad, n_far
 
 
 @njit(cache=True)
@@ -188,9 +184,9 @@ def _first_bad(x, v, w, radius, dt):
 @njit(cache=True)
 def advance(n_steps, resume, forces_only, step0, dt, gravity,
             x, v, w, vp, wp, force, torque, radius, mass, inv_mass, inertia, inv_inertia, material,
-            x_ref, shift, half_skin_sq,
-            pair_i, pair_j, pair_start, pair_index, pair_chunks, pair_cross, history, pair_f,
-            pair_ti, pair_tj, pair_overlap, pair_normal,
+            x_ref, shift, shift_particle, half_skin_sq,
+            pair_i, pair_j, pair_start, pair_index, pair_chunks, pair_cross, pair_todo, history,
+            pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
             youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
             bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact, bond_state,
             bond_normal_stiffness, bond_shear_stiffness, bond_radius, bond_normal_strength,
@@ -229,7 +225,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
         step = step0 + done + 1
         pair_and_bond_forces(x, v, w, vp, wp, damping_prediction != 0.0, radius, mass, inv_mass,
                              inertia, material, pair_i, pair_j, pair_start, pair_index,
-                             pair_chunks, pair_cross, history, youngs_star, shear_star,
+                             pair_chunks, pair_cross, pair_todo, history, youngs_star, shear_star,
                              damping_ratio, static_friction, spring_limit,
                              rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
                              pair_normal, bond_i, bond_j, bond_start, bond_index, bond_chunks,
@@ -238,7 +234,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
                              bond_normal_strength, bond_shear_strength, step, broken_at, bond_f,
                              bond_ti, bond_tj, sums)
         start_next = (not forces_only) and done + 1 < n_steps
-        n_bad, n_far, lo_x, lo_y, lo_z, hi_x, hi_y, hi_z = finish_and_start(
+        n_bad, n_far = finish_and_start(
             not forces_only, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
             inv_mass, inertia, inv_inertia, material, x_ref, shift, half_skin_sq, sums,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history,
@@ -264,10 +260,9 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             move_walls(wall_point, wall_velocity, dt)
             if n_far > 0:
                 return done, STATUS_REBUILD, -1
-            # the next check's common shift: the middle of the displacements' range
-            shift[0] = 0.5 * (lo_x + hi_x)
-            shift[1] = 0.5 * (lo_y + hi_y)
-            shift[2] = 0.5 * (lo_z + hi_z)
+            # the next check's common shift (any will do): the reference particle's displacement
+            for c in range(3 if x.shape[0] > 0 else 0):
+                shift[c] = x[shift_particle, c] - x_ref[shift_particle, c]
     return done, STATUS_DONE, -1
 
 
@@ -388,9 +383,15 @@ class Simulation:
         self.pair_ti = np.zeros((m, 3))
         self.pair_tj = np.zeros((m, 3))
         self.pair_normal = np.zeros(m)
+        self.pair_todo = np.empty(m, np.int64)   # scratch of contacts.pair_chunk
         self.pair_chunks = None   # split again before the next step
         self.x_ref = self.x.copy()
+        # the list stays valid while no particle's displacement less a common shift exceeds
+        # half the skin; the shift is the displacement of the particle nearest the centre, so
+        # that a body moving as a whole needs no rebuild (advance)
         self.reference_shift = np.zeros(3)
+        self.shift_particle = (int(np.argmin(np.sum((self.x - self.x.mean(axis=0)) ** 2, axis=1)))
+                               if self.n else 0)
         self.n_rebuilds += 1
         self.n_distance_checks += checks
 
@@ -409,9 +410,10 @@ class Simulation:
         return advance(
             n_steps, resume, forces_only, self.step, self.dt, self.gravity,
             self.x, self.v, self.w, self.vp, self.wp, self.force, self.torque, self.radius, self.mass, self.inv_mass,
-            self.inertia, self.inv_inertia, self.material, self.x_ref, self.reference_shift, 0.25 * self.skin ** 2,
+            self.inertia, self.inv_inertia, self.material, self.x_ref, self.reference_shift,
+            self.shift_particle, 0.25 * self.skin ** 2,
             self.pair_i, self.pair_j, self.pair_start, self.pair_index, self.pair_chunks,
-            self.pair_cross, self.history, self.pair_f, self.pair_ti, self.pair_tj,
+            self.pair_cross, self.pair_todo, self.history, self.pair_f, self.pair_ti, self.pair_tj,
             self.pair_overlap, self.pair_normal,
             self.tables["youngs_star"], self.tables["shear_star"], self.tables["damping_ratio"],
             self.tables["static_friction"], self.spring_limit, self.tables["rolling_friction"],

@@ -101,8 +101,9 @@ def build_pair_list(x, radius, radius_factor, extra):
             capacity = max(2 * capacity, m + room)
             grown_i = np.empty(capacity, np.int64)
             grown_j = np.empty(capacity, np.int64)
-            grown_i[:m] = pair_i[:m]
-            grown_j[:m] = pair_j[:m]
+            for e in range(m):   # (a loop, not a slice assignment: less to compile)
+                grown_i[e] = pair_i[e]
+                grown_j[e] = pair_j[e]
             pair_i = grown_i
             pair_j = grown_j
         for ax in range(x0, x1):

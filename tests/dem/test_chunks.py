@@ -158,7 +158,8 @@ def test_pair_chunk_equals_the_gathered_per_pair_outputs():
 
     h2, f2, ti2, tj2, ov2, fn2 = outputs()
     sums = np.zeros((s.n, 12))
-    pair_chunk(0, s.n, 0, s.pair_i.size, False, *head, True, *mid, s.pair_start, s.pair_index, h2,
+    pair_chunk(0, s.n, 0, s.pair_i.size, False, *head, True, *mid, s.pair_start, s.pair_index,
+               np.empty(s.pair_i.size, np.int64), h2,
                *laws, f2, ti2, tj2, ov2, fn2, sums)
     assert np.array_equal(sums[:, 0:3], force) and np.array_equal(sums[:, 3:6], torque)
     assert np.array_equal(h2, h) and np.array_equal(ov2, ov) and np.array_equal(fn2, fn)
