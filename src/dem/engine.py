@@ -241,7 +241,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
             yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction)
         if n_walls > 0:
-            sum_wall_forces(wall_force, wall_total)
+            sum_wall_forces(wall_force, wall_overlap, wall_total)
             for q in range(n_walls):
                 normal_load = -(wall_total[q, 0] * wall_normal[q, 0] + wall_total[q, 1] * wall_normal[q, 1]
                                 + wall_total[q, 2] * wall_normal[q, 2])

@@ -117,8 +117,10 @@ def wall_contact_forces(x, v, w, vp, wp, radius, mass, inertia, material, wall_p
 
 
 @njit(cache=True)
-def sum_wall_forces(wall_force, out):
-    """out[q] = force of the particles ON wall q = -sum of wall forces on the particles (fixed order)."""
+def sum_wall_forces(wall_force, wall_overlap, out):
+    """out[q] = force of the particles ON wall q = -sum of wall forces on the particles (fixed order).
+    Particles off the wall (overlap 0: force exactly 0, see particle_wall_forces) are skipped,
+    which leaves the sum unchanged."""
     n_walls = wall_force.shape[0]
     n = wall_force.shape[1]
     for q in range(n_walls):
@@ -126,9 +128,10 @@ def sum_wall_forces(wall_force, out):
         sy = 0.0
         sz = 0.0
         for p in range(n):
-            sx += wall_force[q, p, 0]
-            sy += wall_force[q, p, 1]
-            sz += wall_force[q, p, 2]
+            if wall_overlap[q, p] != 0.0:
+                sx += wall_force[q, p, 0]
+                sy += wall_force[q, p, 1]
+                sz += wall_force[q, p, 2]
         out[q, 0] = -sx
         out[q, 1] = -sy
         out[q, 2] = -sz
