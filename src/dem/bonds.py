@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .contacts import gather_earlier_chunks, scatter_i, scatter_item, scatter_j
+from .contacts import gather_earlier_chunks, scatter_i, scatter_item, scatter_j, store_item
 
 
 @njit(cache=True)
@@ -231,15 +231,7 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twis
     state[blk, 5, q] = mbx
     state[blk, 6, q] = mby
     state[blk, 7, q] = mbz
-    force_j[b, 0] = fjx
-    force_j[b, 1] = fjy
-    force_j[b, 2] = fjz
-    torque_i[b, 0] = tix
-    torque_i[b, 1] = tiy
-    torque_i[b, 2] = tiz
-    torque_j[b, 0] = tjx
-    torque_j[b, 1] = tjy
-    torque_j[b, 2] = tjz
+    store_item(b, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, force_j, torque_i, torque_j)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py

@@ -126,15 +126,7 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
     tjy = -lj * by + rjy
     tjz = -lj * bz + rjz
     if store:
-        force_j[k, 0] = fjx
-        force_j[k, 1] = fjy
-        force_j[k, 2] = fjz
-        torque_i[k, 0] = tix
-        torque_i[k, 1] = tiy
-        torque_i[k, 2] = tiz
-        torque_j[k, 0] = tjx
-        torque_j[k, 1] = tjy
-        torque_j[k, 2] = tjz
+        store_item(k, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, force_j, torque_i, torque_j)
     overlap_out[k] = overlap
     normal_out[k] = fn
     return True, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz
@@ -154,6 +146,20 @@ def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mate
                    pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
                    spring_limit, rolling_friction, dt, True, force_j, torque_i, torque_j,
                    overlap_out, normal_out)
+
+
+@njit(cache=True, inline="always")
+def store_item(k, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, force_j, torque_i, torque_j):
+    """Write an item's (pair's or bond's) outputs to row k: force on j, torques on i and j."""
+    force_j[k, 0] = fjx
+    force_j[k, 1] = fjy
+    force_j[k, 2] = fjz
+    torque_i[k, 0] = tix
+    torque_i[k, 1] = tiy
+    torque_i[k, 2] = tiz
+    torque_j[k, 0] = tjx
+    torque_j[k, 1] = tjy
+    torque_j[k, 2] = tjz
 
 
 @njit(cache=True, inline="always")
