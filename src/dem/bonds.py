@@ -185,14 +185,6 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
             mx - lj * bx, my - lj * by, mz - lj * bz, series_ok)
 
 
-@njit(cache=True, inline="always")
-def _no_bond_output(b, force_j, torque_i, torque_j):
-    for c in range(3):
-        force_j[b, c] = 0.0
-        torque_i[b, c] = 0.0
-        torque_j[b, c] = 0.0
-
-
 @njit(cache=True, inline="always", error_model="numpy")  # inlined: no per-call array refcounting
 def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
                inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step, broken_at,
@@ -200,7 +192,7 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twis
     """Update bond b by one step, exactly (the reference kernel; see :func:`bond_update` and
     :func:`bond_constants`), and break it when an edge stress exceeds its strength."""
     if intact[b] == 0:
-        _no_bond_output(b, force_j, torque_i, torque_j)
+        store_item(b, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, force_j, torque_i, torque_j)
         return
     i = bond_i[b]
     j = bond_j[b]
@@ -221,7 +213,7 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twis
         broken_at[b] = step
         for f in range(8):
             state[blk, f, q] = 0.0
-        _no_bond_output(b, force_j, torque_i, torque_j)
+        store_item(b, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, force_j, torque_i, torque_j)
         return
     state[blk, 0, q] = fn
     state[blk, 1, q] = fsx

@@ -50,15 +50,7 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
             history[k, 0] = 0.0
             history[k, 1] = 0.0
             history[k, 2] = 0.0
-            force_j[k, 0] = 0.0
-            force_j[k, 1] = 0.0
-            force_j[k, 2] = 0.0
-            torque_i[k, 0] = 0.0
-            torque_i[k, 1] = 0.0
-            torque_i[k, 2] = 0.0
-            torque_j[k, 0] = 0.0
-            torque_j[k, 1] = 0.0
-            torque_j[k, 2] = 0.0
+            store_item(k, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, force_j, torque_i, torque_j)
             overlap_out[k] = 0.0
             normal_out[k] = 0.0
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0

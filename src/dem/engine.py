@@ -70,18 +70,18 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
                 p_hi = zero
                 k_lo = t * n_pair_cross // n_chunks
                 k_hi = (t + 1) * n_pair_cross // n_chunks
-                todo = pair_cross
+                pair_listing = pair_cross
             else:
-                todo = pair_index
+                pair_listing = pair_index
                 p_lo = pair_chunks[0, t]
                 p_hi = pair_chunks[0, t + 1]
                 k_lo = pair_chunks[1, t]
                 k_hi = pair_chunks[1, t + 1]
             pair_chunk(p_lo, p_hi, k_lo, k_hi, cross, x, v, w, vp, wp, predicted, radius, mass,
-                       inv_mass, inertia, material, pair_i, pair_j, pair_start, todo, pair_todo,
-                       history, youngs_star, shear_star,
-                       damping_ratio, static_friction, spring_limit, rolling_friction, dt, pair_f,
-                       pair_ti, pair_tj, pair_overlap, pair_normal, sums)
+                       inv_mass, inertia, material, pair_i, pair_j, pair_start, pair_listing,
+                       pair_todo, history, youngs_star, shear_star, damping_ratio, static_friction,
+                       spring_limit, rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap,
+                       pair_normal, sums)
             if cross:
                 bond_run(t * n_bond_cross // n_chunks, (t + 1) * n_bond_cross // n_chunks,
                          bond_cross, listed, x.shape[0], not listed, x, v, w, radius, bond_i,
@@ -196,9 +196,10 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             yield_pressure, damping_time, sums):
     """Run up to n_steps steps.  Returns (steps_done, status, particle).
 
-    Three parallel regions per step (two on one thread, with no cross items): all pair and bond forces and their per-particle sums (two,
-    :func:`pair_and_bond_forces`), then per particle the sums, wall contacts, closing half kick
-    and the next step's opening half kick and drift.
+    Three parallel regions per step (two when there are no cross items, as on one thread): all
+    pair and bond forces and their per-particle sums (:func:`pair_and_bond_forces`), then per
+    particle the sums, wall contacts, closing half kick and the next step's opening half kick and
+    drift.
     resume: the first step's half kick and drift were already done (after a rebuild).
     forces_only: evaluate the forces at the current state without moving (history increments 0).
     work[0] accumulates the work done by moving walls on the particles.
