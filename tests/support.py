@@ -1,4 +1,5 @@
 """Shared helpers of the workflow tests (paths, a project copy, running Snakemake)."""
+import os
 import shutil
 import subprocess
 import sys
@@ -26,7 +27,11 @@ def copy_project(dest: Path) -> Path:
     return dest
 
 
-def snakemake(workdir: Path, *args, timeout=900):
+def snakemake(workdir: Path, *args, timeout=900, umask=None):
+    """Run Snakemake in workdir: with workdir's own Snakefile (a project copy), else with the repo's
+    (``-s /path/to/Snakefile --directory workdir``, a run started from another folder)."""
+    snakefile = workdir / "Snakefile" if (workdir / "Snakefile").exists() else ROOT / "Snakefile"
     cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--directory", str(workdir),
-           "--snakefile", str(workdir / "Snakefile"), *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+           "--snakefile", str(snakefile), *args]
+    preexec = None if umask is None else (lambda: os.umask(umask))
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, preexec_fn=preexec)

@@ -1,4 +1,5 @@
-"""End to end: `snakemake --cores 2` in replay mode on a copy of the project; bad input stops it cleanly."""
+"""End to end: `snakemake --cores 2` in replay mode, started in another folder than the repo's; bad input
+stops it cleanly."""
 
 import json
 import re
@@ -9,12 +10,26 @@ import pytest
 from support import copy_project, paper_table, snakemake
 
 
+UMASK = 0o027
+
+
 @pytest.fixture(scope="module")
 def replay(tmp_path_factory):
-    work = copy_project(tmp_path_factory.mktemp("project"))
-    res = snakemake(work, "--config", "responses=paper")
+    """The repo's Snakefile run in an empty folder (`-s .../Snakefile --directory run`) under umask 027."""
+    run = tmp_path_factory.mktemp("run")
+    res = snakemake(run, "--config", "responses=paper", umask=UMASK)
     assert res.returncode == 0, res.stderr[-4000:]
-    return work
+    return run
+
+
+def test_runs_from_another_folder_with_the_users_permissions(replay):
+    """Outputs land in the working folder, with 0666 less the umask (not mkstemp's 0600)."""
+    files = [p for p in (replay / "results").rglob("*") if p.is_file()]
+    assert len(files) > 40 and (replay / "results" / "paper" / "report.html") in files
+    modes = {str(p.relative_to(replay)): oct(p.stat().st_mode & 0o777) for p in files}
+    assert set(modes.values()) == {oct(0o666 & ~UMASK)}, modes
+    leftovers = [p for p in files if ".tmp" in p.name]
+    assert not leftovers
 
 
 def test_tables_exist_with_fixed_columns(replay):

@@ -8,7 +8,6 @@ particles, see ``engine.pair_and_bond_forces``), which gives the gather's number
 """
 import math
 
-import numpy as np
 
 from numba import njit, prange
 

@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from . import __version__
+from .atomic import publish, write_text
 from .errors import BlowUpError, ScenarioError
 
 GRAVITY = 9.81
@@ -245,7 +246,6 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     mass) or ``after_contact`` after the first contact.  ``added_mass`` (kg): the stem and leaves of a
     whole seedling, carried by the spheres in the top 20 % of the fill (:func:`add_top_mass`)."""
     from .engine import STATUS_DONE, STATUS_NOT_FINITE
-    from .materials import rayleigh_time_step
     from .runner import _elastic_energy, _set_threads, build_simulation
     from .scenario import parse_scenario
     from .pot import PAPER_RADIUS, read_pot
@@ -276,6 +276,11 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
 
     mass = sim.mass
     m_tot = float(np.sum(mass))
+
+    def mass_mean(values):
+        # np.sum of the products, not mass @ values: the BLAS dot's rounding depends on the CPU
+        return float(np.sum(mass * values)) / m_tot
+
     every = max(1, int(math.floor(history_interval / dt + 1e-9)))
     # steps nearest the paper's storage grid (multiples of 1e-4 s from the release)
     t_off = fall_time
@@ -307,8 +312,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     def sample(stored):
         on = np.nonzero(sim.wall_overlap[0] > 0)[0]
         load = float(-sim.wall_total[0, 2])
-        com_z = float(mass @ sim.x[:, 2]) / m_tot
-        com_vz = float(mass @ sim.v[:, 2]) / m_tot
+        com_z = mass_mean(sim.x[:, 2])
+        com_vz = mass_mean(sim.v[:, 2])
         ke, re, pe = energies()
         rows.append((sim.time, sim.time + t_off, load, int(stored), on.size, sim.n_contacts(),
                      sim.n_intact_bonds(), ke, re, com_z, com_vz))
@@ -322,7 +327,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
 
     ke0, re0, pe0 = energies()
     el0 = elastic()
-    com0 = float(mass @ sim.x[:, 2]) / m_tot
+    com0 = mass_mean(sim.x[:, 2])
     sample(False)
     next_hist = every
     next_st = store_step_after(0)
@@ -376,8 +381,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     hist = pd.DataFrame(rows, columns=cols)
     ke1, re1, pe1 = energies()
     el1 = elastic()
-    com_z = float(mass @ sim.x[:, 2]) / m_tot
-    com_vz = float(mass @ sim.v[:, 2]) / m_tot
+    com_z = mass_mean(sim.x[:, 2])
+    com_vz = mass_mean(sim.v[:, 2])
     com_touch = com0 - gap                      # centre-of-mass height when the bottom touches
     separated = separated_at is not None
     if separated and com_vz > 0:
@@ -538,7 +543,7 @@ def write_drop(result: DropResult, outdir):
             os.replace(tmp / "vtk", outdir / "vtk")
         # summary.json last: its presence marks a complete run
         for name in DROP_FILES[:1] + DROP_FILES[2:] + ("summary.json",):
-            os.replace(tmp / name, outdir / name)
+            publish(tmp / name, outdir / name)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -550,9 +555,7 @@ def write_drop_failure(outdir, exc):
         if (outdir / name).exists():
             (outdir / name).unlink()
     kind = "bad input" if isinstance(exc, ScenarioError) else "unstable run"
-    tmp = outdir / f".run_failed.txt.tmp-{os.getpid()}"
-    tmp.write_text(f"run failed ({kind}): {exc}\n")
-    os.replace(tmp, outdir / "run_failed.txt")
+    write_text(outdir / "run_failed.txt", f"run failed ({kind}): {exc}\n")
 
 
 def add_drop_arguments(p):

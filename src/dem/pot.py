@@ -13,8 +13,17 @@ four inclined sides, extended upwards), then settling:
    (2587 spheres in 42 cm^3, solid fraction 0.567) needs nearly that with the walls' loosening;
 3. the deposit uses a material 8x stiffer than the pot (G = 11.2 MPa) so that the contact
    overlaps left by the weight stay far below 1 % of the radius: the packing is a geometry, and
-   the drop scenario forms its bonds stress-free on it.  Settling ends when the largest speed
-   falls below 2 mm/s (or at ``max_time``).
+   the drop scenario forms its bonds stress-free on it;
+4. a lid descends to the rim and presses the deposit level (frictionless), holds it, friction is
+   switched on to lock the structure, and the lid is lifted; the deposit settles until its rms
+   speed falls below 2 mm/s.  This press cycle runs at least ``min_cycles`` times and until the
+   deposit rests below the rim;
+5. a deposit still above the rim after ``max_cycles`` (it springs back: the pot is filled at the
+   edge of what fits, solid fraction 0.567) gets one last press in which the lid stays at the rim
+   while friction locks the structure: the packing then fits by construction (its top is the rim
+   plus the lid's elastic overlap, far below 1 % of R at these loads), whatever the seed, the radius's
+   last bit or the machine.  ``pot.json`` records ``press_cycles`` and ``lid_kept``.  Only a pot too
+   full to be pressed to the rim without 1 % overlaps is refused.
 
 The result is validated: every sphere inside the frustum (its distance to each side and the bottom
 at least (1 - 1 %) R, its top below the rim), overlaps below 1 % of R.  Same seed, same packing.
@@ -23,13 +32,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_path, write_text
 from .errors import ScenarioError
 
 PAPER_N_PARTICLES = 2587
@@ -193,8 +202,28 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
     t_press_end = None
     settled = False
     cycles = 1
+    confined = cycles > max_cycles   # the last press: the lid stays at the rim (see the docstring)
     max_time = (lid0 - frustum.height) / lid_speed + 0.3
-    while sim.time < max_time:
+
+    def press_again():
+        # frictionless, from just above the deposit's top, down to the rim
+        nonlocal phase, max_time
+        sim.tables["static_friction"][:, :] = 0.0
+        sim.wall_point[lid, 2] = float(np.max(sim.x[:, 2])) + 1.2 * radius
+        sim.wall_velocity[lid, 2] = -lid_speed
+        phase = "press"
+        max_time = sim.time + (sim.wall_point[lid, 2] - frustum.height) / lid_speed + 0.3
+
+    while True:
+        if sim.time >= max_time:
+            # a phase ran out of time (the deposit never came to rest): accept a fitting deposit,
+            # else end with the confined press
+            if confined or check_packing(sim.x, radius, frustum)[0]:
+                break
+            cycles += 1
+            confined = True
+            press_again()
+            continue
         if phase == "press" and sim.wall_point[lid, 2] - lid_speed * sim.dt * chunk <= lid_end:
             steps = max(0, int((sim.wall_point[lid, 2] - lid_end) / (lid_speed * sim.dt)))
             status, particle = sim.run_steps(steps) if steps else (STATUS_DONE, -1)
@@ -204,6 +233,11 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
         else:
             status, particle = sim.run_steps(chunk)
         if status != STATUS_DONE:
+            if phase in ("press", "hold", "lock"):
+                raise ScenarioError(
+                    f"pot: {n_particles} spheres of radius {radius * 1e3:.4g} mm do not fit the frustum: "
+                    f"pressing them to the rim made the deposit unstable (particle {particle}, t = "
+                    f"{sim.time:.4g} s; use fewer or smaller spheres)")
             raise RuntimeError(f"pot packing became unstable at t = {sim.time:.4g} s (particle {particle})")
         rms = float(np.sqrt(np.mean(np.einsum("ij,ij->i", sim.v, sim.v))))
         if verbose:
@@ -214,30 +248,32 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
             sim.tables["static_friction"][:, :] = lock_friction
             phase, t_lock = "lock", sim.time
         elif phase == "lock" and sim.time > t_lock + 0.01 and (rms < settle_rms_speed or sim.time > t_lock + 0.05):
+            if confined:
+                settled = rms < settle_rms_speed
+                break  # the lid stays: the locked deposit rests below the rim
             sim.wall_point[lid, 2] = 1.0e3  # remove the lid
             phase, t_release = "release", sim.time
         elif phase == "release" and sim.time > t_release + 0.01 and rms < settle_rms_speed:
-            ok_now, _ = check_packing(sim.x, radius, frustum)
-            if (ok_now and cycles >= min_cycles) or cycles >= max_cycles:
+            if cycles >= min_cycles and check_packing(sim.x, radius, frustum)[0]:
                 settled = True
                 break
             # press again (frictionless), like tapping: every pot gets at least min_cycles presses, so
-            # that replicate seeds share one protocol (a jammed deposit that springs back above the
-            # rim gets more, up to max_cycles)
+            # that replicate seeds share one protocol; a deposit that springs back above the rim gets
+            # more, and after max_cycles the confined press
             cycles += 1
-            sim.tables["static_friction"][:, :] = 0.0
-            sim.wall_point[lid, 2] = float(np.max(sim.x[:, 2])) + 1.2 * radius
-            sim.wall_velocity[lid, 2] = -lid_speed
-            phase = "press"
-            max_time = sim.time + (sim.wall_point[lid, 2] - frustum.height) / lid_speed + 0.3
+            confined = cycles > max_cycles
+            press_again()
     x = sim.x.copy()
     ok, rep = check_packing(x, radius, frustum)
     if not ok and validate:
-        if rep["max_height_above_rim_mm"] > MAX_OVERLAP * radius * 1e3:
+        # the confined press holds every sphere below the rim, so only a pot too full to be pressed
+        # to the rim without overlaps (or a deposit that never came to rest) gets here
+        if rep["max_height_above_rim_mm"] > MAX_OVERLAP * radius * 1e3 or rep["max_pair_overlap_rel"] >= MAX_OVERLAP:
             raise ScenarioError(
-                f"pot: {n_particles} spheres of radius {radius * 1e3:.4g} mm do not fit the frustum: the "
-                f"pressed deposit rises {rep['max_height_above_rim_mm']:.3g} mm above the rim "
-                f"(use fewer or smaller spheres)")
+                f"pot: {n_particles} spheres of radius {radius * 1e3:.4g} mm do not fit the frustum: "
+                f"pressed to the rim, the deposit rises {rep['max_height_above_rim_mm']:.3g} mm above it "
+                f"with overlaps of {100 * rep['max_pair_overlap_rel']:.3g} % of the radius (at most "
+                f"{100 * MAX_OVERLAP:g} %; use fewer or smaller spheres)")
         raise RuntimeError(f"pot packing failed its checks: {rep}")
     fill = float(np.max(x[:, 2]) + radius)
     info = {
@@ -248,12 +284,13 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
         "solid_volume_cm3": solid * 1e6,
         "frustum": {"top_side_mm": frustum.top_side * 1e3, "bottom_side_mm": frustum.bottom_side * 1e3,
                     "height_mm": frustum.height * 1e3, "volume_cm3": frustum.volume * 1e6},
-        "settled": settled, "press_cycles": cycles, "settle_time_s": sim.time, "deposition_steps": int(sim.step),
+        "settled": settled, "press_cycles": cycles, "lid_kept": confined, "settle_time_s": sim.time, "deposition_steps": int(sim.step),
         "deposition_time_step_s": sim.dt, "packing_seconds": time.perf_counter() - t0,
         "method": ("gravity deposition into plane walls (frictionless, e = 0.1, G = 11.2 MPa), pressed "
                    f"level by a lid descending at {lid_speed:g} m/s to the rim, friction {lock_friction:g} "
-                   f"switched on, lid removed, settled until rms speed < {settle_rms_speed * 1e3:g} mm/s; "
-                   f"{cycles} press cycles (at least {min_cycles})"),
+                   "switched on, lid removed, settled until rms speed < "
+                   f"{settle_rms_speed * 1e3:g} mm/s; {cycles} press cycles (at least {min_cycles})"
+                   + (f"; the last (after {max_cycles}) with the lid kept at the rim" if confined else "")),
         **rep,
     }
     return x, info
@@ -303,16 +340,6 @@ def bond_count_table(x, radius, bond_radii_mm=None, scale=1.0):
 
 
 # ----------------------------------------------------------------------------- files
-def _atomic_text(path: Path, text: str):
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
 def particles_csv_text(x, radius, material="pot"):
     lines = ["x,y,z,radius,material,vx,vy,vz,wx,wy,wz"]
     for p in x:
@@ -324,8 +351,8 @@ def write_pot(outdir, x, info, radius):
     """DIR/particles.csv (scenario particle format, material 'pot') and DIR/pot.json, atomically."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    _atomic_text(outdir / "particles.csv", particles_csv_text(x, radius))
-    _atomic_text(outdir / "pot.json", json.dumps(info, indent=2) + "\n")
+    write_text(outdir / "particles.csv", particles_csv_text(x, radius))
+    write_text(outdir / "pot.json", json.dumps(info, indent=2) + "\n")
 
 
 def read_pot(potdir):
@@ -354,7 +381,7 @@ def write_bond_table(path, rows, plot=None, paper_bonds=PAPER_BONDS):
     lines = ["bond_radius_mm,formation_distance_mm,n_bonds,bonds_per_particle"]
     lines += [f"{r['bond_radius_mm']:.4g},{r['formation_distance_mm']:.4g},{r['n_bonds']},"
               f"{r['bonds_per_particle']:.4g}" for r in rows]
-    _atomic_text(path, "\n".join(lines) + "\n")
+    write_text(path, "\n".join(lines) + "\n")
     if plot:
         import matplotlib
         matplotlib.use("Agg")
@@ -367,10 +394,9 @@ def write_bond_table(path, rows, plot=None, paper_bonds=PAPER_BONDS):
         ax.set_ylabel("bonds")
         ax.legend()
         fig.tight_layout()
-        tmp = Path(plot).with_name(f".{Path(plot).name}.tmp-{os.getpid()}.png")
-        fig.savefig(tmp, dpi=120)
+        with atomic_path(plot) as tmp:
+            fig.savefig(tmp, dpi=120, format="png")
         plt.close(fig)
-        os.replace(tmp, plot)
 
 
 def build_pot(outdir, n_particles=PAPER_N_PARTICLES, radius=None, seed=0, mass=POT_MASS,

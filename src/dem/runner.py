@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .atomic import atomic_path
 from .bonds import form_bonds
 from .contact_laws import thornton_unloading_curve
 from .engine import STATUS_DONE, STATUS_NOT_FINITE, STATUS_TOO_FAST, Simulation
@@ -192,7 +192,7 @@ def _run(sc: Scenario, threads=None, check_time_step=True):
         if sim.step % every == 0 or done == n_steps:
             energy = sample()
             if energy_check:
-                work_gravity = float(np.sum(sim.mass[free] * ((sim.x[free] - x0[free]) @ sc.gravity)))
+                work_gravity = float(np.sum(sim.mass[free] * np.sum((sim.x[free] - x0[free]) * sc.gravity, axis=1)))
                 budget = e_start + max(work_gravity, 0.0) + max(float(sim.work[0]), 0.0)
                 if energy > ENERGY_GROWTH_FACTOR * budget + 1e-300:
                     p = int(np.argmax(sim.mass * np.einsum("ij,ij->i", sim.v, sim.v)))
@@ -304,13 +304,8 @@ def _pack_wall_contacts(contacts, wall_names):
 
 # ----------------------------------------------------------------------------- outputs
 def _atomic_write(path: Path, write):
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
+    with atomic_path(path) as tmp:
         write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def write_outputs(result: RunResult, outdir):

@@ -155,6 +155,18 @@ def _vector(ctx, node, key, path, nonzero=False):
     return vec
 
 
+def unit_vector(vec):
+    """vec / |vec| in plain IEEE arithmetic, the same bits on every machine.
+
+    ``np.linalg.norm`` of a 1-D array goes through the BLAS dot product, whose kernel OpenBLAS picks by
+    CPU (SkylakeX with AVX-512, Haswell/Zen with AVX2): the same wall normal then differs by one ulp from
+    one machine to another, and a chaotic deposit or drop diverges from it (docs/dem.md, "Results on
+    another machine")."""
+    x, y, z = (float(c) for c in vec)
+    norm = math.sqrt(x * x + y * y + z * z)
+    return np.array([x / norm, y / norm, z / norm])
+
+
 # ----------------------------------------------------------------------------- loading
 def load_scenario(spec, base_dir=None) -> Scenario:
     """Read and validate a scenario from a path or an already parsed dict."""
@@ -253,7 +265,7 @@ def parse_scenario(data, source="scenario", base_dir=".") -> Scenario:
         w_names.append(wname)
         w_point.append(_vector(ctx, wall, "point", path))
         nrm = _vector(ctx, wall, "normal", path, nonzero=True)
-        w_normal.append(nrm / np.linalg.norm(nrm))
+        w_normal.append(unit_vector(nrm))
         w_vel.append(_vector(ctx, wall, "velocity", path) if "velocity" in wall else np.zeros(3))
         w_mat.append(material_index(wall["material"], f"{path}.material", wall, "material"))
 

@@ -11,16 +11,29 @@ from potcal.errors import InputError  # noqa: E402
 from potcal.sheets import read_raw_dir  # noqa: E402
 
 
-configfile: "config/config.yaml"
+BASE = Path(workflow.basedir)  # the workflow's folder (Snakefile, config/, data/raw/, workflow/)
+
+configfile: str(BASE / "config" / "config.yaml")
 
 
 validate(config, schema="../schemas/config.schema.yaml", set_default=True)
 check_config(config)
 
+
+def input_path(path):
+    """An input path of the config: absolute as given; a relative one is taken from the working directory
+    (`--directory`, default the current one) where it exists there, else from the workflow's folder, which
+    holds the shipped data (so `snakemake -s /path/to/Snakefile --directory elsewhere` runs on it)."""
+    p = Path(path)
+    if p.is_absolute() or p.exists() or not (BASE / p).exists():
+        return str(p)
+    return str(BASE / p)
+
+
 MODE = config["responses"]
-RAW = config["raw_dir"]
+RAW = input_path(config["raw_dir"])
 RES = config["results_dir"]
-PAPER = config["paper_dir"]
+PAPER = input_path(config["paper_dir"])
 PROPS = f"{RES}/properties"
 OUT = f"{RES}/{MODE}"
 TABLES = f"{OUT}/tables"

@@ -15,7 +15,7 @@ if MODE == "dem":
         "evidence": f"{DISC}/figures/candidate_evidence.png",
     }
     EMULATOR = config["discrepancy"]["emulator"]
-    EMULATOR_FILE = f"{DISC}/emulator.json" if EMULATOR == "dem" else EMULATOR
+    EMULATOR_FILE = f"{DISC}/emulator.json" if EMULATOR == "dem" else input_path(EMULATOR)
 
     rule discrepancy_emulator:
         input:

@@ -31,7 +31,7 @@ rule figures:
 
 rule report:
     input:
-        notebook="workflow/notebooks/report.ipynb",
+        notebook=str(BASE / "workflow" / "notebooks" / "report.ipynb"),
         tables=list(TABLE_FILES.values()),
         figures=list(FIGURE_FILES.values()),
         level_set=f"{TABLES}/target_level_set.json",
