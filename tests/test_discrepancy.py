@@ -1,7 +1,7 @@
 """The discrepancy stage on planted-effect data sets: it must name what was planted, say `none` when
 nothing was, and `unexplained` for an effect outside its catalogue.
 
-Each data set is written by ``python -m dem synthesize``'s function from the reference emulator with
+Each data set is written by ``potcal synthesize``'s function from the reference emulator with
 its own hidden truth, and analysed by the stage's function (the same one the workflow's rule calls).
 The magnitudes are the stated detection limits (near-limit) and about twice them, see
 ``benchmarks/discrepancy/bench_detection.py`` and the README for the rates over 20 data sets each.
@@ -78,7 +78,7 @@ def test_verdict_has_the_documented_keys(tmp_path, emulator):
 
 def test_synthesize_cli_keeps_the_truth_out_of_the_data(tmp_path):
     out = tmp_path / "raw"
-    cmd = [sys.executable, "-m", "dem", "synthesize", "--effect", "plastic_yield", "--magnitude", "0.1",
+    cmd = [sys.executable, "-m", "potcal", "synthesize", "--effect", "plastic_yield", "--magnitude", "0.1",
            "--seed", "3", "--noise-cv", "0.05", "-o", str(out), "--truth", str(tmp_path / "truth.json")]
     res = subprocess.run(cmd, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr

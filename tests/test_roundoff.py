@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from dem.pot import default_radius
+from potcal.model.pot import default_radius
 from support import snakemake
 
 

@@ -21,7 +21,7 @@ from potcal.sheets import read_raw_dir
 
 from support import RAW
 
-FACTORS = [{"symbol": "X5", "name": "poisson_pot", "unit": "-"},
+FACTORS = [{"symbol": "X5", "name": "rolling_friction_pot_pot", "unit": "-"},
            {"symbol": "X9", "name": "bond_stiffness", "unit": "MN/m3"},
            {"symbol": "X11", "name": "bond_radius", "unit": "mm"}]
 FIXED = {"X1": 0.3, "X3": 0.21, "X5": 0.25, "X9": 1.0, "X11": 1.0}
@@ -128,8 +128,8 @@ def test_properties_record_carries_the_mean_shoot_mass_per_height(raw):
 
 @pytest.fixture
 def stub_drop(monkeypatch):
-    """dem.drop.run_drop replaced by a stub that records its added_mass and writes a summary only."""
-    import dem.drop
+    """potcal.model.drop.run_drop replaced by a stub that records its added_mass and writes a summary only."""
+    import potcal.model.drop
 
     calls = []
 
@@ -147,8 +147,8 @@ def stub_drop(monkeypatch):
         outdir.mkdir(parents=True, exist_ok=True)
         (outdir / "summary.json").write_text(json.dumps(result.summary))
 
-    monkeypatch.setattr(dem.drop, "run_drop", run_drop)
-    monkeypatch.setattr(dem.drop, "write_drop", write_drop)
+    monkeypatch.setattr(potcal.model.drop, "run_drop", run_drop)
+    monkeypatch.setattr(potcal.model.drop, "write_drop", write_drop)
     return calls
 
 

@@ -31,7 +31,7 @@ def test_every_table_and_the_report_exist(quick):
 
 
 def test_planted_dataset_through_the_workflow(tmp_path):
-    """`--config raw_dir=DIR results_dir=OUT` on sheets written by `python -m dem synthesize`: the whole
+    """`--config raw_dir=DIR results_dir=OUT` on sheets written by `potcal synthesize`: the whole
     study runs on them and OUT/discrepancy/verdict.json names the planted cause (the stage is told the
     forward model the data came from: the reference emulator)."""
     import subprocess
@@ -39,7 +39,7 @@ def test_planted_dataset_through_the_workflow(tmp_path):
 
     work = copy_project(tmp_path / "p")
     raw, out = tmp_path / "planted", tmp_path / "out"
-    res = subprocess.run([sys.executable, "-m", "dem", "synthesize", "--effect", "added_mass", "--magnitude", "0.25",
+    res = subprocess.run([sys.executable, "-m", "potcal", "synthesize", "--effect", "added_mass", "--magnitude", "0.25",
                           "--seed", "5", "-o", str(raw), "--truth", str(tmp_path / "truth.json")],
                          capture_output=True, text=True)
     assert res.returncode == 0, res.stderr

@@ -11,8 +11,8 @@ import json
 import tempfile
 import time
 
-from dem.drop import PAPER_OPTIMUM, run_drop
-from dem.pot import build_pot, read_pot
+from potcal.model.drop import PAPER_OPTIMUM, run_drop
+from potcal.model.pot import build_pot, read_pot
 
 
 def main():

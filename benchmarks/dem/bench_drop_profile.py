@@ -14,8 +14,8 @@ import time
 import numpy as np
 
 from dem import engine
-from dem.drop import PAPER_OPTIMUM, run_drop
-from dem.pot import read_pot
+from potcal.model.drop import PAPER_OPTIMUM, run_drop
+from potcal.model.pot import read_pot
 
 
 def profiled_drop(pot, threads, height):
@@ -56,7 +56,7 @@ def profiled_drop(pot, threads, height):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--pot", required=True, help="a pot folder (python -m dem pot -o DIR)")
+    ap.add_argument("--pot", required=True, help="a pot folder (potcal pot -o DIR)")
     ap.add_argument("--threads", default="1,2,1,2")
     ap.add_argument("--height-mm", type=float, default=350.0)
     args = ap.parse_args()

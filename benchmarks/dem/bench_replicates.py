@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from dem import __version__
-from dem.drop import DEFAULT_RAYLEIGH_FRACTION, PAPER_OPTIMUM, run_drop
-from dem.pot import build_pot, read_pot
+from potcal.model.drop import DEFAULT_RAYLEIGH_FRACTION, PAPER_OPTIMUM, run_drop
+from potcal.model.pot import build_pot, read_pot
 
 HERE = Path(__file__).resolve().parent
 

@@ -16,9 +16,9 @@ import time
 from pathlib import Path
 
 from dem import __version__
-from dem.drop import PAPER_OPTIMUM, run_drop
+from potcal.model.drop import PAPER_OPTIMUM, run_drop
 from dem.errors import BlowUpError, ScenarioError
-from dem.pot import build_pot, read_pot
+from potcal.model.pot import build_pot, read_pot
 
 HERE = Path(__file__).resolve().parent
 

@@ -2,7 +2,7 @@
 
     python benchmarks/discrepancy/bench_detection.py [--datasets 20] [--cases effect:M ...] [--out FILE]
 
-Each data set is written by the synthesizer (``python -m dem synthesize``'s function) with its own
+Each data set is written by the synthesizer (``potcal synthesize``'s function) with its own
 seed, analysed by the discrepancy stage (potcal.discrepancy.analyse) with the reference emulator,
 and scored: detected = the verdict names the planted cause; or lists it in ambiguous_with
 (counted separately); false positive (nulls) = any verdict but none.  Prints a table and writes

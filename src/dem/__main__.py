@@ -1,11 +1,14 @@
-"""Command line: ``python -m dem run|pot|drop|bonds ...`` (``python -m dem CMD --help``)."""
+"""The engine's command line: ``python -m dem run SCENARIO -o OUTDIR`` (``python -m dem run --help``).
+
+The pot experiment's commands (pot, bonds, drop, sensor, synthesize) are ``potcal``'s."""
 from __future__ import annotations
 
 import argparse
 import json
 import sys
 
-from .errors import BlowUpError, ScenarioError
+from . import __version__
+from .errors import exit_code
 
 
 def _cmd_run(args):
@@ -16,100 +19,21 @@ def _cmd_run(args):
                                         "bonds_formed", "bonds_broken")}))
 
 
-def _cmd_pot(args):
-    from .pot import build_pot
-    info = build_pot(args.outdir, n_particles=args.n_particles,
-                     radius=None if args.radius is None else args.radius * 1e-3, seed=args.seed,
-                     mass=args.mass_g * 1e-3, use_bulk_density=args.bulk_density, threads=args.threads)
-    print(json.dumps({k: info[k] for k in ("n_particles", "radius_mm", "seed", "packing_fraction",
-                                           "fill_height_mm", "particle_density_kg_m3", "packing_seconds")}))
-
-
-def _cmd_bonds(args):
-    import numpy as np
-    from .pot import PAPER_RADIUS, bond_count_table, read_pot, write_bond_table
-    x, radius, _ = read_pot(args.pot)
-    radii = np.round(np.arange(args.min_mm, args.max_mm + 1e-9, args.step_mm), 4)
-    # coarse pots: the paper's bond radii scaled by sphere radius / 1.3 mm (as drop --scale-bond-radius)
-    rows = bond_count_table(x, radius, radii, scale=1.0 if args.no_scale else radius / PAPER_RADIUS)
-    write_bond_table(args.output, rows, plot=args.plot)
-    for r in rows:
-        print(f"{r['bond_radius_mm']:.3f} mm: {r['n_bonds']} bonds")
-
-
-def _cmd_sensor(args):
-    from .sensor import SensorSpec, read_sensor
-    spec = SensorSpec(noise_threshold=args.threshold_kpa * 1e3, saturation=args.saturation_mpa * 1e6,
-                      levels=args.levels)
-    r = read_sensor(args.run, scan_rate=args.scan_rate, phase=args.phase_ms * 1e-3, spec=spec)
-    print(json.dumps(r.summary()))
-
-
-def _cmd_drop(args):
-    from .drop import run_drop_cli
-    run_drop_cli(args)
-
-
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m dem", description="Bonded-particle DEM engine")
+    parser.add_argument("--version", action="version", version=f"dem {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a scenario file")
     run.add_argument("scenario", help="scenario YAML file")
     run.add_argument("-o", "--outdir", required=True, help="output folder")
-    run.add_argument("--threads", type=int, default=None, help="override the scenario's threads")
-
-    pot = sub.add_parser("pot", help="pack the paper's pot (gravity deposition into the frustum)")
-    pot.add_argument("-o", "--outdir", required=True, help="output folder (particles.csv, pot.json)")
-    pot.add_argument("--seed", type=int, default=0)
-    pot.add_argument("--n-particles", type=int, default=2587)
-    pot.add_argument("--radius", type=float, default=None,
-                     help="sphere radius in mm (default: 1.3 mm for 2587 spheres, scaled to fill the pot "
-                          "at the same solid fraction for other counts)")
-    pot.add_argument("--mass-g", type=float, default=15.0, help="measured pot mass in g (default 15)")
-    pot.add_argument("--bulk-density", action="store_true",
-                     help="use the bulk density (mass / pot volume) as particle density")
-    pot.add_argument("--threads", type=int, default=1)
-
-    bonds = sub.add_parser("bonds", help="bond count against bond radius for a packed pot")
-    bonds.add_argument("--pot", required=True, help="pot folder")
-    bonds.add_argument("-o", "--output", required=True, help="CSV file")
-    bonds.add_argument("--plot", default=None, help="PNG file for a plot")
-    bonds.add_argument("--min-mm", type=float, default=1.56)
-    bonds.add_argument("--max-mm", type=float, default=2.60)
-    bonds.add_argument("--step-mm", type=float, default=0.13)
-    bonds.add_argument("--no-scale", action="store_true",
-                       help="use the bond radii as given also for a coarse pot (default: scaled by R / 1.3 mm)")
-
-    from .drop import add_drop_arguments
-    drop = sub.add_parser("drop", help="drop a packed pot onto the steel plate")
-    add_drop_arguments(drop)
-
-    sensor = sub.add_parser("sensor", help="what the Tekscan 5250 would read from a stored drop")
-    sensor.add_argument("run", help="drop output folder (plate_contacts.npz) or an npz file")
-    sensor.add_argument("--scan-rate", type=float, default=100.0, help="Hz (default 100)")
-    sensor.add_argument("--phase-ms", type=float, default=0.0, help="time of the first frame after the release")
-    sensor.add_argument("--saturation-mpa", type=float, default=0.179)
-    sensor.add_argument("--threshold-kpa", type=float, default=0.0, help="noise threshold")
-    sensor.add_argument("--levels", type=int, default=None, help="quantisation steps (8-bit: 255)")
-
-    sub.add_parser("synthesize", add_help=False,
-                   help="planted-effect measurement sheets for the discrepancy stage (--help for its options)")
-
+    run.add_argument("--threads", type=int, default=None, help="override the scenario's threads (default: its own, 1)")
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv and argv[0] == "synthesize":  # the forward model and the sheets' format live in potcal
-        from potcal.synthesize import main as synthesize_main
-        return synthesize_main(argv[1:])
-    args = parser.parse_args(argv)
-    try:
-        {"run": _cmd_run, "pot": _cmd_pot, "bonds": _cmd_bonds, "drop": _cmd_drop,
-         "sensor": _cmd_sensor}[args.command](args)
-    except ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    if argv and argv[0] in ("pot", "bonds", "drop", "sensor", "synthesize"):
+        print(f"error: '{argv[0]}' is the pot experiment's command: run `potcal {argv[0]}` "
+              f"(or `python -m potcal {argv[0]}`)", file=sys.stderr)
         return 2
-    except BlowUpError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 3
-    return 0
+    args = parser.parse_args(argv)
+    return exit_code(_cmd_run, args)
 
 
 if __name__ == "__main__":

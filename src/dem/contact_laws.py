@@ -8,8 +8,7 @@ Each law is a separate function, composable like LAMMPS GRANULAR sub-models:
 * ``kuwabara_kono_damping_coefficient`` - rate-dependent (viscoelastic) damping A S_n
 * ``mindlin_tangential_stiffness`` - Mindlin (no-slip) tangential stiffness S_t
 * ``viscous_damping_coefficient``  - EDEM's damping coefficient 2 sqrt(5/6) |beta| sqrt(S m*)
-* ``damping_ratio_from_restitution`` - beta = ln e / sqrt(ln^2 e + pi^2)
-* ``tangential_force``             - history-dependent tangential force with Coulomb limit
+* ``tangential_force_damped``      - history-dependent tangential force with Coulomb limit
 * ``rolling_friction_torque``      - EDEM's constant directional torque (CDT) model
 
 Sign conventions: the contact normal n points from particle i to particle j (from the wall to the
@@ -21,15 +20,6 @@ import math
 from numba import njit
 
 SQRT_5_OVER_6 = 0.9128709291752769  # sqrt(5/6); literal inside kernels (no globals in kernels)
-
-
-@njit(cache=True)
-def damping_ratio_from_restitution(restitution):
-    """EDEM's beta = ln e / sqrt(ln^2 e + pi^2) (<= 0); 0 for e >= 1."""
-    if restitution >= 1.0:
-        return 0.0
-    log_e = math.log(restitution)
-    return log_e / math.sqrt(log_e * log_e + math.pi * math.pi)
 
 
 @njit(cache=True)
@@ -130,25 +120,15 @@ def viscous_damping_coefficient(damping_ratio, stiffness, effective_mass):
 
 
 @njit(cache=True)
-def tangential_force(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dt,
-                     tangential_stiffness, tangential_damping, friction_limit):
+def tangential_force_damped(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dx, dy, dz, dt,
+                            tangential_stiffness, tangential_damping, friction_limit, spring_limit):
     """Mindlin tangential force with displacement history and Coulomb limit.
 
     (hx, hy, hz): tangential displacement kept for this contact, first rotated into the current
-    tangent plane (normal component removed, length kept), then incremented by vt*dt.
-    Force on j: F = -S_t h - c_t vt; if |F| > friction_limit (= mu_s |F_n|) it is scaled down to the
-    limit and the history reset to h = -F/S_t (gross sliding: the spring carries the whole limit).
-    Returns (fx, fy, fz, hx, hy, hz).
-    """
-    return tangential_force_damped(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, vtx, vty, vtz, dt,
-                                   tangential_stiffness, tangential_damping, friction_limit, 0)
-
-
-@njit(cache=True)
-def tangential_force_damped(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dx, dy, dz, dt,
-                            tangential_stiffness, tangential_damping, friction_limit, spring_limit):
-    """As :func:`tangential_force`, but the damping acts on (dx, dy, dz), the tangential velocity
-    predicted at the end of the step, while the spring is incremented with the mid-step vt*dt.
+    tangent plane (normal component removed, length kept), then incremented with the mid-step vt*dt;
+    force on j: F = -S_t h - c_t d, the damping acting on (dx, dy, dz), the tangential velocity
+    predicted at the end of the step (or vt itself).  Beyond the limit (= mu_s |F_n|) the force is
+    scaled down to it and the history reset to h = -F/S_t (gross sliding).
 
     ``spring_limit`` = 0: |spring + damping| is capped at friction_limit (our default). 1: the spring
     force alone is compared with the limit; when it exceeds it the spring is scaled to the limit and

@@ -11,3 +11,19 @@ class TimeStepError(ScenarioError):
 
 class BlowUpError(RuntimeError):
     """The run became unstable (NaN, or energy growing without a source)."""
+
+
+def exit_code(command, args) -> int:
+    """Run a command-line action: 0 on success; bad input prints its message and gives 2, an unstable
+    run 3 (the exit codes of ``python -m dem`` and ``potcal``)."""
+    import sys
+
+    try:
+        command(args)
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except BlowUpError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
+    return 0

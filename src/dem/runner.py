@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from .atomic import atomic_path
-from .bonds import form_bonds
+from .bonds import bond_section, form_bonds
 from .contact_laws import thornton_unloading_curve
 from .engine import STATUS_DONE, STATUS_NOT_FINITE, STATUS_TOO_FAST, Simulation
 from .errors import BlowUpError, ScenarioError, TimeStepError
@@ -80,7 +80,7 @@ def build_simulation(sc: Scenario, check_time_step=True):
     return sim
 
 
-def _elastic_energy(sim):
+def contact_elastic_energy(sim):
     """Hertz elastic energy 8/15 E* sqrt(R*) d^2.5 of the current sphere and wall overlaps."""
     e = 0.0
     t = sim.tables["youngs_star"]
@@ -103,6 +103,20 @@ def _elastic_energy(sim):
             e += float(np.sum(8.0 / 15.0 * t[sim.material[onw], sim.wall_material[q]]
                               * np.sqrt(sim.radius[onw]) * sim.wall_overlap[q][onw] ** 2.5))
     return e
+
+
+def bond_elastic_energy(sim):
+    """Elastic energy of the intact bonds: F_n^2/(2 S_n A) + |F_t|^2/(2 S_t A) + M_t^2/(2 S_t J) + |M_b|^2/(S_n J)."""
+    bp = sim.bond_params
+    if sim.bond_i.shape[0] == 0 or bp["normal_stiffness"] <= 0:
+        return 0.0
+    a, j = bond_section(bp["radius"])
+    on = sim.intact > 0
+    sn, st = bp["normal_stiffness"], bp["shear_stiffness"]
+    fn, ft, mn, mt = (load[on] for load in sim.bond_loads())
+    e = (fn ** 2 / (2 * sn * a) + np.sum(ft ** 2, axis=1) / (2 * st * a)
+         + mn ** 2 / (2 * st * j) + np.sum(mt ** 2, axis=1) / (sn * j))
+    return float(np.sum(e))
 
 
 def wall_contact_elastic_energy(youngs_star, radius, yield_pressure, overlap, max_overlap):
@@ -135,7 +149,7 @@ def run_scenario(scenario, outdir=None, *, base_dir=None, threads=None, check_ti
     return result
 
 
-def _set_threads(requested):
+def set_threads(requested):
     import numba
     available = numba.config.NUMBA_NUM_THREADS
     used = max(1, min(int(requested), available))
@@ -143,9 +157,70 @@ def _set_threads(requested):
     return used
 
 
+class Probe:
+    """What an experiment plugs into the one time loop (:func:`run_loop`).
+
+    ``next_step``: the next step at which the probe looks at the state (greater than the current one);
+    ``observe(sim)``: record what it needs at that step, move ``next_step`` on, and return True to end
+    the run (a stop rule such as "the pot has left the plate"); it may raise to end it with a message.
+    """
+    next_step: int
+
+    def observe(self, sim) -> bool:  # pragma: no cover - the protocol
+        raise NotImplementedError
+
+
+def run_loop(sim, probes, sc):
+    """The time loop of every scenario: step to the next step a probe asks for, let the probes due
+    there observe, and end when one of them says so.  A step that fails (non-finite state, a particle
+    moving more than its radius) ends the run with a BlowUpError naming the particle."""
+    while True:
+        target = min(p.next_step for p in probes)
+        status, particle = sim.run_steps(target - sim.step)
+        if status != STATUS_DONE:
+            raise BlowUpError(_blow_up_message(sc, sim, status, particle))
+        stop = False
+        for p in probes:
+            if p.next_step <= sim.step:
+                stop = p.observe(sim) or stop
+        if stop:
+            return
+        if min(p.next_step for p in probes) < sim.step:
+            raise RuntimeError("run_loop: a probe asked for a step in the past")
+
+
+class _History(Probe):
+    """The scenario runner's probe: a history row every ``every`` steps and at the end, with the energy
+    check (kinetic energy growing beyond what the start and the external work can supply)."""
+
+    def __init__(self, sc, sim, every, n_steps, sample, energy_check, e_start):
+        self.sc, self.every, self.n_steps, self.sample = sc, every, n_steps, sample
+        self.energy_check, self.e_start = energy_check, e_start
+        self.free = ~sc.fixed
+        self.x0 = sim.x.copy()
+        self.next_step = min(every, n_steps)
+
+    def observe(self, sim):
+        sc, free, dt = self.sc, self.free, sim.dt
+        energy = self.sample()
+        if self.energy_check:
+            work_gravity = float(np.sum(sim.mass[free] * np.sum((sim.x[free] - self.x0[free]) * sc.gravity, axis=1)))
+            budget = self.e_start + max(work_gravity, 0.0) + max(float(sim.work[0]), 0.0)
+            if energy > ENERGY_GROWTH_FACTOR * budget + 1e-300:
+                p = int(np.argmax(sim.mass * np.einsum("ij,ij->i", sim.v, sim.v)))
+                raise BlowUpError(
+                    f"{sc.source}: run unstable at step {sim.step} (t = {sim.time:.6g} s): kinetic "
+                    f"energy {energy:.4g} J exceeds the {budget:.4g} J available "
+                    f"from the start and external work (energy growing without a source); fastest: "
+                    f"{sc.particle_origin[p]}, speed {np.linalg.norm(sim.v[p]):.4g} m/s. "
+                    f"Reduce time_step (now {dt:.4g} s, stability estimate {sim.stability_limit:.4g} s).")
+        self.next_step = min(self.next_step + self.every, self.n_steps) if sim.step < self.n_steps else sim.step + 1
+        return sim.step >= self.n_steps
+
+
 def _run(sc: Scenario, threads=None, check_time_step=True):
     t_setup = time.perf_counter()
-    threads_used = _set_threads(threads if threads is not None else sc.threads)
+    threads_used = set_threads(threads if threads is not None else sc.threads)
     sim = build_simulation(sc, check_time_step=check_time_step)
     dt = sc.time_step
     n_steps = max(1, int(math.ceil(sc.duration / dt - 1e-9)))
@@ -154,10 +229,8 @@ def _run(sc: Scenario, threads=None, check_time_step=True):
     setup_seconds = time.perf_counter() - t_setup
 
     n_walls = len(sc.wall_names)
-    free = ~sc.fixed
-    x0 = sim.x.copy()
     energy_check = not np.any(np.linalg.norm(sc.velocity[sc.fixed], axis=1) > 0) if np.any(sc.fixed) else True
-    e_start = sum(sim.kinetic_energies()) + _elastic_energy(sim)
+    e_start = sum(sim.kinetic_energies()) + contact_elastic_energy(sim)
     rows = []
     contacts = [] if sc.record_wall_contacts else None
 
@@ -182,26 +255,7 @@ def _run(sc: Scenario, threads=None, check_time_step=True):
 
     sample()
     t_loop = time.perf_counter()
-    done = 0
-    while done < n_steps:
-        chunk = min(every - (sim.step % every), n_steps - done)
-        status, particle = sim.run_steps(chunk)
-        done = sim.step
-        if status != STATUS_DONE:
-            raise BlowUpError(_blow_up_message(sc, sim, status, particle))
-        if sim.step % every == 0 or done == n_steps:
-            energy = sample()
-            if energy_check:
-                work_gravity = float(np.sum(sim.mass[free] * np.sum((sim.x[free] - x0[free]) * sc.gravity, axis=1)))
-                budget = e_start + max(work_gravity, 0.0) + max(float(sim.work[0]), 0.0)
-                if energy > ENERGY_GROWTH_FACTOR * budget + 1e-300:
-                    p = int(np.argmax(sim.mass * np.einsum("ij,ij->i", sim.v, sim.v)))
-                    raise BlowUpError(
-                        f"{sc.source}: run unstable at step {sim.step} (t = {sim.time:.6g} s): kinetic "
-                        f"energy {energy:.4g} J exceeds the {budget:.4g} J available from the start and "
-                        f"external work (energy growing without a source); fastest: "
-                        f"{sc.particle_origin[p]}, speed {np.linalg.norm(sim.v[p]):.4g} m/s. "
-                        f"Reduce time_step (now {dt:.4g} s, stability estimate {sim.stability_limit:.4g} s).")
+    run_loop(sim, [_History(sc, sim, every, n_steps, sample, energy_check, e_start)], sc)
     loop_seconds = time.perf_counter() - t_loop
 
     cols = ["t"]

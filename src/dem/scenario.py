@@ -86,6 +86,16 @@ class Scenario:
     tangential_limit: str = "total"    # Coulomb limit on spring + damping ("total") or on the spring ("spring")
     rayleigh_time_step: float = math.nan
 
+    @classmethod
+    def from_arrays(cls, settings: dict, *, position, radius, material, velocity=0.0, angular_velocity=0.0,
+                    fixed=False, source="scenario") -> "Scenario":
+        """A scenario whose particles are arrays (SI; per-particle or one value for all), the other keys
+        (time_step, duration, gravity, materials, interactions, walls, bonds, ...) as in the YAML format.
+        Checked like a scenario file; no per-particle mapping is built."""
+        return parse_scenario(settings, source, particles={
+            "position": position, "radius": radius, "material": material, "velocity": velocity,
+            "angular_velocity": angular_velocity, "fixed": fixed})
+
 
 # ----------------------------------------------------------------------------- helpers
 class _Ctx:
@@ -186,11 +196,19 @@ def load_scenario(spec, base_dir=None) -> Scenario:
     return parse_scenario(data, source, base)
 
 
-def parse_scenario(data, source="scenario", base_dir=".") -> Scenario:
+def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Scenario:
+    """Validate a scenario mapping (the YAML's keys) into a :class:`Scenario`.  ``particles``: the
+    particles as arrays instead of the mapping's ``particles`` key (:meth:`Scenario.from_arrays`)."""
     ctx = _Ctx(source)
     if not isinstance(data, dict):
         ctx.fail("(top level)", "a scenario is a mapping of keys such as time_step, duration, materials")
-    _check_keys(ctx, data, "", TOP_REQUIRED + TOP_OPTIONAL, TOP_REQUIRED)
+    if particles is not None:
+        if "particles" in data:
+            ctx.fail("particles", "given both as arrays and in the mapping", data, "particles")
+        required = tuple(k for k in TOP_REQUIRED if k != "particles")
+        _check_keys(ctx, data, "", required + TOP_OPTIONAL, required)
+    else:
+        _check_keys(ctx, data, "", TOP_REQUIRED + TOP_OPTIONAL, TOP_REQUIRED)
 
     duration = _number(ctx, data, "duration", "", lo=0.0, lo_open=True, unit="s")
     output_interval = _number(ctx, data, "output_interval", "", lo=0.0, lo_open=True, unit="s")
@@ -242,7 +260,10 @@ def parse_scenario(data, source="scenario", base_dir=".") -> Scenario:
         return index[value]
 
     # particles
-    particles = _read_particles(ctx, data, base_dir, material_index)
+    if particles is not None:
+        particles = _particle_arrays(ctx, particles, material_index)
+    else:
+        particles = _read_particles(ctx, data, base_dir, material_index)
     position, velocity, omega, radius, material, fixed, origin = particles
     n = len(radius)
     density = np.array(dens)
@@ -393,6 +414,46 @@ def parse_scenario(data, source="scenario", base_dir=".") -> Scenario:
         neighbour_skin=skin, rayleigh_time_step=t_rayleigh, tangential_limit=tangential_limit)
     check_initial_overlaps(sc)
     return sc
+
+
+def _particle_arrays(ctx, arrays: dict, material_index):
+    """The particles of :meth:`Scenario.from_arrays`, checked as the mapping's would be."""
+    allowed = ("position", "radius", "material", "velocity", "angular_velocity", "fixed")
+    unknown = [k for k in arrays if k not in allowed]
+    if unknown:
+        ctx.fail("particles", f"unknown array(s) {unknown} (known: {', '.join(allowed)})")
+    try:
+        position = np.array(arrays["position"], dtype=float).reshape(-1, 3)
+        n = len(position)
+        radius = np.broadcast_to(np.asarray(arrays["radius"], dtype=float), (n,)).copy()
+        velocity = np.broadcast_to(np.asarray(arrays.get("velocity", 0.0), dtype=float), (n, 3)).copy()
+        omega = np.broadcast_to(np.asarray(arrays.get("angular_velocity", 0.0), dtype=float), (n, 3)).copy()
+        fixed = np.broadcast_to(np.asarray(arrays.get("fixed", False), dtype=bool), (n,)).copy()
+        names = np.broadcast_to(np.asarray(arrays["material"], dtype=object), (n,))
+    except KeyError as exc:
+        ctx.fail("particles", f"missing array {exc.args[0]!r}")
+    except (TypeError, ValueError) as exc:
+        ctx.fail("particles", f"arrays of mismatched shapes or types: {exc}")
+    if n == 0:
+        ctx.fail("particles", "no particles given")
+    for name, a in (("position", position), ("radius", radius), ("velocity", velocity),
+                    ("angular_velocity", omega)):
+        bad = np.nonzero(~np.all(np.isfinite(a.reshape(n, -1)), axis=1))[0]
+        if bad.size:
+            ctx.fail(f"particles[{bad[0]}].{name}", "expected finite numbers")
+    lo, hi, unit = RANGES["radius"]
+    bad = np.nonzero((radius < lo) | (radius > hi))[0]
+    if bad.size:
+        ctx.fail(f"particles[{bad[0]}].radius", f"{radius[bad[0]]:g} {unit} is an implausible magnitude for SI "
+                 f"units (expected {lo:g} to {hi:g} {unit})")
+    index = {}
+    material = np.empty(n, np.int64)
+    for k, name in enumerate(names):
+        if name not in index:
+            index[name] = material_index(name, f"particles[{k}].material", None, None)
+        material[k] = index[name]
+    origin = [f"particle {k}" for k in range(n)]
+    return position, velocity, omega, radius, material, fixed, origin
 
 
 def _read_particles(ctx, data, base_dir, material_index):

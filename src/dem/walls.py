@@ -13,7 +13,7 @@ damping; 0 = off).  With both off the forces are bitwise those of Hertz with EDE
 """
 import math
 
-from numba import njit, prange
+from numba import njit
 
 from .contact_laws import (kuwabara_kono_damping_coefficient, mindlin_tangential_stiffness,
                            rolling_friction_torque, tangential_force_damped, thornton_normal,
@@ -25,7 +25,7 @@ def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wa
                          wall_velocity, wall_material, history, youngs_star, shear_star,
                          damping_ratio, static_friction, spring_limit, rolling_friction, yield_pressure,
                          damping_time, dt, force, torque, wall_force, wall_overlap, wall_normal_force):
-    """Wall contacts of particle p (see :func:`wall_contact_forces`)."""
+    """Wall contacts of particle p: force and torque added to force[p]/torque[p], the force on the particle per wall in wall_force[q, p]."""
     n_walls = wall_point.shape[0]
     for q in range(n_walls):
         nx = wall_normal[q, 0]
@@ -99,21 +99,6 @@ def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wa
         wall_force[q, p, 2] = fz
         wall_overlap[q, p] = overlap
         wall_normal_force[q, p] = fn
-
-
-@njit(cache=True, parallel=True)
-def wall_contact_forces(x, v, w, vp, wp, radius, mass, inertia, material, wall_point, wall_normal,
-                        wall_velocity, wall_material, history, youngs_star, shear_star,
-                        damping_ratio, static_friction, spring_limit, rolling_friction, yield_pressure,
-                        damping_time, dt, force, torque, wall_force, wall_overlap, wall_normal_force):
-    """Add wall forces to force/torque; per (wall, particle) force on the particle in wall_force."""
-    n = x.shape[0]
-    for p in prange(n):
-        particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
-                             wall_normal, wall_velocity, wall_material, history, youngs_star,
-                             shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
-                             yield_pressure, damping_time, dt, force, torque, wall_force, wall_overlap,
-                             wall_normal_force)
 
 
 @njit(cache=True)

@@ -22,6 +22,8 @@ def check_config(cfg: dict, source="config") -> None:
         if f.get("measured") and f["measured"] not in MEASURABLE:
             raise InputError(source, "one of " + ", ".join(sorted(MEASURABLE)), key=f"{key}.measured",
                              got=f["measured"])
+    if cfg.get("responses", "dem") == "dem":
+        _check_model_parameters(factors, source)
     for k in cfg["screening"].get("pin_factors") or []:
         if k not in seen:
             raise InputError(source, "symbols of configured factors", key="screening.pin_factors", got=k)
@@ -37,3 +39,22 @@ def check_config(cfg: dict, source="config") -> None:
             if k not in seen:
                 raise InputError(source, "symbols of configured factors",
                                  key=f"optimisation.named_points[{i}].values", got=k)
+
+
+def _check_model_parameters(factors, source):
+    """Each factor names a parameter of the pot model (potcal/model/params.py) in its unit, and both of
+    its levels are valid values of it (a restitution in (0, 1], a positive stiffness, ...)."""
+    from .model.params import BY_NAME, CHECKS, parameter_key
+
+    for i, f in enumerate(factors):
+        key = f"factors[{i}]"
+        try:
+            parameter_key(f["name"], f.get("unit", "-"))
+        except ValueError as exc:
+            raise InputError(source, "a parameter of the pot model (potcal/model/params.py) in its unit",
+                             key=f"{key}.name", got=str(exc)) from None
+        ok, what = CHECKS[BY_NAME[f["name"]].check]
+        for level in ("low", "high"):
+            if not ok(float(f[level])):
+                raise InputError(source, f"a valid {f['name']}: {f[level]:g} {what}", key=f"{key}.{level}",
+                                 got=f[level])

@@ -4,31 +4,32 @@ and the validation of the calibrated model against every measured height.
 Design rows carry the factors in the paper's units under their symbols (X1..X11); the factor entries of
 the config give each symbol its DEM parameter name and unit, which together are the names the DEM's
 drop test takes (``bond_radius`` in ``mm`` -> ``bond_radius_mm``). Conversion to SI happens once, in
-:mod:`dem.drop`; the one exception is a validation point's ``added_mass_g`` (a seedling's mean shoot
+:mod:`potcal.model.drop`; the one exception is a validation point's ``added_mass_g`` (a seedling's mean shoot
 mass), converted to kg where :func:`simulate_point` hands it to ``run_drop``.
 """
 
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 import pandas as pd
 
 from .errors import InputError
 from .io import read_json, write_csv
+from .layout import point_id, split_run_id
 
-UNIT_SUFFIX = {"-": "", "": "", "MPa": "_MPa", "MN/m3": "_MN_per_m3", "mm": "_mm", "GPa": "_GPa", "kPa": "_kPa"}
-RUN_ID = re.compile(r"^(?P<point>(?P<stage>[a-z]+)\d+-[0-9a-f]{8})-s(?P<seed>\d+)$")
 
 
 def dem_parameter_name(entry: dict) -> str:
-    unit = entry.get("unit", "-")
-    if unit not in UNIT_SUFFIX:
-        raise InputError("config", f"a unit among {sorted(UNIT_SUFFIX)}", key=f"factors.{entry['symbol']}.unit",
-                         got=unit)
-    return entry["name"] + UNIT_SUFFIX[unit]
+    """The drop-test key of a config factor entry (name and unit: ``bond_radius``, ``mm`` ->
+    ``bond_radius_mm``), from the model's parameter table (potcal/model/params.py)."""
+    from .model.params import parameter_key
+    try:
+        return parameter_key(entry["name"], entry.get("unit", "-"))
+    except ValueError as exc:
+        raise InputError("config", "a parameter of the pot model (potcal/model/params.py)",
+                         key=f"factors.{entry['symbol']}.name", got=str(exc)) from None
 
 
 def point_parameters(row: pd.Series, factor_entries) -> dict:
@@ -36,19 +37,8 @@ def point_parameters(row: pd.Series, factor_entries) -> dict:
     return {dem_parameter_name(e): float(row[e["symbol"]]) for e in factor_entries}
 
 
-def split_run_id(run_id: str):
-    m = RUN_ID.match(run_id)
-    if not m:
-        raise ValueError(f"not a DEM run id: {run_id}")
-    return m["point"], m["stage"], int(m["seed"])
-
-
-def dem_run_ids(point_ids, seeds):
-    return [f"{p}-s{s}" for p in point_ids for s in seeds]
-
-
 def pack(seed: int, props_json, settings: dict, outdir):
-    from dem.pot import build_pot
+    from .model.pot import build_pot
 
     props = read_json(props_json)
     mass = props["pot"]["mass_kg"]
@@ -70,14 +60,14 @@ def added_mass_g(row) -> float:
 
 
 def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, target_drop_height_mm, outdir):
-    """One drop of one design point on one packing; the outputs of dem.drop plus our run record.
+    """One drop of one design point on one packing; the outputs of potcal.model.drop plus our run record.
 
     A design row with a non-zero ``added_mass_g`` (a seedling point of the validation design, see
     :func:`design_validation`) drops the pot with that mass added to its top layer
     (``run_drop(..., added_mass=kg)``; g -> kg here, once); its summary then also records ``specimen``
     and ``added_mass_g``.  Every summary carries ``added_mass_kg`` (0 for a pot), written by the drop."""
     from dem import __version__ as engine_version
-    from dem.drop import run_drop, write_drop
+    from .model.drop import run_drop, write_drop
 
     point, stage, seed = split_run_id(run_id)
     design = pd.read_csv(design_csv)
@@ -153,7 +143,6 @@ def design_validation(optimum_csv, factor_entries, fixed: dict, drop_heights_mm,
     added mass only where it is non-zero, so the pot points keep their ids, and without shoot masses
     (None, {} or all zero) the design is exactly the pot-only one.
     """
-    from .designs import run_id
 
     opt = pd.read_csv(optimum_csv).iloc[0]
     params = dict(fixed)
@@ -164,7 +153,7 @@ def design_validation(optimum_csv, factor_entries, fixed: dict, drop_heights_mm,
     rows = []
     for i, h in enumerate(heights, start=1):
         vals = dict(params, drop_height_mm=h)
-        rows.append({"run_id": run_id("val", i, vals), "run": i, **vals})
+        rows.append({"run_id": point_id("val", i, vals), "run": i, **vals})
     masses = {}
     for h, m in (shoot_mass_g or {}).items():
         m = float(m)
@@ -182,7 +171,7 @@ def design_validation(optimum_csv, factor_entries, fixed: dict, drop_heights_mm,
             r.update(added_mass_g=0.0, specimen="pot")
         for j, (h, m) in enumerate(seedlings, start=len(rows) + 1):
             vals = dict(params, drop_height_mm=h, added_mass_g=m)
-            rows.append({"run_id": run_id("val", j, vals), "run": j, **vals, "specimen": "seedling"})
+            rows.append({"run_id": point_id("val", j, vals), "run": j, **vals, "specimen": "seedling"})
     df = pd.DataFrame(rows)
     write_csv(df, out_csv)
     return df

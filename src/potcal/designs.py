@@ -7,13 +7,13 @@ levels and the physical values of every factor.
 
 from __future__ import annotations
 
-import hashlib
-import json
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 import pyDOE3
+
+from .layout import point_id
 
 # Plackett & Burman (1946) generator for N = 12; cyclic shifts of it plus a row of minus signs.
 # This is the design Design-Expert writes for 11 factors in 12 runs (the paper's Table 4 rows).
@@ -47,14 +47,6 @@ def factors_from_config(entries) -> list[Factor]:
     return [Factor(e["symbol"], e["name"], e.get("unit", "-"), float(e["low"]), float(e["high"])) for e in entries]
 
 
-def run_id(stage: str, index: int, values: dict) -> str:
-    """Stable id: stage, 1-based row number and a hash of the physical values (12 significant digits)."""
-    payload = json.dumps({"stage": stage, **{k: float(f"{v:.12g}") for k, v in sorted(values.items())}},
-                         sort_keys=True)
-    digest = hashlib.sha1(payload.encode()).hexdigest()[:8]
-    return f"{stage}{index:02d}-{digest}"
-
-
 def plackett_burman_matrix(n_factors: int) -> np.ndarray:
     """Coded +/-1 matrix. 12 runs (cyclic PB generator) for up to 11 factors, pyDOE3 otherwise."""
     if n_factors <= 11:
@@ -75,7 +67,7 @@ def _design_table(stage, coded: np.ndarray, factors: list[Factor], fixed: dict |
         row = {"run": i}
         row.update({f"{f.symbol}_coded": float(v) for f, v in zip(factors, c)})
         row.update(phys)
-        row["run_id"] = run_id(stage, i, phys)
+        row["run_id"] = point_id(stage, i, phys)
         rows.append(row)
     df = pd.DataFrame(rows)
     if extra:
@@ -146,7 +138,7 @@ def steepest_path(factors: list[Factor], selected: list[str], effects: dict, fix
         row = {"run": i + 1, "step": i + 1}
         row.update({f"{f.symbol}_coded": float(f.to_coded(physical[f.symbol][i])) for f in sel})
         row.update(phys)
-        row["run_id"] = run_id("sa", i + 1, phys)
+        row["run_id"] = point_id("sa", i + 1, phys)
         rows.append(row)
     df = pd.DataFrame(rows)
     return df[["run_id"] + [c for c in df.columns if c != "run_id"]]

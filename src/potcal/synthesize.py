@@ -1,6 +1,6 @@
 """Planted-effect data sets: measurement sheets in ``data/raw``'s format from the forward model.
 
-``python -m dem synthesize --effect NAME --magnitude M --seed N --noise-cv C -o DIR --truth FILE``
+``potcal synthesize --effect NAME --magnitude M --seed N --noise-cv C -o DIR --truth FILE``
 
 The forward model is the discrepancy stage's (:mod:`potcal.discrepancy`): the calibrated DEM
 emulated by one effective contact (``--emulator``, default the reference emulator shipped in
@@ -62,7 +62,7 @@ def _solve(fun, target, lo, hi):
 
 def planted_value(effect, magnitude, em: Emulator, beta, mass):
     """The candidate's relative parameter (as in the discrepancy catalogue) for magnitude M."""
-    from dem.effective_contact import drop_response, saturated_fraction
+    from potcal.model.effective_contact import drop_response, saturated_fraction
 
     lo_m, hi_m = MAGNITUDES[effect][1]
     if not lo_m - 1e-12 <= magnitude <= hi_m + 1e-12:
@@ -100,7 +100,7 @@ def synthesize(effect="none", magnitude=0.0, seed=0, noise_cv=0.05, out_dir="syn
                rebounds_per_height=10, n_pots=10, sheets=("pots", "bounce", "tilt", "impacts"),
                columns=("pot_id", "water_content_pct", "order")):
     """Write the sheets into out_dir and the truth into truth_path; returns the truth dict."""
-    from dem.effective_contact import drop_response, saturated_fraction
+    from potcal.model.effective_contact import drop_response, saturated_fraction
 
     if effect not in EFFECTS:
         raise InputError(None, "one of " + ", ".join(EFFECTS), option="--effect", got=effect)
@@ -230,7 +230,7 @@ def synthesize(effect="none", magnitude=0.0, seed=0, noise_cv=0.05, out_dir="syn
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m dem synthesize", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="potcal synthesize", description=__doc__.split("\n\n")[0])
     ap.add_argument("--effect", default="none", choices=EFFECTS)
     ap.add_argument("--magnitude", type=float, default=0.0,
                     help="; ".join(f"{k}: {v[0]} [{v[1][0]:g}, {v[1][1]:g}]" for k, v in MAGNITUDES.items()))

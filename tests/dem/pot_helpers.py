@@ -1,7 +1,7 @@
 """Small packed pots shared by the pot, drop and sensor tests (packed once per test session)."""
 import functools
 
-from dem.pot import build_pot, read_pot
+from potcal.model.pot import build_pot, read_pot
 
 
 @functools.lru_cache(maxsize=None)

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from dem.drop import PAPER_OPTIMUM, load_params, run_drop, validate_params, write_drop
+from potcal.model.drop import PAPER_OPTIMUM, load_params, run_drop, validate_params, write_drop
 from dem.errors import ScenarioError
 from pot_helpers import small_pot
 
@@ -67,7 +67,7 @@ def test_bad_drop_inputs(tmp_path_factory):
 
 
 def test_cli_failure_leaves_only_reason(tmp_path_factory, tmp_path):
-    from dem.__main__ import main
+    from potcal.cli import main
     d, pot = small_pot(tmp_path_factory)
     bad = tmp_path / "bad.yaml"
     bad.write_text("".join(f"{k}: {v}\n" for k, v in params(restitution_pot_pot=1.5).items()))

@@ -1,4 +1,4 @@
-"""The effective-contact emulator (dem.effective_contact) against analytical contact mechanics and
+"""The effective-contact emulator (potcal.model.effective_contact) against analytical contact mechanics and
 against the engine's own kernels, so that the discrepancy stage's forward model is the engine's
 physics: Hertz impact (peak force, duration), EDEM damping (speed-independent restitution),
 Thornton's closed-form restitution, Kuwabara-Kono against an independent ODE integration, the
@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from dem.effective_contact import drop_response, elastic_force, fit_power_law, saturated_fraction
+from potcal.model.effective_contact import drop_response, elastic_force, fit_power_law, saturated_fraction
 from dem.materials import hertz_impact
 
 E_STAR, R, MASS = 5.0e7, 2.0e-3, 0.015

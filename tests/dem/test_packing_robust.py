@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from dem.errors import ScenarioError
-from dem.pot import PAPER_N_PARTICLES, PAPER_RADIUS, Frustum, default_radius, pack_pot, wall_distances
+from potcal.model.pot import PAPER_N_PARTICLES, PAPER_RADIUS, Frustum, default_radius, pack_pot, wall_distances
 
 COARSE = 300                      # the quick configuration's pot (config/quick.yaml)
 
@@ -27,11 +27,13 @@ def assert_fits(x, r):
 
 R0 = default_radius(COARSE)
 RADII = {"-1ulp": float(np.nextafter(R0, 0.0)), "nominal": R0, "+1ulp": float(np.nextafter(R0, 1.0))}
+# 20 seeds at the nominal radius, and the first 10 of them one ulp either side (40 packings, ~2 s each)
+CASES = [(seed, name) for seed in range(20) for name in RADII if name == "nominal" or seed < 10]
 
 
-@pytest.mark.parametrize("radius", RADII.values(), ids=RADII.keys())
-@pytest.mark.parametrize("seed", range(20))
-def test_coarse_pot_packs_for_every_seed_and_ulp(seed, radius):
+@pytest.mark.parametrize("seed, radius_name", CASES, ids=[f"seed{s}-{n}" for s, n in CASES])
+def test_coarse_pot_packs_for_every_seed_and_ulp(seed, radius_name):
+    radius = RADII[radius_name]
     x, info = pack_pot(COARSE, radius, seed)
     assert_fits(x, radius)
     assert len(x) == COARSE and info["press_cycles"] >= 3

@@ -252,7 +252,7 @@ def test_kk_lowers_the_stability_limit():
 
 # ----------------------------------------------------------------------------- added mass (drop)
 def test_add_top_mass_total_and_centre_of_mass(tmp_path_factory):
-    from dem.drop import add_top_mass
+    from potcal.model.drop import add_top_mass
     from dem.materials import sphere_inertia, sphere_mass
     from pot_helpers import small_pot
     _, (x, radius, info) = small_pot(tmp_path_factory)
@@ -288,8 +288,8 @@ def test_add_top_mass_total_and_centre_of_mass(tmp_path_factory):
 def heavy_drop(tmp_path_factory):
     """CLI drop of the coarse test pot with 5 g added and both pot-plate mechanisms on."""
     import json
-    from dem.__main__ import main
-    from dem.drop import PAPER_OPTIMUM
+    from potcal.cli import main
+    from potcal.model.drop import PAPER_OPTIMUM
     from pot_helpers import small_pot
     d, pot = small_pot(tmp_path_factory)
     p = dict(PAPER_OPTIMUM, yield_pressure_pot_steel_MPa=0.5, damping_time_pot_steel_s=1e-6)
@@ -340,7 +340,7 @@ def test_added_mass_free_fall_and_momentum(heavy_drop):
 
 
 def test_drop_optional_parameters_validated():
-    from dem.drop import PAPER_OPTIMUM, validate_params
+    from potcal.model.drop import PAPER_OPTIMUM, validate_params
     si = validate_params(dict(PAPER_OPTIMUM))
     assert "yield_pressure_ps" not in si and "damping_time_ps" not in si   # absent: off, SI set unchanged
     si = validate_params(dict(PAPER_OPTIMUM, yield_pressure_pot_steel_MPa=2.0, damping_time_pot_steel_s=0.0))
@@ -355,11 +355,11 @@ def test_drop_optional_parameters_validated():
 
 
 def test_cli_negative_added_mass_refused(tmp_path_factory, tmp_path):
-    from dem.__main__ import main
+    from potcal.cli import main
     from pot_helpers import small_pot
     d, _ = small_pot(tmp_path_factory)
     params = tmp_path / "p.yaml"
-    from dem.drop import PAPER_OPTIMUM
+    from potcal.model.drop import PAPER_OPTIMUM
     params.write_text("".join(f"{k}: {v}\n" for k, v in PAPER_OPTIMUM.items()))
     out = tmp_path / "out"
     assert main(["drop", "--pot", d, "--params", str(params), "--drop-height-mm", "50", "-o", str(out),

@@ -19,8 +19,8 @@ SCRIPT = r"""
 import hashlib, json, sys
 import numpy as np
 import dem
-from dem.drop import PAPER_OPTIMUM, run_drop
-from dem.pot import build_pot, read_pot
+from potcal.model.drop import PAPER_OPTIMUM, run_drop
+from potcal.model.pot import build_pot, read_pot
 build_pot(sys.argv[1], n_particles=150, seed=5, bond_table=False)
 x, r, info = read_pot(sys.argv[1])
 res = run_drop(sys.argv[1], dict(PAPER_OPTIMUM), 0.05, scale_bond_radius=True, rayleigh_fraction=0.05,

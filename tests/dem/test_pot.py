@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dem.errors import ScenarioError
-from dem.pot import (Frustum, POT_MASS, bond_count_table, build_pot, check_packing, count_bonds,
+from potcal.model.pot import (Frustum, POT_MASS, bond_count_table, build_pot, check_packing, count_bonds,
                      default_radius, pack_pot, particle_density, wall_distances)
 from pot_helpers import small_pot
 
@@ -92,7 +92,7 @@ def test_pot_that_does_not_fit_is_refused(tmp_path, kw, match):
 
 
 def test_cli_writes_pot(tmp_path):
-    from dem.__main__ import main
+    from potcal.cli import main
     out = tmp_path / "p"
     assert main(["pot", "-o", str(out), "--n-particles", "100", "--seed", "2", "--mass-g", "12"]) == 0
     info = json.loads((out / "pot.json").read_text())
@@ -104,7 +104,7 @@ def test_cli_writes_pot(tmp_path):
 
 
 def test_bonds_cli_table_and_plot(tmp_path_factory, tmp_path):
-    from dem.__main__ import main
+    from potcal.cli import main
     d, (x, r, info) = small_pot(tmp_path_factory)
     out, png = tmp_path / "b.csv", tmp_path / "b.png"
     assert main(["bonds", "--pot", d, "-o", str(out), "--plot", str(png)]) == 0

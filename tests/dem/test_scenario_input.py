@@ -178,3 +178,36 @@ def test_wall_contact_records(tmp_path):
         sums[counts == 0] = 0.0
         assert np.allclose(sums, fz, rtol=1e-9, atol=1e-9)
         assert np.all(z["contact_radius"] == np.sqrt(0.01 * z["overlap"]))
+
+
+def test_from_arrays_equals_the_mapping_form():
+    """Scenario.from_arrays gives the scenario the per-particle mapping gives, field by field."""
+    import numpy as np
+    from dem.scenario import Scenario, parse_scenario
+    rng = np.random.default_rng(1)
+    x = np.column_stack([np.arange(5) * 0.03, rng.uniform(-1e-3, 1e-3, 5), np.full(5, 0.02)])
+    settings = {"time_step": 1e-6, "duration": 1e-4, "gravity": [0, 0, -9.81], "output_interval": 1e-5,
+                "materials": {"glass": {"density": 2800.0, "youngs_modulus": 4.8e10, "poisson": 0.2},
+                              "steel": {"density": 7850.0, "shear_modulus": 7.0e10, "poisson": 0.3}},
+                "interactions": [{"materials": ["glass", "glass"], "restitution": 0.5, "static_friction": 0.3,
+                                  "rolling_friction": 0.0},
+                                 {"materials": ["glass", "steel"], "restitution": 0.5, "static_friction": 0.3,
+                                  "rolling_friction": 0.0}],
+                "walls": [{"name": "plate", "point": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"}]}
+    mapping = dict(settings, particles=[{"position": p.tolist(), "radius": 0.01, "material": "glass",
+                                         "velocity": [0.0, 0.0, -0.5]} for p in x])
+    a = parse_scenario(mapping, "s")
+    b = Scenario.from_arrays(settings, position=x, radius=0.01, material="glass",
+                             velocity=np.array([0.0, 0.0, -0.5]), source="s")
+    for name in ("position", "velocity", "angular_velocity", "radius", "material", "fixed", "mass", "inertia",
+                 "wall_normal"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert a.time_step == b.time_step and a.tables.keys() == b.tables.keys()
+    bad = x.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(ScenarioError, match=r"particles\[3\]\.position: expected finite numbers"):
+        Scenario.from_arrays(settings, position=bad, radius=0.01, material="glass")
+    with pytest.raises(ScenarioError, match=r"particles\[0\]\.radius: 10 m is an implausible magnitude"):
+        Scenario.from_arrays(settings, position=x, radius=10.0, material="glass")
+    with pytest.raises(ScenarioError, match="unknown material"):
+        Scenario.from_arrays(settings, position=x, radius=0.01, material="gold")

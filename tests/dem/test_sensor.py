@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from dem.sensor import SensorSpec, TEKSCAN_5250, peak_force_over_phases, read_sensor, sensel_loads
+from potcal.model.sensor import SensorSpec, TEKSCAN_5250, peak_force_over_phases, read_sensor, sensel_loads
 
 
 def records(samples, times):
@@ -91,7 +91,7 @@ def test_short_pulse_missed_or_under_read_by_phase():
 def test_reads_a_stored_drop(tmp_path_factory):
     """On a stored run: with no clipping and a scan at every stored sample, the sensor's force is the
     compressive part of the plate force at each sample."""
-    from dem.drop import PAPER_OPTIMUM, run_drop
+    from potcal.model.drop import PAPER_OPTIMUM, run_drop
     from pot_helpers import small_pot
     d, pot = small_pot(tmp_path_factory)
     res = run_drop(pot, dict(PAPER_OPTIMUM), 0.1, scale_bond_radius=True, rayleigh_fraction=0.05)
@@ -108,7 +108,7 @@ def test_reads_a_stored_drop(tmp_path_factory):
 
 def test_sensor_cli_reads_a_stored_run(tmp_path, capsys):
     import json
-    from dem.__main__ import main
+    from potcal.cli import main
     rec, t0, dur, peak = triangle_pulse(peak=1.0)
     rec["wall_names"] = np.array(["plate"])
     np.savez(tmp_path / "plate_contacts.npz", **rec)

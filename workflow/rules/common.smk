@@ -8,7 +8,8 @@ sys.path.insert(0, str(Path(workflow.basedir) / "src"))  # importable without an
 
 from potcal.config import check_config  # noqa: E402
 from potcal.errors import InputError  # noqa: E402
-from potcal.sheets import read_raw_dir  # noqa: E402
+from potcal.layout import CALIBRATION_STAGES, RUN_ID_PATTERN, Layout, dem_run_ids, packing_tag, stage_of  # noqa: E402
+from potcal.sheets import SHEETS, read_raw_dir  # noqa: E402
 
 
 BASE = Path(workflow.basedir)  # the workflow's folder (Snakefile, config/, data/raw/, workflow/)
@@ -34,21 +35,20 @@ MODE = config["responses"]
 RAW = input_path(config["raw_dir"])
 RES = config["results_dir"]
 PAPER = input_path(config["paper_dir"])
-PROPS = f"{RES}/properties"
-OUT = f"{RES}/{MODE}"
-TABLES = f"{OUT}/tables"
-FIGS = f"{OUT}/figures"
-LOGS = f"{RES}/logs/{MODE}"
-STAGES = ["pb", "sa", "bbd"]  # the calibration's designs; "val" (validation) follows in DEM mode
+LAYOUT = Layout(RES, MODE)  # the results tree: potcal/layout.py
+PROPS = LAYOUT.properties
+OUT = LAYOUT.out
+TABLES = LAYOUT.tables
+FIGS = LAYOUT.figures
+LOGS = LAYOUT.logs
+STAGES = list(CALIBRATION_STAGES)  # "val" (validation) follows in DEM mode
 DEM = config["dem"]
 SEEDS = [int(x) for x in DEM["seeds"]]
-# packings depend on the pot's resolution; the tag keeps a quick pot apart from the paper's
-DEM_TAG = f"n{int(DEM['n_particles'])}" + (f"-r{DEM['particle_radius_mm']:g}mm" if DEM.get("particle_radius_mm") else "") \
-    + ("-bulk" if DEM.get("use_bulk_density") else "")
-SHEET_FILES = ["pots.csv", "bounce.csv", "tilt.csv", "impacts.csv"]
+DEM_TAG = packing_tag(DEM)  # packings depend on the pot's resolution
+SHEET_FILES = [s.filename for s in SHEETS.values()]  # potcal/sheets.py: the sheets and their columns
 
 wildcard_constraints:
-    run_id=r"(pb|sa|bbd|val)\d+-[0-9a-f]{8}(-s\d+)?",
+    run_id=RUN_ID_PATTERN,
     stage="pb|sa|bbd|val",
     seed=r"\d+",
 
@@ -58,7 +58,7 @@ read_raw_dir(RAW)
 
 
 def design_csv(stage):
-    return f"{OUT}/designs/{stage}_design.csv"
+    return LAYOUT.design(stage)
 
 
 def run_ids(stage):
@@ -69,25 +69,16 @@ def run_ids(stage):
     ck = getattr(checkpoints, name)  # design_validation exists in DEM mode only
     path = ck.get().output.design
     points = pd.read_csv(path).run_id.tolist()
-    if MODE == "dem":
-        return [f"{p}-s{s}" for p in points for s in SEEDS]
-    return points
+    return dem_run_ids(points, SEEDS) if MODE == "dem" else points
 
 
 def run_summaries(wildcards):
-    return [f"{OUT}/runs/{r}/summary.json" for r in run_ids(wildcards.stage)]
-
-
-def stage_of(run_id):
-    for s in STAGES + ["val"]:
-        if run_id.startswith(s) and run_id[len(s)].isdigit():
-            return s
-    raise ValueError(run_id)
+    return [f"{LAYOUT.run_dir(r)}/summary.json" for r in run_ids(wildcards.stage)]
 
 
 def packing_of(run_id):
     seed = int(run_id.rsplit("-s", 1)[1])
-    return f"{RES}/dem/packings/{DEM_TAG}/seed{seed}/particles.csv"
+    return f"{LAYOUT.packing_dir(DEM_TAG, seed)}/particles.csv"
 
 
 PAPER_TABLES = {
@@ -99,35 +90,10 @@ PAPER_TABLES = {
     "table9": f"{PAPER}/table9_bbd_anova.csv",
 }
 
-TABLE_FILES = {
-    "effects": f"{TABLES}/pb_effects.csv",
-    "anova": f"{TABLES}/bbd_anova.csv",
-    "coefficients": f"{TABLES}/rsm_coefficients.csv",
-    "fit": f"{TABLES}/rsm_fit.json",
-    "optimum": f"{TABLES}/optimum.csv",
-    "comparison": f"{TABLES}/paper_comparison.csv",
-}
-
-FIGURE_FILES = {
-    "pareto": f"{FIGS}/pb_pareto.png",
-    "half_normal": f"{FIGS}/pb_half_normal.png",
-    "steepest": f"{FIGS}/steepest_ascent.png",
-    "contours": f"{FIGS}/rsm_contours.png",
-    "predicted_vs_actual": f"{FIGS}/rsm_predicted_vs_actual.png",
-    "force_by_height": f"{FIGS}/measured_force_by_height.png",
-}
-
-
-DEM_FILES = {
-    "validation": f"{TABLES}/validation.csv",
-    "runs": f"{OUT}/runs.csv",
-}
-DEM_FIGURES = {
-    "validation": f"{FIGS}/validation.png",
-    "histories": f"{FIGS}/force_histories.png",
-    "pot": f"{FIGS}/pot.png",
-    "bond_counts": f"{FIGS}/bond_counts.png",
-}
+TABLE_FILES = LAYOUT.table_files()
+FIGURE_FILES = LAYOUT.figure_files()
+DEM_FILES = LAYOUT.dem_files()
+DEM_FIGURES = LAYOUT.dem_figures()
 
 
 def all_outputs():

@@ -2,18 +2,9 @@
 # it, the extended model and its gain on held-out drop heights.  Reuses the validation runs: no new DEM.
 
 if MODE == "dem":
-    DISC = f"{RES}/discrepancy"
-    DISC_FILES = {
-        "verdict": f"{DISC}/verdict.json",
-        "candidates": f"{DISC}/candidates.csv",
-        "residuals": f"{DISC}/residuals.csv",
-        "catalogue": f"{DISC}/catalogue.csv",
-    }
-    DISC_FIGURES = {
-        "by_height": f"{DISC}/figures/force_residuals_by_height.png",
-        "covariates": f"{DISC}/figures/residuals_by_covariate.png",
-        "evidence": f"{DISC}/figures/candidate_evidence.png",
-    }
+    DISC = LAYOUT.discrepancy
+    DISC_FILES = LAYOUT.discrepancy_files()
+    DISC_FIGURES = LAYOUT.discrepancy_figures()
     EMULATOR = config["discrepancy"]["emulator"]
     EMULATOR_FILE = f"{DISC}/emulator.json" if EMULATOR == "dem" else input_path(EMULATOR)
 

@@ -92,7 +92,7 @@ properties:
     properties:
       emulator:
         type: string
-        description: "dem: fit the effective-contact emulator to this study's DEM validation runs; or the path of an emulator JSON (data/emulator/reference.json is the one python -m dem synthesize uses by default)."
+        description: "dem: fit the effective-contact emulator to this study's DEM validation runs; or the path of an emulator JSON (data/emulator/reference.json is the one potcal synthesize uses by default)."
         default: dem
       threshold_nats:
         type: number

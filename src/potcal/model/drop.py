@@ -2,7 +2,7 @@
 
 ``load_params`` reads a parameter set in the paper's names and units (YAML or JSON) and converts
 it to SI once; ``run_drop(pot_dir_or_arrays, params, drop_height)`` runs one drop and returns a
-:class:`DropResult`; ``write_drop(result, outdir)`` writes it atomically.  ``python -m dem drop``
+:class:`DropResult`; ``write_drop(result, outdir)`` writes it atomically.  ``potcal drop``
 does both.
 
 The pot starts ``start_gap`` (default 0.5 mm) above the plate with the analytic free-fall
@@ -13,7 +13,7 @@ saved the state every 1e-4 s from the release, so the stored-interval peak uses 
 """
 from __future__ import annotations
 
-import difflib
+import argparse
 import json
 import math
 import os
@@ -25,9 +25,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import __version__
-from .atomic import publish, write_text
-from .errors import BlowUpError, ScenarioError
+from dem import __version__
+from dem.atomic import publish, write_text
+from dem.errors import BlowUpError, ScenarioError
+from dem.scenario import Scenario
+
+from . import params as params_table
 
 GRAVITY = 9.81
 STEEL = {"density": 7850.0, "shear_modulus": 7.0e10, "poisson": 0.3}   # plate, 5 mm, modelled as a plane
@@ -36,27 +39,9 @@ HISTORY_INTERVAL = 1.0e-5      # s, at most this between rows of force_history.c
 DEFAULT_RAYLEIGH_FRACTION = 0.01   # converged step: see benchmarks/dem/results/timestep.json (bench_timestep.py)
 DEFAULT_START_GAP = 5.0e-4     # m
 
-# paper name -> (SI key, factor to SI, unit, check)
-PARAMS = {
-    "pot_poisson_ratio": ("poisson", 1.0, "-", "poisson"),
-    "pot_shear_modulus_MPa": ("shear_modulus", 1.0e6, "MPa", "positive"),
-    "restitution_pot_pot": ("restitution_pp", 1.0, "-", "restitution"),
-    "static_friction_pot_pot": ("static_friction_pp", 1.0, "-", "friction"),
-    "rolling_friction_pot_pot": ("rolling_friction_pp", 1.0, "-", "rolling"),
-    "restitution_pot_steel": ("restitution_ps", 1.0, "-", "restitution"),
-    "static_friction_pot_steel": ("static_friction_ps", 1.0, "-", "friction"),
-    "rolling_friction_pot_steel": ("rolling_friction_ps", 1.0, "-", "rolling"),
-    "bond_stiffness_MN_per_m3": ("bond_stiffness", 1.0e6, "MN/m^3", "positive"),
-    "ultimate_stress_MPa": ("ultimate_stress", 1.0e6, "MPa", "positive"),
-    "bond_radius_mm": ("bond_radius", 1.0e-3, "mm", "positive"),
-}
-
-# optional extras (not in the paper; absent = off, the run is then bitwise the paper's model): the
-# pot-plate contact's Thornton (1997) limiting contact pressure and Kuwabara-Kono damping time
-OPTIONAL_PARAMS = {
-    "yield_pressure_pot_steel_MPa": ("yield_pressure_ps", 1.0e6, "MPa", "positive"),
-    "damping_time_pot_steel_s": ("damping_time_ps", 1.0, "s", "nonnegative"),
-}
+# the parameters: potcal/model/params.py (one table)
+PARAMS = params_table.REQUIRED
+OPTIONAL_PARAMS = params_table.OPTIONAL
 ADDED_MASS_TOP_FRACTION = 0.2  # added mass goes to the spheres whose centre is in the top 20 % of the fill
 
 # the paper's optimum (Section 3.4): X5, X9, X11 from the Box-Behnken, the rest at their means
@@ -70,47 +55,8 @@ PAPER_OPTIMUM = {
 
 # ----------------------------------------------------------------------------- parameters
 def validate_params(paper: dict, source="parameters") -> dict:
-    """Check a parameter set in paper names/units; return it converted to SI (keys of PARAMS[..][0])."""
-    if not isinstance(paper, dict):
-        raise ScenarioError(f"{source}: expected a mapping of parameter names to numbers")
-    known = list(PARAMS) + list(OPTIONAL_PARAMS)
-    for k in paper:
-        if k not in known:
-            hint = difflib.get_close_matches(str(k), known, n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else f" (known: {', '.join(known)})"
-            raise ScenarioError(f"{source}: {k}: unknown parameter{extra}")
-    missing = [k for k in PARAMS if k not in paper]
-    if missing:
-        raise ScenarioError(f"{source}: missing parameter(s): {', '.join(missing)}")
-    si = {}
-    specs = dict(PARAMS)
-    specs.update({k: v for k, v in OPTIONAL_PARAMS.items() if k in paper})
-    for name, (key, factor, unit, check) in specs.items():
-        v = paper[name]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-            raise ScenarioError(f"{source}: {name}: expected a finite number, got {v!r}")
-        v = float(v)
-        u = "" if unit == "-" else f" {unit}"
-        if check == "restitution" and not (0.0 < v <= 1.0):
-            raise ScenarioError(f"{source}: {name}: {v:g} is outside (0, 1]")
-        if check == "friction" and not (0.0 <= v <= 5.0):
-            raise ScenarioError(f"{source}: {name}: {v:g} is out of range (friction must be >= 0 and <= 5)")
-        if check == "rolling" and not (0.0 <= v <= 1.0):
-            raise ScenarioError(f"{source}: {name}: {v:g} is out of range (rolling friction must be in [0, 1])")
-        if check == "poisson" and not (0.0 <= v < 0.5):
-            raise ScenarioError(f"{source}: {name}: {v:g} is out of range (Poisson ratio must be in [0, 0.5))")
-        if check == "positive" and not v > 0.0:
-            raise ScenarioError(f"{source}: {name}: {v:g}{u} must be positive")
-        if check == "nonnegative" and not v >= 0.0:
-            raise ScenarioError(f"{source}: {name}: {v:g}{u} must be >= 0")
-        if name == "damping_time_pot_steel_s" and v > 1.0e-2:
-            raise ScenarioError(f"{source}: {name}: {v:g} s is implausibly long (at most 0.01 s, "
-                                f"longer than the whole pot-plate contact)")
-        if name == "yield_pressure_pot_steel_MPa" and not 1.0e-3 <= v <= 1.0e5:
-            raise ScenarioError(f"{source}: {name}: {v:g} MPa is an implausible magnitude "
-                                f"(expected 0.001 to 1e5 MPa)")
-        si[key] = v * factor
-    return si
+    """Check a parameter set in paper names/units; return it converted to SI (:func:`params.to_si`)."""
+    return params_table.to_si(paper, source)
 
 
 def load_params(spec) -> tuple[dict, dict]:
@@ -130,7 +76,7 @@ def load_params(spec) -> tuple[dict, dict]:
             except json.JSONDecodeError as exc:
                 raise ScenarioError(f"{path}: not valid JSON: {exc}") from None
         else:
-            from .yaml12 import load_yaml
+            from dem.yaml12 import load_yaml
             paper = load_yaml(text, str(path))
         paper = dict(paper) if isinstance(paper, dict) else paper
         source = str(path)
@@ -141,7 +87,8 @@ def load_params(spec) -> tuple[dict, dict]:
 def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_GAP,
                   rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, duration=0.05, threads=1,
                   time_step=None):
-    """Scenario dict (SI) of the pot x (bottom at z = 0) placed start_gap above the plate at z = 0."""
+    """The drop's :class:`~dem.scenario.Scenario` (SI): the pot x (bottom at z = 0) placed start_gap above
+    the plate at z = 0, falling at the analytic velocity; returns (scenario, v0, gap)."""
     if not drop_height > 0:
         raise ScenarioError(f"drop height must be positive, got {drop_height * 1e3:g} mm")
     gap = min(float(start_gap), float(drop_height))
@@ -154,7 +101,7 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
     z0 = float(np.min(x[:, 2] - radius))
     pos = x.copy()
     pos[:, 2] += gap - z0
-    return {
+    settings = {
         "time_step": time_step if time_step is not None else {"rayleigh_fraction": rayleigh_fraction},
         "duration": duration,
         "gravity": [0.0, 0.0, -GRAVITY],
@@ -168,13 +115,14 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
             dict({"materials": ["pot", "steel"], "restitution": si["restitution_ps"],
                   "static_friction": si["static_friction_ps"], "rolling_friction": si["rolling_friction_ps"]},
                  **_plate_contact_extras(si))],
-        "particles": [{"position": p.tolist(), "radius": radius, "material": "pot",
-                       "velocity": [0.0, 0.0, -v0]} for p in pos],
         "walls": [{"name": "plate", "point": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"}],
         "bonds": {"materials": ["pot", "pot"], "radius": si["bond_radius"],
                   "normal_stiffness": si["bond_stiffness"], "shear_stiffness": si["bond_stiffness"],
                   "normal_strength": si["ultimate_stress"], "shear_strength": si["ultimate_stress"]},
-    }, v0, gap
+    }
+    sc = Scenario.from_arrays(settings, position=pos, radius=radius, material="pot",
+                              velocity=np.array([0.0, 0.0, -v0]), source="drop")
+    return sc, v0, gap
 
 
 def _plate_contact_extras(si):
@@ -213,20 +161,6 @@ def add_top_mass(position, radius, mass, inertia, added_mass, top_fraction=ADDED
     return mass, inertia, sel
 
 
-def _bond_energy(sim):
-    from .bonds import bond_section
-    bp = sim.bond_params
-    if sim.bond_i.shape[0] == 0 or bp["normal_stiffness"] <= 0:
-        return 0.0
-    a, j = bond_section(bp["radius"])
-    on = sim.intact > 0
-    sn, st = bp["normal_stiffness"], bp["shear_stiffness"]
-    fn, ft, mn, mt = (load[on] for load in sim.bond_loads())
-    e = (fn ** 2 / (2 * sn * a) + np.sum(ft ** 2, axis=1) / (2 * st * a)
-         + mn ** 2 / (2 * st * j) + np.sum(mt ** 2, axis=1) / (sn * j))
-    return float(np.sum(e))
-
-
 @dataclass
 class DropResult:
     history: pd.DataFrame
@@ -245,9 +179,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     plate (no plate contact; the rebound then follows from the ballistic flight of the centre of
     mass) or ``after_contact`` after the first contact.  ``added_mass`` (kg): the stem and leaves of a
     whole seedling, carried by the spheres in the top 20 % of the fill (:func:`add_top_mass`)."""
-    from .engine import STATUS_DONE, STATUS_NOT_FINITE
-    from .runner import _elastic_energy, _set_threads, build_simulation
-    from .scenario import parse_scenario
+    from dem.runner import (Probe, bond_elastic_energy, build_simulation, contact_elastic_energy, run_loop,
+                            set_threads)
     from .pot import PAPER_RADIUS, read_pot
 
     t_start = time.perf_counter()
@@ -262,10 +195,9 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
         si = dict(si, bond_radius=si["bond_radius"] * radius / PAPER_RADIUS)
     fall_time = math.sqrt(2.0 * max(drop_height - min(start_gap, drop_height), 0.0) / GRAVITY)
     est = (math.sqrt(2 * min(start_gap, drop_height) / GRAVITY) if drop_height > 0 else 0) + after_contact + 0.01
-    sc_dict, v0, gap = drop_scenario(x, radius, density, si, drop_height, start_gap, rayleigh_fraction,
+    sc, v0, gap = drop_scenario(x, radius, density, si, drop_height, start_gap, rayleigh_fraction,
                                      duration=est, threads=threads, time_step=time_step)
-    threads_used = _set_threads(threads)
-    sc = parse_scenario(sc_dict, "drop")
+    threads_used = set_threads(threads)
     pot_mass = float(np.sum(sc.mass))
     sc.mass, sc.inertia, top = add_top_mass(sc.position, sc.radius, sc.mass, sc.inertia, added_mass)
     sim = build_simulation(sc)
@@ -284,7 +216,6 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     every = max(1, int(math.floor(history_interval / dt + 1e-9)))
     # steps nearest the paper's storage grid (multiples of 1e-4 s from the release)
     t_off = fall_time
-    next_store = math.ceil((t_off + 1e-15) / STORAGE_INTERVAL) * STORAGE_INTERVAL
 
     def store_step_after(step):
         """Smallest step > step whose time is nearest a storage time."""
@@ -294,7 +225,6 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
             k += 1
             s = int(round((k * STORAGE_INTERVAL - t_off) / dt))
         return s
-    _ = next_store
 
     rows = []
     recs = []          # (sample index, particles, points, fn, a, overlap)
@@ -302,7 +232,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     frames = []
 
     def elastic():
-        return _elastic_energy(sim) + _bond_energy(sim)
+        return contact_elastic_energy(sim) + bond_elastic_energy(sim)
 
     def energies():
         ke, re = sim.kinetic_energies()
@@ -329,51 +259,58 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     el0 = elastic()
     com0 = mass_mean(sim.x[:, 2])
     sample(False)
-    next_hist = every
-    next_st = store_step_after(0)
-    next_vtk = None
-    if vtk_interval:
-        vtk_every = max(1, int(round(vtk_interval / dt)))
-        next_vtk = vtk_every
+    frames_every = max(1, int(round(vtk_interval / dt))) if vtk_interval else None
+    if frames_every:
         frames.append((sim.time, sim.x.copy()))
-    first_contact = None
-    last_contact = None
-    separated_at = None
-    t_loop = time.perf_counter()
     hard_end = max_time if max_time is not None else (
         math.sqrt(2 * gap / GRAVITY) + 5.0 * gap / max(v0, 1e-3) + after_contact + 0.05)
-    while True:
-        target = min(next_hist, next_st, next_vtk if next_vtk else 1 << 62)
-        status, particle = sim.run_steps(target - sim.step)
-        if status != STATUS_DONE:
-            what = "non-finite state" if status == STATUS_NOT_FINITE else "a particle moved more than its radius in one step"
-            raise BlowUpError(f"drop: run unstable at step {sim.step} (t = {sim.time:.6g} s): {what} "
-                              f"(particle {particle}); reduce the time step (now {dt:.4g} s, "
-                              f"stability estimate {sim.stability_limit:.4g} s)")
-        stored = sim.step == next_st
-        n_on = sample(stored)
-        if stored:
-            next_st = store_step_after(sim.step)
-        if sim.step >= next_hist:
-            next_hist += every
-        if next_vtk and sim.step >= next_vtk:
-            frames.append((sim.time, sim.x.copy()))
-            next_vtk += vtk_every
-        if n_on:
-            if first_contact is None:
-                first_contact = sim.time
-            last_contact = sim.time
-            separated_at = None
-        elif first_contact is not None and separated_at is None:
-            separated_at = sim.time
-        if separated_at is not None and sim.time - separated_at >= separation_hold:
-            break
-        if first_contact is not None and sim.time - first_contact >= after_contact:
-            break
-        if first_contact is None and sim.time > hard_end:
-            raise ScenarioError(f"drop: the pot did not reach the plate within {hard_end:.3g} s")
-        if not np.all(np.isfinite(sim.x)):
-            raise BlowUpError(f"drop: non-finite state at t = {sim.time:.4g} s")
+
+    class Recorder(Probe):
+        """The drop's probe: a history row every ``every`` steps and at the steps nearest the paper's
+        1e-4 s storage grid, VTK frames, the plate contacts; stop rules: ``separation_hold`` after the
+        pot has left the plate, ``after_contact`` after the first contact."""
+
+        def __init__(self):
+            self.next_hist = every
+            self.next_st = store_step_after(0)
+            self.next_vtk = frames_every
+            self.first_contact = self.last_contact = self.separated_at = None
+
+        @property
+        def next_step(self):
+            return min(self.next_hist, self.next_st, self.next_vtk if self.next_vtk else 1 << 62)
+
+        def observe(self, sim):
+            stored = sim.step == self.next_st
+            n_on = sample(stored)
+            if stored:
+                self.next_st = store_step_after(sim.step)
+            if sim.step >= self.next_hist:
+                self.next_hist += every
+            if self.next_vtk and sim.step >= self.next_vtk:
+                frames.append((sim.time, sim.x.copy()))
+                self.next_vtk += frames_every
+            if n_on:
+                if self.first_contact is None:
+                    self.first_contact = sim.time
+                self.last_contact = sim.time
+                self.separated_at = None
+            elif self.first_contact is not None and self.separated_at is None:
+                self.separated_at = sim.time
+            if self.separated_at is not None and sim.time - self.separated_at >= separation_hold:
+                return True
+            if self.first_contact is not None and sim.time - self.first_contact >= after_contact:
+                return True
+            if self.first_contact is None and sim.time > hard_end:
+                raise ScenarioError(f"drop: the pot did not reach the plate within {hard_end:.3g} s")
+            if not np.all(np.isfinite(sim.x)):
+                raise BlowUpError(f"drop: non-finite state at t = {sim.time:.4g} s")
+            return False
+
+    recorder = Recorder()
+    t_loop = time.perf_counter()
+    run_loop(sim, [recorder], sc)
+    first_contact, last_contact, separated_at = recorder.first_contact, recorder.last_contact, recorder.separated_at
     loop_seconds = time.perf_counter() - t_loop
 
     cols = ["t", "t_fall", "plate_force", "stored", "n_plate_contacts", "n_contacts", "n_bonds",
@@ -559,7 +496,7 @@ def write_drop_failure(outdir, exc):
 
 
 def add_drop_arguments(p):
-    p.add_argument("--pot", required=True, help="pot folder from `python -m dem pot`")
+    p.add_argument("--pot", required=True, help="pot folder from `potcal pot`")
     p.add_argument("--params", required=True, help="parameter file (YAML/JSON, the paper's names and units)")
     p.add_argument("--drop-height-mm", type=float, required=True)
     p.add_argument("-o", "--outdir", required=True)
@@ -569,8 +506,9 @@ def add_drop_arguments(p):
                    help="start this far above the plate with the analytic fall velocity (default 0.5)")
     p.add_argument("--after-contact-ms", type=float, default=30.0, help="longest run after the first contact")
     p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--scale-bond-radius", action="store_true",
-                   help="scale bond_radius_mm by the pot's particle radius / 1.3 mm (coarse pots)")
+    p.add_argument("--scale-bond-radius", action=argparse.BooleanOptionalAction, default=True,
+                   help="scale bond_radius_mm by the pot's particle radius / 1.3 mm, as `potcal bonds` does "
+                        "(default: on; no effect on the paper's 1.3 mm pot)")
     p.add_argument("--vtk-ms", type=float, default=None, help="write a VTK frame every this many ms")
     p.add_argument("--added-mass-g", type=float, default=0.0,
                    help="mass (g) of a seedling's stem and leaves, carried by the spheres in the top "

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ScenarioError
+from dem.errors import ScenarioError
 
 
 @dataclass

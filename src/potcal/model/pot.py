@@ -38,8 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_path, write_text
-from .errors import ScenarioError
+from dem.atomic import atomic_path, write_text
+from dem.errors import ScenarioError
 
 PAPER_N_PARTICLES = 2587
 PAPER_RADIUS = 1.3e-3
@@ -122,7 +122,7 @@ def initial_lattice(n, radius, frustum: Frustum, rng, spacing_factor=2.2, jitter
 
 def check_packing(x, radius, frustum: Frustum, tol=MAX_OVERLAP):
     """(ok, report dict): every sphere inside the frustum, overlaps < tol R."""
-    from .neighbours import build_pair_list
+    from dem.neighbours import build_pair_list
 
     r = np.full(len(x), radius) if np.isscalar(radius) else np.asarray(radius)
     dist = wall_distances(x, frustum)
@@ -140,7 +140,8 @@ def check_packing(x, radius, frustum: Frustum, tol=MAX_OVERLAP):
     return ok, rep
 
 
-def _deposit_scenario(x, radius, frustum, dt_fraction, lid_height, gravity=9.81):
+def _deposit_scenario(frustum, dt_fraction, lid_height, gravity=9.81):
+    """The deposition's scenario settings (SI; the particles are given as arrays)."""
     points, normals = frustum.planes()
     names = ["bottom", "side_px", "side_mx", "side_py", "side_my"]
     walls = [{"name": nm, "point": p.tolist(), "normal": nv.tolist(), "material": "wall"}
@@ -157,7 +158,6 @@ def _deposit_scenario(x, radius, frustum, dt_fraction, lid_height, gravity=9.81)
         "interactions": [
             {"materials": ["pack", "pack"], "restitution": 0.1, "static_friction": 0.0, "rolling_friction": 0.0},
             {"materials": ["pack", "wall"], "restitution": 0.1, "static_friction": 0.0, "rolling_friction": 0.0}],
-        "particles": [{"position": p.tolist(), "radius": radius, "material": "pack"} for p in x],
         "walls": walls,
     }
 
@@ -168,9 +168,9 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
     """Gravity deposition of n spheres into the frustum, levelled and pressed by a lid descending
     to the rim (as a nursery tray is filled, scraped level and pressed), then settled with the lid
     removed.  Returns (positions (N,3), info dict)."""
-    from .engine import STATUS_DONE
-    from .runner import _set_threads, build_simulation
-    from .scenario import parse_scenario
+    from dem.errors import BlowUpError
+    from dem.runner import Probe, build_simulation, run_loop, set_threads
+    from dem.scenario import Scenario
 
     frustum = frustum or Frustum()
     n_particles = int(n_particles)
@@ -190,79 +190,99 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
     rng = np.random.default_rng(seed)
     x0 = initial_lattice(n_particles, radius, frustum, rng)
     lid0 = float(np.max(x0[:, 2])) + 1.5 * radius
-    _set_threads(threads)
-    sc = parse_scenario(_deposit_scenario(x0, radius, frustum, dt_fraction, lid0), "pot packing")
+    set_threads(threads)
+    sc = Scenario.from_arrays(_deposit_scenario(frustum, dt_fraction, lid0), position=x0, radius=radius,
+                              material="pack", source="pot packing")
     sim = build_simulation(sc)
     sim.compute_initial_forces()
     lid = sim.wall_point.shape[0] - 1
     chunk = max(1, int(round(0.005 / sim.dt)))
-    phase = "press"
     lid_end = frustum.height
     sim.wall_velocity[lid, 2] = -lid_speed
-    t_press_end = None
-    settled = False
-    cycles = 1
-    confined = cycles > max_cycles   # the last press: the lid stays at the rim (see the docstring)
-    max_time = (lid0 - frustum.height) / lid_speed + 0.3
 
-    def press_again():
-        # frictionless, from just above the deposit's top, down to the rim
-        nonlocal phase, max_time
-        sim.tables["static_friction"][:, :] = 0.0
-        sim.wall_point[lid, 2] = float(np.max(sim.x[:, 2])) + 1.2 * radius
-        sim.wall_velocity[lid, 2] = -lid_speed
-        phase = "press"
-        max_time = sim.time + (sim.wall_point[lid, 2] - frustum.height) / lid_speed + 0.3
+    class Press(Probe):
+        """The packing protocol as the time loop's probe: it looks at the deposit every 5 ms (and when
+        the lid reaches the rim) and moves it through press, hold, lock, release; it ends the run when
+        the deposit rests below the rim (or after the confined press)."""
 
-    while True:
-        if sim.time >= max_time:
-            # a phase ran out of time (the deposit never came to rest): accept a fitting deposit,
-            # else end with the confined press
-            if confined or check_packing(sim.x, radius, frustum)[0]:
-                break
-            cycles += 1
-            confined = True
-            press_again()
-            continue
-        if phase == "press" and sim.wall_point[lid, 2] - lid_speed * sim.dt * chunk <= lid_end:
-            steps = max(0, int((sim.wall_point[lid, 2] - lid_end) / (lid_speed * sim.dt)))
-            status, particle = sim.run_steps(steps) if steps else (STATUS_DONE, -1)
-            sim.wall_velocity[lid, 2] = 0.0
-            sim.wall_point[lid, 2] = lid_end
-            phase, t_press_end = "hold", sim.time
-        else:
-            status, particle = sim.run_steps(chunk)
-        if status != STATUS_DONE:
-            if phase in ("press", "hold", "lock"):
-                raise ScenarioError(
-                    f"pot: {n_particles} spheres of radius {radius * 1e3:.4g} mm do not fit the frustum: "
-                    f"pressing them to the rim made the deposit unstable (particle {particle}, t = "
-                    f"{sim.time:.4g} s; use fewer or smaller spheres)")
-            raise RuntimeError(f"pot packing became unstable at t = {sim.time:.4g} s (particle {particle})")
-        rms = float(np.sqrt(np.mean(np.einsum("ij,ij->i", sim.v, sim.v))))
-        if verbose:
-            print(f"t={sim.time:.3f} {phase} rms={rms:.4f} lid={sim.wall_point[lid, 2] * 1e3:.2f}mm "
-                  f"ztop={(np.max(sim.x[:, 2]) + radius) * 1e3:.2f}mm", flush=True)
-        if phase == "hold" and sim.time > t_press_end + 0.01:
-            # lock the pressed structure: friction on (the rattlers of a frictionless packing never rest)
-            sim.tables["static_friction"][:, :] = lock_friction
-            phase, t_lock = "lock", sim.time
-        elif phase == "lock" and sim.time > t_lock + 0.01 and (rms < settle_rms_speed or sim.time > t_lock + 0.05):
-            if confined:
-                settled = rms < settle_rms_speed
-                break  # the lid stays: the locked deposit rests below the rim
-            sim.wall_point[lid, 2] = 1.0e3  # remove the lid
-            phase, t_release = "release", sim.time
-        elif phase == "release" and sim.time > t_release + 0.01 and rms < settle_rms_speed:
-            if cycles >= min_cycles and check_packing(sim.x, radius, frustum)[0]:
-                settled = True
-                break
-            # press again (frictionless), like tapping: every pot gets at least min_cycles presses, so
-            # that replicate seeds share one protocol; a deposit that springs back above the rim gets
-            # more, and after max_cycles the confined press
-            cycles += 1
-            confined = cycles > max_cycles
-            press_again()
+        def __init__(self):
+            self.phase = "press"
+            self.cycles = 1
+            self.confined = self.cycles > max_cycles   # the last press: the lid stays at the rim
+            self.settled = False
+            self.t_press_end = self.t_lock = self.t_release = None
+            self.max_time = (lid0 - frustum.height) / lid_speed + 0.3
+            self.plan(sim)
+
+        def plan(self, sim):
+            """The next step to look at: the lid's arrival at the rim, or 5 ms on."""
+            self.lid_arrives = (self.phase == "press"
+                                and sim.wall_point[lid, 2] - lid_speed * sim.dt * chunk <= lid_end)
+            if self.lid_arrives:
+                self.next_step = sim.step + max(0, int((sim.wall_point[lid, 2] - lid_end) / (lid_speed * sim.dt)))
+            else:
+                self.next_step = sim.step + chunk
+
+        def press_again(self, sim):
+            # frictionless, from just above the deposit's top, down to the rim
+            sim.tables["static_friction"][:, :] = 0.0
+            sim.wall_point[lid, 2] = float(np.max(sim.x[:, 2])) + 1.2 * radius
+            sim.wall_velocity[lid, 2] = -lid_speed
+            self.phase = "press"
+            self.max_time = sim.time + (sim.wall_point[lid, 2] - frustum.height) / lid_speed + 0.3
+
+        def observe(self, sim):
+            if self.lid_arrives:
+                sim.wall_velocity[lid, 2] = 0.0
+                sim.wall_point[lid, 2] = lid_end
+                self.phase, self.t_press_end = "hold", sim.time
+            rms = float(np.sqrt(np.mean(np.einsum("ij,ij->i", sim.v, sim.v))))
+            if verbose:
+                print(f"t={sim.time:.3f} {self.phase} rms={rms:.4f} lid={sim.wall_point[lid, 2] * 1e3:.2f}mm "
+                      f"ztop={(np.max(sim.x[:, 2]) + radius) * 1e3:.2f}mm", flush=True)
+            if self.phase == "hold" and sim.time > self.t_press_end + 0.01:
+                # lock the pressed structure: friction on (the rattlers of a frictionless packing never rest)
+                sim.tables["static_friction"][:, :] = lock_friction
+                self.phase, self.t_lock = "lock", sim.time
+            elif (self.phase == "lock" and sim.time > self.t_lock + 0.01
+                  and (rms < settle_rms_speed or sim.time > self.t_lock + 0.05)):
+                if self.confined:
+                    self.settled = rms < settle_rms_speed
+                    return True  # the lid stays: the locked deposit rests below the rim
+                sim.wall_point[lid, 2] = 1.0e3  # remove the lid
+                self.phase, self.t_release = "release", sim.time
+            elif self.phase == "release" and sim.time > self.t_release + 0.01 and rms < settle_rms_speed:
+                if self.cycles >= min_cycles and check_packing(sim.x, radius, frustum)[0]:
+                    self.settled = True
+                    return True
+                # press again (frictionless), like tapping: every pot gets at least min_cycles presses,
+                # so that replicate seeds share one protocol; a deposit that springs back above the rim
+                # gets more, and after max_cycles the confined press
+                self.cycles += 1
+                self.confined = self.cycles > max_cycles
+                self.press_again(sim)
+            if sim.time >= self.max_time:
+                # a phase ran out of time (the deposit never came to rest): accept a fitting deposit,
+                # else end with the confined press
+                if self.confined or check_packing(sim.x, radius, frustum)[0]:
+                    return True
+                self.cycles += 1
+                self.confined = True
+                self.press_again(sim)
+            self.plan(sim)
+            return False
+
+    press = Press()
+    try:
+        run_loop(sim, [press], sc)
+    except BlowUpError as exc:
+        if press.phase in ("press", "hold", "lock"):
+            raise ScenarioError(
+                f"pot: {n_particles} spheres of radius {radius * 1e3:.4g} mm do not fit the frustum: "
+                f"pressing them to the rim made the deposit unstable (t = {sim.time:.4g} s; use fewer "
+                f"or smaller spheres): {exc}") from None
+        raise RuntimeError(f"pot packing became unstable: {exc}") from None
+    settled, cycles, confined = press.settled, press.cycles, press.confined
     x = sim.x.copy()
     ok, rep = check_packing(x, radius, frustum)
     if not ok and validate:
@@ -310,7 +330,7 @@ def particle_density(n_particles, radius, mass=POT_MASS, frustum=None, use_bulk_
 
 def count_bonds(x, radius, bond_radius, formation_distance=None):
     """Number of bonds that form for a bond radius: pairs with centre distance < 2 R_B (default)."""
-    from .neighbours import build_pair_list
+    from dem.neighbours import build_pair_list
 
     fd = 2.0 * bond_radius if formation_distance is None else formation_distance
     r = np.full(len(x), radius)

@@ -1,0 +1,60 @@
+"""The model's one parameter table (potcal/model/params.py): the config's factors name its parameters,
+conversions to SI, and bad factor entries refused when the config is read."""
+import copy
+
+import pytest
+import yaml
+
+from dem.errors import ScenarioError
+from potcal.config import check_config
+from potcal.errors import InputError
+from potcal.model.drop import PAPER_OPTIMUM
+from potcal.model.params import BY_NAME, REQUIRED, TABLE, to_si
+from support import ROOT
+
+CONFIG = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+
+
+def test_config_factors_are_the_tables_paper_parameters():
+    factors = CONFIG["factors"]
+    assert [f["symbol"] for f in factors] == [p.symbol for p in TABLE if p.symbol]
+    for f in factors:
+        p = BY_NAME[f["name"]]
+        assert (p.symbol, p.unit) == (f["symbol"], f.get("unit", "-"))
+    assert set(REQUIRED) == set(PAPER_OPTIMUM)
+
+
+def test_conversion_to_si_once():
+    si = to_si(dict(PAPER_OPTIMUM))
+    assert si["bond_radius"] == pytest.approx(1.97e-3, rel=1e-15)
+    assert si["bond_stiffness"] == pytest.approx(0.53e6, rel=1e-15)       # MN/m^3 -> N/m^3
+    assert si["shear_modulus"] == pytest.approx(1.4e6, rel=1e-15)         # MPa -> Pa
+    assert si["ultimate_stress"] == pytest.approx(0.11e6, rel=1e-15)
+    assert si["restitution_ps"] == 0.21 and si["poisson"] == 0.37
+    assert "yield_pressure_ps" not in si                                  # an extra, absent = off
+    with pytest.raises(ScenarioError, match="bond_radius_mmm: unknown parameter .*did you mean 'bond_radius_mm'"):
+        to_si(dict(PAPER_OPTIMUM, bond_radius_mmm=2.0))
+
+
+def _config_with(index, **change):
+    cfg = copy.deepcopy(CONFIG)
+    cfg["factors"][index].update(change)
+    return cfg
+
+
+@pytest.mark.parametrize("index, change, key, text", [
+    (10, {"name": "bond_raduis"}, "factors[10].name", "did you mean 'bond_radius'"),
+    (10, {"unit": "m"}, "factors[10].name", "is given in 'mm', not 'm'"),
+    (5, {"high": 1.5}, "factors[5].high", "is outside (0, 1]"),
+    (8, {"low": -0.2}, "factors[8].low", "must be positive"),
+])
+def test_bad_factor_entries_are_refused_when_the_config_is_read(index, change, key, text):
+    with pytest.raises(InputError) as exc:
+        check_config(_config_with(index, **change))
+    assert key in str(exc.value) and text in str(exc.value)
+
+
+def test_replay_mode_does_not_need_the_models_names():
+    cfg = _config_with(10, name="my_own_factor")
+    cfg["responses"] = "paper"
+    check_config(cfg)
