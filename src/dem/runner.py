@@ -160,7 +160,7 @@ def set_threads(requested):
 class Probe:
     """What an experiment plugs into the one time loop (:func:`run_loop`).
 
-    ``next_step``: the next step at which the probe looks at the state (greater than the current one);
+    ``next_step``: the next step at which the probe looks at the state (not before the current one);
     ``observe(sim)``: record what it needs at that step, move ``next_step`` on, and return True to end
     the run (a stop rule such as "the pot has left the plate"); it may raise to end it with a message.
     """
@@ -214,7 +214,7 @@ class _History(Probe):
                     f"from the start and external work (energy growing without a source); fastest: "
                     f"{sc.particle_origin[p]}, speed {np.linalg.norm(sim.v[p]):.4g} m/s. "
                     f"Reduce time_step (now {dt:.4g} s, stability estimate {sim.stability_limit:.4g} s).")
-        self.next_step = min(self.next_step + self.every, self.n_steps) if sim.step < self.n_steps else sim.step + 1
+        self.next_step = min(self.next_step + self.every, self.n_steps)
         return sim.step >= self.n_steps
 
 
