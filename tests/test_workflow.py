@@ -124,11 +124,21 @@ def test_own_measurements_elsewhere(tmp_path):
     assert not out.exists() or not any(out.rglob("*"))
 
 
+def test_empty_results_dir_is_refused(tmp_path):
+    """results_dir: '' would put the outputs at /properties, /logs: refused by the schema (a dry run)."""
+    work = copy_project(tmp_path / "p")
+    (work / "bad.yaml").write_text("results_dir: ''\n")
+    res = snakemake(work, "--configfile", str(work / "bad.yaml"), "-n")
+    assert res.returncode != 0
+    assert "['results_dir']" in res.stdout + res.stderr
+
+
 @pytest.mark.parametrize("setting, key", [
     ("screening:\n  alpha: 2\n", "['screening']['alpha']"),
     ("raw_dir: 5\n", "['raw_dir']"),
     ("box_behnken:\n  centre_points: two\n", "['box_behnken']['centre_points']"),
     ("steepest_ascent:\n  n_steps: 1\n", "['steepest_ascent']['n_steps']"),
+    ("dem:\n  seeds: [1, 1]\n", "['dem']['seeds']"),                 # would double runs and pure error
 ])
 def test_bad_config_names_the_key(tmp_path, setting, key):
     work = copy_project(tmp_path / "p")

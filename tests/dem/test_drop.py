@@ -76,6 +76,12 @@ def test_cli_failure_leaves_only_reason(tmp_path_factory, tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["run_failed.txt"]
     assert "restitution_pot_pot" in (out / "run_failed.txt").read_text()
     assert main(["drop", "--pot", d, "--params", str(bad), "--drop-height-mm", "-5", "-o", str(out)]) == 2
+    good = tmp_path / "good.yaml"
+    good.write_text("".join(f"{k}: {v}\n" for k, v in params().items()))
+    for option, value in (("--start-gap-mm", "-1"), ("--after-contact-ms", "-5"), ("--after-contact-ms", "nan")):
+        assert main(["drop", "--pot", d, "--params", str(good), "--drop-height-mm", "350", "-o", str(out),
+                     option, value]) == 2
+        assert option in (out / "run_failed.txt").read_text()
 
 
 def test_short_start_gives_the_full_fall_peak(tmp_path_factory):

@@ -5,14 +5,20 @@ additionalProperties: false
 properties:
   raw_dir:
     type: string
+    minLength: 1
+    pattern: "\\S"
     description: Folder with the measurement sheets pots.csv, bounce.csv, tilt.csv and impacts.csv.
     default: data/raw
   results_dir:
     type: string
+    minLength: 1
+    pattern: "\\S"
     description: Output root; every result goes below it, under properties/ and <responses>/.
     default: results
   paper_dir:
     type: string
+    minLength: 1
+    pattern: "\\S"
     description: Folder with the paper's tables as CSV (replay responses and the side-by-side comparison).
     default: data/raw/paper
   responses:
@@ -33,6 +39,7 @@ properties:
         type: array
         items: {type: integer, minimum: 0}
         minItems: 1
+        uniqueItems: true
         description: Packing seeds; each is one replicate pot, reused by every design point.
         default: [1, 2, 3]
       n_particles:

@@ -524,6 +524,10 @@ def run_drop_cli(args):
             raise ScenarioError(f"--added-mass-g: must be >= 0, got {added_g:g}")
         if not 0 < args.rayleigh_fraction <= 1:
             raise ScenarioError(f"--rayleigh-fraction: must be in (0, 1], got {args.rayleigh_fraction:g}")
+        if not (math.isfinite(args.start_gap_mm) and args.start_gap_mm >= 0):
+            raise ScenarioError(f"--start-gap-mm: must be >= 0, got {args.start_gap_mm:g}")
+        if not (math.isfinite(args.after_contact_ms) and args.after_contact_ms > 0):
+            raise ScenarioError(f"--after-contact-ms: must be positive, got {args.after_contact_ms:g}")
         res = run_drop(args.pot, args.params, args.drop_height_mm * 1e-3,
                        start_gap=args.start_gap_mm * 1e-3, rayleigh_fraction=args.rayleigh_fraction,
                        after_contact=args.after_contact_ms * 1e-3, threads=args.threads,
