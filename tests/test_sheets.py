@@ -121,3 +121,21 @@ def test_optional_covariates_absent_is_fine(raw):
     p.write_text("\n".join(",".join(l.split(",")[i] for i in keep) for l in lines) + "\n")
     df = read_sheet(p, "impacts")
     assert "order" not in df.columns and len(df) == 40
+
+
+def test_sheet_writers_take_the_columns_from_one_home():
+    """sheets.sheet_frame orders a writer's columns as the sheet declares them and refuses a column the
+    sheet does not have or a missing required one; the reconstruction's decimals name real columns."""
+    from potcal.reconstruct import DECIMALS
+    from potcal.sheets import SHEETS, sheet_frame
+    df = sheet_frame("tilt", {"angle_deg": [40.0], "pair": ["pot-pot"], "trial": [1]})
+    assert list(df.columns) == [c.name for c in SHEETS["tilt"].columns]
+    with pytest.raises(ValueError, match=r"tilt.csv: no column angle \(its columns: trial, pair, angle_deg\)"):
+        sheet_frame("tilt", {"trial": [1], "pair": ["pot-pot"], "angle": [40.0], "angle_deg": [1.0]})
+    with pytest.raises(ValueError, match=r"tilt.csv: column angle_deg missing"):
+        sheet_frame("tilt", {"trial": [1], "pair": ["pot-pot"]})
+    imp = sheet_frame("impacts", {c.name: [1] for c in reversed(SHEETS["impacts"].columns + SHEETS["impacts"].optional[:1])})
+    assert list(imp.columns) == [c.name for c in SHEETS["impacts"].columns] + ["pot_id"]
+    for name, decimals in DECIMALS.items():
+        names = {c.name for c in SHEETS[name].columns + SHEETS[name].optional}
+        assert set(decimals) <= names, name

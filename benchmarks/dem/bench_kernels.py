@@ -66,11 +66,9 @@ def bond_figures(sim, repeats):
 
 
 def pair_figures(sim, repeats):
-    tb = sim.tables
     s = copy.deepcopy(sim)
     args = (s.x, s.v, s.w, s.vp, s.wp, s.radius, s.mass, s.inv_mass, s.inertia, s.material, s.pair_i,
-            s.pair_j, s.history, tb["youngs_star"], tb["shear_star"], tb["damping_ratio"],
-            tb["static_friction"], s.spring_limit, tb["rolling_friction"], s.dt, s.pair_f, s.pair_ti,
+            s.pair_j, s.history, s.laws, s.spring_limit, s.dt, s.pair_f, s.pair_ti,
             s.pair_tj, s.pair_overlap, s.pair_normal)
     sec = seconds_per_call(sphere_contact_forces, args, repeats)
     in_contact = int(np.count_nonzero(s.pair_overlap > 0))
@@ -83,14 +81,11 @@ def pair_figures(sim, repeats):
 
 def particle_pass_figures(sim, repeats):
     s = copy.deepcopy(sim)
-    tb = s.tables
     args = (True, True, s.dt, s.gravity, s.x, s.v, s.w, s.vp, s.wp, s.force, s.torque, s.radius, s.mass,
             s.inv_mass, s.inertia, s.inv_inertia, s.material, s.x_ref, s.reference_shift, 1e300,
             s.particle_sums,
             s.wall_point, s.wall_normal, s.wall_velocity, s.wall_material, s.wall_history,
-            tb["youngs_star"], tb["shear_star"], tb["damping_ratio"], tb["static_friction"],
-            s.spring_limit, tb["rolling_friction"], tb["yield_pressure"], tb["damping_time"], s.dt,
-            s.wall_force, s.wall_overlap, s.wall_fn, 0.0)
+            s.laws, s.spring_limit, s.dt, s.wall_force, s.wall_overlap, s.wall_fn, 0.0)
     sec = seconds_per_call(finish_and_start, args, repeats)
     return {"particle_pass_us_per_step": sec * 1e6, "particle_pass_ns_per_particle": sec / s.n * 1e9}
 
@@ -100,14 +95,12 @@ def step_forces_figures(sim, repeats):
     sums as they are done, engine.pair_and_bond_forces)."""
     s = copy.deepcopy(sim)
     s._split()
-    tb, bp = s.tables, s.bond_params
+    bp = s.bond_params
     consts = bond_constants(float(bp["normal_stiffness"]), float(bp["shear_stiffness"]),
                             float(bp["radius"]), s.dt)
     args = (s.x, s.v, s.w, s.vp, s.wp, False, s.radius, s.mass, s.inv_mass, s.inertia, s.material,
             s.pair_i, s.pair_j, s.pair_start, s.pair_index, s.pair_chunks, s.pair_cross, s.pair_todo,
-            s.history,
-            tb["youngs_star"], tb["shear_star"], tb["damping_ratio"], tb["static_friction"],
-            s.spring_limit, tb["rolling_friction"], s.dt, s.pair_f, s.pair_ti, s.pair_tj,
+            s.history, s.laws, s.spring_limit, s.dt, s.pair_f, s.pair_ti, s.pair_tj,
             s.pair_overlap, s.pair_normal, s.bond_i, s.bond_j, s.bond_start, s.bond_index,
             s.bond_chunks, s.bond_cross, s.intact, s.bond_state, *consts,
             float(bp["normal_strength"]), float(bp["shear_strength"]), 1, s.broken_at, s.bond_f,

@@ -1,4 +1,8 @@
-"""Sphere-sphere contact kernel: Hertz-Mindlin (no slip) with EDEM damping and rolling friction.
+"""Sphere-sphere contacts: the geometry and kinematics of a pair, its forces from the contact chain.
+
+The forces come from :func:`dem.contact_model.contact_response`, the chain that wall contacts
+(``walls.py``) use too: Hertz-Mindlin (no slip) with EDEM damping, Thornton's plastic law and
+Kuwabara-Kono damping where the material pair sets them, and rolling friction.
 
 ``sphere_contact_forces`` loops over the candidate pairs of the neighbour list (in parallel) and
 writes, per pair, the force on j and the torques on i and j; ``gather_pair_forces`` then sums them
@@ -11,18 +15,19 @@ import math
 
 from numba import njit, prange
 
-from .contact_laws import (hertz_normal, mindlin_tangential_stiffness, rolling_friction_torque,
-                           tangential_force_damped, viscous_damping_coefficient)
+from .contact_laws import rolling_friction_torque
+from .contact_model import contact_response, material_pair
 
 
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
-               pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
-               spring_limit, rolling_friction, dt, store, force_j, torque_i, torque_j, overlap_out,
-               normal_out):
+               pair_j, history, laws, spring_limit, dt, store, force_j, torque_i, torque_j,
+               overlap_out, normal_out):
     """Hertz-Mindlin force of candidate pair k (see :func:`sphere_contact_forces`).  predicted
     False: vp, wp equal v, w (``Simulation.damping_prediction`` 0, the default) and are not read.
 
+    history[k]: tangential displacement (0-2), largest overlap (3); laws: the stacked material-pair
+    table (``contact_model.LAW_TABLE``).
     Returns (in contact, force on j (3), torque on i (3), torque on j (3)), all 0 out of contact.
     The history, overlap_out[k] and normal_out[k] are always updated; force_j, torque_i and
     torque_j[k] only with store (otherwise, for a pair in contact, they are left stale: the
@@ -49,6 +54,7 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
             history[k, 0] = 0.0
             history[k, 1] = 0.0
             history[k, 2] = 0.0
+            history[k, 3] = 0.0
             store_item(k, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, force_j, torque_i, torque_j)
             overlap_out[k] = 0.0
             normal_out[k] = 0.0
@@ -89,17 +95,15 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
         py = vry
         pz = vrz
         pn = vn
-    beta = damping_ratio[mi, mj]
-    f_el, s_n = hertz_normal(youngs_star[mi, mj], r_star, overlap)
-    fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * pn  # along n, on j; no clamp
-    s_t = mindlin_tangential_stiffness(shear_star[mi, mj], r_star, overlap)
-    c_t = viscous_damping_coefficient(beta, s_t, m_star)
-    ftx, fty, ftz, hx, hy, hz = tangential_force_damped(
-        nx, ny, nz, history[k, 0], history[k, 1], history[k, 2], vtx, vty, vtz,
-        px - pn * nx, py - pn * ny, pz - pn * nz, dt, s_t, c_t, static_friction[mi, mj] * abs(fn), spring_limit)
+    youngs, shear, beta, mu_s, mu_r, p_y, a_kk = material_pair(laws, mi, mj)
+    fn, f_el, ftx, fty, ftz, hx, hy, hz, max_overlap = contact_response(
+        nx, ny, nz, overlap, r_star, m_star, vtx, vty, vtz, px - pn * nx, py - pn * ny, pz - pn * nz,
+        pn, history[k, 0], history[k, 1], history[k, 2], history[k, 3], youngs, shear, beta, mu_s,
+        p_y, a_kk, spring_limit, dt)
     history[k, 0] = hx
     history[k, 1] = hy
     history[k, 2] = hz
+    history[k, 3] = max_overlap
     fjx = fn * nx + ftx
     fjy = fn * ny + fty
     fjz = fn * nz + ftz
@@ -107,7 +111,6 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
     bx = ny * ftz - nz * fty
     by = nz * ftx - nx * ftz
     bz = nx * fty - ny * ftx
-    mu_r = rolling_friction[mi, mj]
     rix, riy, riz = rolling_friction_torque(w[i, 0], w[i, 1], w[i, 2], mu_r, f_el, li, inertia[i], dt)
     rjx, rjy, rjz = rolling_friction_torque(w[j, 0], w[j, 1], w[j, 2], mu_r, f_el, lj, inertia[j], dt)
     tix = -li * bx + rix
@@ -125,17 +128,16 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
 
 @njit(cache=True, parallel=True)
 def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-                          history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
-                          rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out):
-    """Per-pair Hertz-Mindlin forces.  history[k] is the tangential displacement of pair k.
+                          history, laws, spring_limit, dt, force_j, torque_i, torque_j, overlap_out,
+                          normal_out):
+    """Per-pair contact forces.  history[k]: the tangential displacement and largest overlap of pair k.
 
     v, w: mid-step velocities (they increment the tangential spring); vp, wp: velocities predicted
     at the end of the step, v + F_old dt / (2m), on which the damping acts (second-order accurate
     damping instead of the first-order error of damping the mid-step velocity)."""
     for k in prange(pair_i.shape[0]):
         pair_force(k, x, v, w, vp, wp, True, radius, mass, inv_mass, inertia, material, pair_i,
-                   pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
-                   spring_limit, rolling_friction, dt, True, force_j, torque_i, torque_j,
+                   pair_j, history, laws, spring_limit, dt, True, force_j, torque_i, torque_j,
                    overlap_out, normal_out)
 
 
@@ -251,8 +253,7 @@ def gather_earlier_chunks(p, first_item, incident_start, incident_pair, active, 
 @njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py
 def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radius, mass, inv_mass,
                inertia, material, pair_i, pair_j, incident_start, incident_pair, todo, history,
-               youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
-               rolling_friction, dt, force_j, torque_i, torque_j, overlap_out, normal_out, sums):
+               laws, spring_limit, dt, force_j, torque_i, torque_j, overlap_out, normal_out, sums):
     """The pairs of one chunk (particles p_lo <= p < p_hi, pairs k_lo <= k < k_hi, see
     ``engine.pair_and_bond_forces``) into the chunk's particles' sums (columns 0-5): first the
     shares of the earlier chunks' pairs, then the chunk's pairs in order, each added as it is
@@ -289,8 +290,7 @@ def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radiu
         if listed or j < p_hi:   # listed: stored, nothing added; else added, not stored
             (touching, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz) = pair_force(
                 k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
-                pair_j, history, youngs_star, shear_star, damping_ratio, static_friction,
-                spring_limit, rolling_friction, dt, listed, force_j, torque_i, torque_j,
+                pair_j, history, laws, spring_limit, dt, listed, force_j, torque_i, torque_j,
                 overlap_out, normal_out)
             if touching and not listed:
                 scatter_item(pair_i[k], j, 0, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, sums)

@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit, prange
 
 from .bonds import bond_chunk, bond_constants, bond_run, bond_state_array, unpack_bond_state
+from .contact_model import HISTORY_WIDTH, LAW_TABLE
 from .contacts import pair_chunk
 from .integrator import kick_drift_particle, kick_drift_predict, predict_velocities, reset_forces
 from .neighbours import (build_pair_list, carry_history, incident_lists, item_chunks,
@@ -29,8 +30,7 @@ STATUS_TOO_FAST = 3
 @njit(cache=True, parallel=True, error_model="numpy")
 def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material,
                          pair_i, pair_j, pair_start, pair_index, pair_chunks, pair_cross, pair_todo,
-                         history, youngs_star, shear_star, damping_ratio, static_friction, spring_limit,
-                         rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
+                         history, laws, spring_limit, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
                          bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact,
                          bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
                          normal_strength, shear_strength, step, broken_at, bond_f, bond_ti, bond_tj,
@@ -79,8 +79,7 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
                 k_hi = pair_chunks[1, t + 1]
             pair_chunk(p_lo, p_hi, k_lo, k_hi, cross, x, v, w, vp, wp, predicted, radius, mass,
                        inv_mass, inertia, material, pair_i, pair_j, pair_start, pair_listing,
-                       pair_todo, history, youngs_star, shear_star, damping_ratio, static_friction,
-                       spring_limit, rolling_friction, dt, pair_f, pair_ti, pair_tj, pair_overlap,
+                       pair_todo, history, laws, spring_limit, dt, pair_f, pair_ti, pair_tj, pair_overlap,
                        pair_normal, sums)
             if cross:
                 bond_run(t * n_bond_cross // n_chunks, (t + 1) * n_bond_cross // n_chunks,
@@ -99,10 +98,8 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
 @njit(cache=True, parallel=True)
 def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
                      inv_mass, inertia, inv_inertia, material, x_ref, shift, half_skin_sq, sums,
-                     wall_point, wall_normal, wall_velocity, wall_material, wall_history,
-                     youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
-                     yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn,
-                     damping_prediction):
+                     wall_point, wall_normal, wall_velocity, wall_material, wall_history, laws,
+                     spring_limit, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction):
     """One parallel region per particle: its pair and bond sums (:func:`pair_and_bond_forces`)
     added to its force and torque and zeroed, its wall contacts, the closing half kick and the
     blow-up checks; with start_next also the next step's half kick, drift, velocity prediction
@@ -126,10 +123,8 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
             sums[p, c] = 0.0
         if n_walls > 0:
             particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
-                                 wall_normal, wall_velocity, wall_material, wall_history, youngs_star,
-                                 shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
-                                 yield_pressure, damping_time, dt_inc, force, torque, wall_force,
-                                 wall_overlap, wall_fn)
+                                 wall_normal, wall_velocity, wall_material, wall_history, laws,
+                                 spring_limit, dt_inc, force, torque, wall_force, wall_overlap, wall_fn)
         if kick:
             a = inv_mass[p] * half_dt
             b = inv_inertia[p] * half_dt
@@ -187,13 +182,13 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             x_ref, shift, shift_particle, half_skin_sq,
             pair_i, pair_j, pair_start, pair_index, pair_chunks, pair_cross, pair_todo, history,
             pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
-            youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
+            laws, spring_limit,
             bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact, bond_state,
             bond_normal_stiffness, bond_shear_stiffness, bond_radius, bond_normal_strength,
             bond_shear_strength, broken_at, bond_f, bond_ti, bond_tj,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history, wall_force,
             wall_overlap, wall_fn, wall_total, wall_peak, wall_peak_step, work, damping_prediction,
-            yield_pressure, damping_time, sums):
+            sums):
     """Run up to n_steps steps.  Returns (steps_done, status, particle).
 
     Three parallel regions per step (two when there are no cross items, as on one thread): all
@@ -226,9 +221,8 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
         step = step0 + done + 1
         pair_and_bond_forces(x, v, w, vp, wp, damping_prediction != 0.0, radius, mass, inv_mass,
                              inertia, material, pair_i, pair_j, pair_start, pair_index,
-                             pair_chunks, pair_cross, pair_todo, history, youngs_star, shear_star,
-                             damping_ratio, static_friction, spring_limit,
-                             rolling_friction, dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
+                             pair_chunks, pair_cross, pair_todo, history, laws, spring_limit,
+                             dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
                              pair_normal, bond_i, bond_j, bond_start, bond_index, bond_chunks,
                              bond_cross, intact, bond_state,
                              kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
@@ -238,9 +232,8 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
         n_bad, n_far = finish_and_start(
             not forces_only, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
             inv_mass, inertia, inv_inertia, material, x_ref, shift, half_skin_sq, sums,
-            wall_point, wall_normal, wall_velocity, wall_material, wall_history,
-            youngs_star, shear_star, damping_ratio, static_friction, spring_limit, rolling_friction,
-            yield_pressure, damping_time, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction)
+            wall_point, wall_normal, wall_velocity, wall_material, wall_history, laws,
+            spring_limit, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction)
         if n_walls > 0:
             sum_wall_forces(wall_force, wall_overlap, wall_total)
             for q in range(n_walls):
@@ -273,8 +266,9 @@ class Simulation:
     Arrays (structure of arrays): position, velocity, angular_velocity (N,3); radius, mass,
     inertia (N,); material (N,) int; fixed (N,) bool (velocity prescribed).
     Material-pair tables (n_mat, n_mat): youngs_star, shear_star, damping_ratio, static_friction,
-    rolling_friction; optional, particle-wall contacts only (0 = off): yield_pressure (Thornton's
-    limiting contact pressure, Pa) and damping_time (Kuwabara-Kono A, s).  Walls: wall_point, wall_normal, wall_velocity (W,3); wall_material (W,).
+    rolling_friction; optional (0 = off), for sphere pairs and walls alike: yield_pressure
+    (Thornton's limiting contact pressure, Pa) and damping_time (Kuwabara-Kono A, s); kept
+    stacked in ``laws`` (contact_model.LAW_TABLE), ``tables`` names its rows.  Walls: wall_point, wall_normal, wall_velocity (W,3); wall_material (W,).
     Bonds: bond_i, bond_j and ``bond_params`` dict(normal_stiffness, shear_stiffness, radius,
     normal_strength, shear_strength).
     """
@@ -297,12 +291,16 @@ class Simulation:
         self.inv_inertia = np.where(self.fixed, 0.0, 1.0 / self.inertia)
         self.dt = float(dt)
         self.gravity = np.asarray(gravity, dtype=f64).copy()
-        self.tables = {k: np.ascontiguousarray(tables[k], dtype=f64) for k in
-                       ("youngs_star", "shear_star", "damping_ratio", "static_friction", "rolling_friction")}
-        # particle-wall only, optional (0 = off): Thornton's limiting pressure (Pa), Kuwabara-Kono A (s)
-        for k in ("yield_pressure", "damping_time"):
-            self.tables[k] = (np.ascontiguousarray(tables[k], dtype=f64) if k in tables
-                              else np.zeros_like(self.tables["youngs_star"]))
+        # the material-pair laws stacked in one table (contact_model.LAW_TABLE rows); self.tables
+        # holds views of its rows by name (writing into a view changes the laws the kernels see).
+        # Optional rows (0 = off): Thornton's limiting pressure (Pa), Kuwabara-Kono A (s)
+        n_mat = np.shape(tables["youngs_star"])[0]
+        self.laws = np.zeros((len(LAW_TABLE), n_mat, n_mat))
+        for row, k in enumerate(LAW_TABLE):
+            if k in tables:
+                self.laws[row] = np.asarray(tables[k], dtype=f64).reshape(n_mat, n_mat)
+            elif k not in ("yield_pressure", "damping_time"):
+                raise KeyError(f"material-pair table {k!r} missing")
         walls = walls or {}
         n_walls = len(walls.get("point", []))
         self.wall_point = np.asarray(walls.get("point", np.zeros((0, 3))), f64).reshape(n_walls, 3).copy()
@@ -310,7 +308,7 @@ class Simulation:
         self.wall_normal = (normal / np.linalg.norm(normal, axis=1)[:, None]) if n_walls else normal.copy()
         self.wall_velocity = np.asarray(walls.get("velocity", np.zeros((n_walls, 3))), f64).reshape(n_walls, 3).copy()
         self.wall_material = np.asarray(walls.get("material", np.zeros(0)), np.int64).copy()
-        self.wall_history = np.zeros((n_walls, n, 4))   # tangential displacement, largest overlap
+        self.wall_history = np.zeros((n_walls, n, HISTORY_WIDTH))   # tangential displacement, largest overlap
         self.wall_force = np.zeros((n_walls, n, 3))
         self.wall_overlap = np.zeros((n_walls, n))
         self.wall_fn = np.zeros((n_walls, n))
@@ -340,7 +338,7 @@ class Simulation:
         self.skin = float(skin) if skin is not None else 0.2 * float(np.mean(self.radius)) if n else 0.0
         self.pair_i = np.zeros(0, np.int64)
         self.pair_j = np.zeros(0, np.int64)
-        self.history = np.zeros((0, 3))
+        self.history = np.zeros((0, HISTORY_WIDTH))
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
         # velocities the contact damping acts on: v + damping_prediction * F dt / (2m); 0 (default)
@@ -371,12 +369,12 @@ class Simulation:
         new_i, new_j, checks = build_pair_list(self.x, self.radius, 1.0, self.skin)
         # the tangential history and the last overlap travel together: a pair with overlap 0 has
         # all its outputs and history 0 (contacts.pair_force relies on it)
-        old = np.empty((self.pair_i.shape[0], 4))
-        old[:, :3] = self.history
-        old[:, 3] = self.pair_overlap if self.pair_i.shape[0] else 0.0
+        old = np.empty((self.pair_i.shape[0], HISTORY_WIDTH + 1))
+        old[:, :HISTORY_WIDTH] = self.history
+        old[:, HISTORY_WIDTH] = self.pair_overlap if self.pair_i.shape[0] else 0.0
         carried = carry_history(self.pair_i, self.pair_j, old, new_i, new_j)
-        self.history = np.ascontiguousarray(carried[:, :3])
-        self.pair_overlap = np.ascontiguousarray(carried[:, 3])
+        self.history = np.ascontiguousarray(carried[:, :HISTORY_WIDTH])
+        self.pair_overlap = np.ascontiguousarray(carried[:, HISTORY_WIDTH])
         self.pair_i, self.pair_j = new_i, new_j
         self.pair_start, self.pair_index = incident_lists(self.n, new_i, new_j)
         m = new_i.shape[0]
@@ -416,8 +414,7 @@ class Simulation:
             self.pair_i, self.pair_j, self.pair_start, self.pair_index, self.pair_chunks,
             self.pair_cross, self.pair_todo, self.history, self.pair_f, self.pair_ti, self.pair_tj,
             self.pair_overlap, self.pair_normal,
-            self.tables["youngs_star"], self.tables["shear_star"], self.tables["damping_ratio"],
-            self.tables["static_friction"], self.spring_limit, self.tables["rolling_friction"],
+            self.laws, self.spring_limit,
             self.bond_i, self.bond_j, self.bond_start, self.bond_index, self.bond_chunks,
             self.bond_cross, self.intact, self.bond_state,
             float(bp["normal_stiffness"]),
@@ -426,7 +423,7 @@ class Simulation:
             self.wall_point, self.wall_normal, self.wall_velocity, self.wall_material,
             self.wall_history, self.wall_force, self.wall_overlap, self.wall_fn, self.wall_total,
             self.wall_peak, self.wall_peak_step, self.work, self.damping_prediction,
-            self.tables["yield_pressure"], self.tables["damping_time"], self.particle_sums)
+            self.particle_sums)
 
     def compute_initial_forces(self):
         self._advance(0, forces_only=True)
@@ -452,6 +449,12 @@ class Simulation:
         return STATUS_DONE, -1
 
     # ------------------------------------------------------------------ observables
+    @property
+    def tables(self):
+        """The material-pair laws by name: views of the rows of ``laws`` (writing into one changes
+        what the kernels see)."""
+        return {k: self.laws[row] for row, k in enumerate(LAW_TABLE)}
+
     @property
     def time(self):
         return self.step * self.dt

@@ -81,24 +81,30 @@ def build_simulation(sc: Scenario, check_time_step=True):
 
 
 def contact_elastic_energy(sim):
-    """Hertz elastic energy 8/15 E* sqrt(R*) d^2.5 of the current sphere and wall overlaps."""
+    """Elastic (recoverable) energy of the current sphere and wall overlaps: Hertz's 8/15 E* sqrt(R*)
+    d^2.5, or Thornton's unloading curve where the material pair has a yield pressure."""
     e = 0.0
     t = sim.tables["youngs_star"]
+    py = sim.tables["yield_pressure"]
     on = sim.pair_overlap > 0
     if np.any(on):
         i, j = sim.pair_i[on], sim.pair_j[on]
         rs = sim.radius[i] * sim.radius[j] / (sim.radius[i] + sim.radius[j])
-        e += float(np.sum(8.0 / 15.0 * t[sim.material[i], sim.material[j]] * np.sqrt(rs)
-                          * sim.pair_overlap[on] ** 2.5))
-    py = sim.tables["yield_pressure"]
+        mi, mj = sim.material[i], sim.material[j]
+        plastic = py[mi, mj] > 0
+        e += float(np.sum(8.0 / 15.0 * t[mi, mj][~plastic] * np.sqrt(rs[~plastic])
+                          * sim.pair_overlap[on][~plastic] ** 2.5))
+        for k, r_star in zip(np.nonzero(on)[0][plastic], rs[plastic]):   # Thornton pairs
+            a, b = sim.material[sim.pair_i[k]], sim.material[sim.pair_j[k]]
+            e += thornton_elastic_energy(t[a, b], r_star, py[a, b], sim.pair_overlap[k], sim.history[k, 3])
     for q in range(sim.wall_point.shape[0]):
         onw = sim.wall_overlap[q] > 0
         if np.any(onw):
             mw = sim.wall_material[q]
             if np.any(py[sim.material[onw], mw] > 0):   # Thornton: recoverable energy of the unloading curve
                 for p in np.nonzero(onw)[0]:
-                    e += wall_contact_elastic_energy(t[sim.material[p], mw], sim.radius[p], py[sim.material[p], mw],
-                                                     sim.wall_overlap[q, p], sim.wall_history[q, p, 3])
+                    e += thornton_elastic_energy(t[sim.material[p], mw], sim.radius[p], py[sim.material[p], mw],
+                                                 sim.wall_overlap[q, p], sim.wall_history[q, p, 3])
                 continue
             e += float(np.sum(8.0 / 15.0 * t[sim.material[onw], sim.wall_material[q]]
                               * np.sqrt(sim.radius[onw]) * sim.wall_overlap[q][onw] ** 2.5))
@@ -119,8 +125,9 @@ def bond_elastic_energy(sim):
     return float(np.sum(e))
 
 
-def wall_contact_elastic_energy(youngs_star, radius, yield_pressure, overlap, max_overlap):
-    """Elastic (recoverable) energy of one wall contact: 8/15 E* sqrt(R) d^2.5 (Hertz, and Thornton
+def thornton_elastic_energy(youngs_star, radius, yield_pressure, overlap, max_overlap):
+    """Elastic (recoverable) energy of one contact of effective radius R (a sphere's radius on a
+    wall): 8/15 E* sqrt(R) d^2.5 (Hertz, and Thornton
     below yield); after yield 8/15 E* sqrt(R_p) (d - d_p)^2.5 on Thornton's unloading curve."""
     if overlap <= 0.0:
         return 0.0
@@ -292,16 +299,16 @@ def _run(sc: Scenario, threads=None, check_time_step=True):
         "stability_limit": sim.stability_limit,
         "neighbour_rebuilds": int(sim.n_rebuilds),
     }
-    laws = wall_contact_laws(sc)
+    laws = contact_laws_beyond_hertz(sc)
     if laws:   # only when used: summaries of runs without them are unchanged
-        summary["wall_contact_laws"] = laws
+        summary["contact_laws"] = laws
     wc = _pack_wall_contacts(contacts, sc.wall_names) if contacts is not None else None
     return RunResult(scenario=sc, history=history, final_particles=final, summary=summary,
                      simulation=sim, wall_contacts=wc)
 
 
-def wall_contact_laws(sc: Scenario):
-    """Material pairs with Thornton plasticity or Kuwabara-Kono damping on their wall contacts:
+def contact_laws_beyond_hertz(sc: Scenario):
+    """Material pairs (sphere-sphere or sphere-wall) with Thornton plasticity or Kuwabara-Kono damping:
     [{materials, yield_pressure (Pa or None = off), damping_time (s)}]."""
     out = []
     py = sc.tables.get("yield_pressure")

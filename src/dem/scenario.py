@@ -26,9 +26,10 @@ TOP_OPTIONAL = ("threads", "walls", "bonds", "record_wall_contacts", "neighbour_
                 "description")
 MATERIAL_KEYS = ("density", "youngs_modulus", "shear_modulus", "poisson")
 INTERACTION_KEYS = ("materials", "restitution", "static_friction", "rolling_friction")
-# optional, particle-wall contacts only: Thornton's limiting contact pressure (Pa; absent = off = Hertz)
-# and the Kuwabara-Kono dissipative time constant (s; absent or 0 = off)
-INTERACTION_WALL_KEYS = ("yield_pressure", "damping_time")
+# optional, for sphere-sphere and sphere-wall contacts alike (one contact chain, dem.contact_model):
+# Thornton's limiting contact pressure (Pa; absent = off = Hertz) and the Kuwabara-Kono dissipative
+# time constant (s; absent or 0 = off)
+INTERACTION_OPTIONAL_KEYS = ("yield_pressure", "damping_time")
 PARTICLE_KEYS = ("position", "radius", "material", "velocity", "angular_velocity", "fixed")
 WALL_KEYS = ("name", "point", "normal", "material", "velocity")
 BOND_KEYS = ("materials", "radius", "formation_distance", "normal_stiffness", "shear_stiffness",
@@ -296,10 +297,9 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         ctx.fail("interactions", "expected a list of material-pair entries", data, "interactions")
     nm = len(names)
     given = {}
-    wall_keys = {}
     for k, entry in enumerate(inter):
         path = f"interactions[{k}]"
-        _check_keys(ctx, entry, path, INTERACTION_KEYS + INTERACTION_WALL_KEYS, INTERACTION_KEYS)
+        _check_keys(ctx, entry, path, INTERACTION_KEYS + INTERACTION_OPTIONAL_KEYS, INTERACTION_KEYS)
         pair = entry["materials"]
         if not isinstance(pair, list) or len(pair) != 2:
             ctx.fail(f"{path}.materials", f"expected two material names, got {pair!r}", entry, "materials")
@@ -316,26 +316,16 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         a_kk = (_number(ctx, entry, "damping_time", path, lo=0.0, unit="s", plausible="damping_time")
                 if "damping_time" in entry else 0.0)
         given[key] = (e, mu, mur, py, a_kk)
-        wall_keys[key] = (entry, [k for k in INTERACTION_WALL_KEYS if k in entry], path)
 
     used = sorted(set(material.tolist()))
     needed = set()
-    particle_pairs = set()
     counts = np.bincount(material, minlength=len(names))
     for a in used:
         for b in used:
             if a != b or counts[a] > 1:
                 needed.add((min(a, b), max(a, b)))
-                particle_pairs.add((min(a, b), max(a, b)))
         for wm in w_mat:
             needed.add((min(a, wm), max(a, wm)))
-    for key, (entry, keys, path) in wall_keys.items():
-        if keys and key in particle_pairs:
-            ctx.fail(f"{path}.{keys[0]}", f"applies to particle-wall contacts only, but the pair "
-                                          f"[{names[key[0]]}, {names[key[1]]}] can also touch as two "
-                                          f"particles (sphere-sphere contacts stay Hertz with EDEM "
-                                          f"damping); give it a pair of a particle and a wall material",
-                     entry, keys[0])
     for key in sorted(needed):
         if key not in given:
             ctx.fail("interactions", f"no interaction given for the material pair "

@@ -75,9 +75,9 @@ def contact_time_step_limit(sc):
         st = 8.0 * g_star * math.sqrt(r_star * delta)
         omega2 = max(sn / m_star, st * (1.0 / m_star + rot))
         limit = 2.0 / math.sqrt(omega2)
-        a_kk = float(sc.tables["damping_time"][ma, mb]) if (q is not None and "damping_time" in sc.tables) else 0.0
+        a_kk = float(sc.tables["damping_time"][ma, mb]) if "damping_time" in sc.tables else 0.0
         if a_kk > 0.0:
-            # Kuwabara-Kono damping (wall contacts): damping ratio zeta = A omega_n / 2 lowers the
+            # Kuwabara-Kono damping: damping ratio zeta = A omega_n / 2 lowers the
             # normal mode's limit to 2/omega_n (sqrt(1 + zeta^2) - zeta)
             omega_n = math.sqrt(sn / m_star)
             zeta = 0.5 * a_kk * omega_n

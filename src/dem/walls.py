@@ -6,25 +6,23 @@ radius - (x - point).n.  The per-(wall, particle) history is kept in ``history[w
 tangential displacement in slots 0-2 and the largest overlap of the contact (Thornton's plastic
 normal law) in slot 3; all reset when the particle leaves the wall.
 
-Wall contacts (unlike sphere-sphere contacts) have two optional normal mechanisms per material pair:
-Thornton's (1997) elastic-perfectly-plastic law (``yield_pressure[a, b]`` > 0; 0 = off = Hertz) and
-Kuwabara-Kono rate-dependent damping (``damping_time[a, b]`` A > 0, force -A S_n v_n on top of EDEM's
-damping; 0 = off).  With both off the forces are bitwise those of Hertz with EDEM damping.
+The forces come from the contact chain that sphere pairs use too (:mod:`dem.contact_model`):
+Hertz-Mindlin with EDEM damping, and, per material pair, Thornton's (1997) elastic-perfectly-plastic
+law (``yield_pressure`` > 0) and Kuwabara-Kono rate-dependent damping (``damping_time`` A > 0).
+For a wall R* is the sphere's radius and m* its mass.
 """
 import math
 
 from numba import njit
 
-from .contact_laws import (kuwabara_kono_damping_coefficient, mindlin_tangential_stiffness,
-                           rolling_friction_torque, tangential_force_damped, thornton_normal,
-                           viscous_damping_coefficient)
+from .contact_laws import rolling_friction_torque
+from .contact_model import contact_response, material_pair
 
 
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point, wall_normal,
-                         wall_velocity, wall_material, history, youngs_star, shear_star,
-                         damping_ratio, static_friction, spring_limit, rolling_friction, yield_pressure,
-                         damping_time, dt, force, torque, wall_force, wall_overlap, wall_normal_force):
+                         wall_velocity, wall_material, history, laws, spring_limit, dt, force, torque,
+                         wall_force, wall_overlap, wall_normal_force):
     """Wall contacts of particle p: force and torque added to force[p]/torque[p], the force on the particle per wall in wall_force[q, p]."""
     n_walls = wall_point.shape[0]
     for q in range(n_walls):
@@ -64,30 +62,19 @@ def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wa
         py = vp[p, 1] - lever * (wp[p, 2] * nx - wp[p, 0] * nz) - wall_velocity[q, 1]
         pz = vp[p, 2] - lever * (wp[p, 0] * ny - wp[p, 1] * nx) - wall_velocity[q, 2]
         pn = px * nx + py * ny + pz * nz
-        m_star = mass[p]
-        beta = damping_ratio[mp, mw]
-        # Hertz, or Thornton's plastic law when yield_pressure > 0 (slot 3: largest overlap so far)
-        f_el, s_n, max_overlap = thornton_normal(youngs_star[mp, mw], r, yield_pressure[mp, mw], overlap,
-                                                 history[q, p, 3])
-        history[q, p, 3] = max_overlap
-        fn = f_el - viscous_damping_coefficient(beta, s_n, m_star) * pn
-        a_kk = damping_time[mp, mw]
-        if a_kk > 0.0:  # Kuwabara-Kono damping on top of EDEM's (off: bitwise unchanged)
-            fn -= kuwabara_kono_damping_coefficient(a_kk, s_n) * pn
-        s_t = mindlin_tangential_stiffness(shear_star[mp, mw], r, overlap)
-        c_t = viscous_damping_coefficient(beta, s_t, m_star)
-        ftx, fty, ftz, hx, hy, hz = tangential_force_damped(
-            nx, ny, nz, history[q, p, 0], history[q, p, 1], history[q, p, 2],
-            vtx, vty, vtz, px - pn * nx, py - pn * ny, pz - pn * nz, dt, s_t, c_t,
-            static_friction[mp, mw] * abs(fn), spring_limit)
+        youngs, shear, beta, mu_s, mu_r, p_y, a_kk = material_pair(laws, mp, mw)
+        fn, f_el, ftx, fty, ftz, hx, hy, hz, max_overlap = contact_response(
+            nx, ny, nz, overlap, r, mass[p], vtx, vty, vtz, px - pn * nx, py - pn * ny, pz - pn * nz,
+            pn, history[q, p, 0], history[q, p, 1], history[q, p, 2], history[q, p, 3], youngs, shear,
+            beta, mu_s, p_y, a_kk, spring_limit, dt)
         history[q, p, 0] = hx
         history[q, p, 1] = hy
         history[q, p, 2] = hz
+        history[q, p, 3] = max_overlap
         fx = fn * nx + ftx
         fy = fn * ny + fty
         fz = fn * nz + ftz
-        rx, ry, rz = rolling_friction_torque(w[p, 0], w[p, 1], w[p, 2], rolling_friction[mp, mw],
-                                             f_el, lever, inertia[p], dt)
+        rx, ry, rz = rolling_friction_torque(w[p, 0], w[p, 1], w[p, 2], mu_r, f_el, lever, inertia[p], dt)
         force[p, 0] += fx
         force[p, 1] += fy
         force[p, 2] += fz

@@ -30,6 +30,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .sheets import SHEETS, sheet_frame
+
 #: Tekscan 5250: spatial resolution 3.2 sensels/cm^2 -> 100/3.2 mm^2 per sensel.
 SENSEL_AREA_MM2 = 100.0 / 3.2
 #: Tekscan 5250 pressure range 0-0.179 MPa.
@@ -39,15 +41,15 @@ _FORCE_QUANTUM_N = 0.01 * SENSEL_AREA_MM2 * 1e-3
 
 DEFAULT_SEED = 2022
 
-#: Output file name -> {column: decimals}; columns not listed are written as-is.
-SHEETS = {
-    "pots.csv": {
+#: Sheet name (potcal.sheets.SHEETS) -> {column: decimals}; columns not listed are written as-is.
+DECIMALS = {
+    "pots": {
         "top_side_mm": 1, "bottom_side_mm": 1, "height_mm": 1,
         "wet_mass_g": 2, "dry_mass_g": 2,
     },
-    "bounce.csv": {"drop_height_mm": 0, "rebound_height_mm": 1},
-    "tilt.csv": {"angle_deg": 2},
-    "impacts.csv": {
+    "bounce": {"drop_height_mm": 0, "rebound_height_mm": 1},
+    "tilt": {"angle_deg": 2},
+    "impacts": {
         "drop_height_mm": 0, "mean_pressure_kPa": 2, "contact_area_mm2": 2,
         "water_content_pct": 2,
     },
@@ -263,7 +265,7 @@ def pots_sheet(rng: np.random.Generator, spec: PotSpec = PotSpec()) -> pd.DataFr
     for i in range(n):
         if not (w[i] in pinned and i != n - 1):
             dry_c[i] = int(round(wet_c[i] * (1 - w[i] / 100)))
-    return pd.DataFrame({
+    return sheet_frame("pots", {
         "pot_id": [f"P{i + 1:02d}" for i in range(n)],
         "top_side_mm": spec.top_side_mm,
         "bottom_side_mm": spec.bottom_side_mm,
@@ -286,9 +288,9 @@ def bounce_sheet(rng: np.random.Generator, specs: dict[str, TrialSpec],
     for pair, spec in specs.items():
         e = draw_trials(rng, spec)
         rows += [(pair, drop_height_mm, round(float(x) ** 2 * drop_height_mm, 1)) for x in e]
-    df = pd.DataFrame(rows, columns=["pair", "drop_height_mm", "rebound_height_mm"])
-    df.insert(0, "trial", np.arange(1, len(df) + 1))
-    return df
+    pair, h1, h2 = zip(*rows) if rows else ((), (), ())
+    return sheet_frame("bounce", {"trial": np.arange(1, len(rows) + 1), "pair": list(pair),
+                                  "drop_height_mm": list(h1), "rebound_height_mm": list(h2)})
 
 
 def tilt_sheet(rng: np.random.Generator, specs: dict[str, TrialSpec]) -> pd.DataFrame:
@@ -297,9 +299,9 @@ def tilt_sheet(rng: np.random.Generator, specs: dict[str, TrialSpec]) -> pd.Data
     for pair, spec in specs.items():
         mu = draw_trials(rng, spec)
         rows += [(pair, round(math.degrees(math.atan(float(x))), 2)) for x in mu]
-    df = pd.DataFrame(rows, columns=["pair", "angle_deg"])
-    df.insert(0, "trial", np.arange(1, len(df) + 1))
-    return df
+    pair, angle = zip(*rows) if rows else ((), ())
+    return sheet_frame("tilt", {"trial": np.arange(1, len(rows) + 1), "pair": list(pair),
+                                "angle_deg": list(angle)})
 
 
 def impacts_sheet(rng: np.random.Generator, cells: tuple[ImpactCell, ...] | list[ImpactCell],
@@ -362,7 +364,7 @@ def impacts_sheet(rng: np.random.Generator, cells: tuple[ImpactCell, ...] | list
             raise RuntimeError(f"could not draw impact trials for {c}")
         k[idx], p_c[idx] = kk, pc
 
-    return pd.DataFrame({
+    return sheet_frame("impacts", {
         "trial": np.arange(1, n_tot + 1),
         "specimen": spec_col,
         "drop_height_mm": h_col,
@@ -379,11 +381,11 @@ def generate(preset: Preset = PAPER, seed: int | None = None) -> dict[str, pd.Da
     rng = np.random.default_rng(preset.seed if seed is None else seed)
     pots = pots_sheet(rng, preset.pots)
     return {
-        "pots.csv": pots,
-        "bounce.csv": bounce_sheet(rng, preset.bounce, preset.bounce_drop_height_mm),
-        "tilt.csv": tilt_sheet(rng, preset.tilt),
-        "impacts.csv": impacts_sheet(rng, preset.impacts, pots, preset.impact_noise,
-                                     preset.impact_effects, preset.exact_impact_means),
+        SHEETS["pots"].filename: pots,
+        SHEETS["bounce"].filename: bounce_sheet(rng, preset.bounce, preset.bounce_drop_height_mm),
+        SHEETS["tilt"].filename: tilt_sheet(rng, preset.tilt),
+        SHEETS["impacts"].filename: impacts_sheet(rng, preset.impacts, pots, preset.impact_noise,
+                                                  preset.impact_effects, preset.exact_impact_means),
     }
 
 
@@ -394,7 +396,8 @@ def write_sheets(sheets: dict[str, pd.DataFrame], out: str | Path) -> list[Path]
     paths = []
     for name, df in sheets.items():
         df = df.copy()
-        for col, dec in SHEETS.get(name, {}).items():
+        sheet = next((k for k, v in SHEETS.items() if v.filename == name), None)
+        for col, dec in DECIMALS.get(sheet, {}).items():
             df[col] = [f"{v:.{dec}f}" for v in df[col]]
         path = out / name
         df.to_csv(path, index=False, lineterminator="\n")
@@ -460,7 +463,7 @@ def check_paper_targets(sheets: dict[str, pd.DataFrame]) -> dict:
 
 def read_sheets(directory: str | Path) -> dict[str, pd.DataFrame]:
     directory = Path(directory)
-    return {name: pd.read_csv(directory / name) for name in SHEETS}
+    return {s.filename: pd.read_csv(directory / s.filename) for s in SHEETS.values()}
 
 
 def main(argv: list[str] | None = None) -> int:

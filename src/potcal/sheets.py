@@ -170,6 +170,24 @@ IMPACTS = Sheet(
 SHEETS = {s.name: s for s in (POTS, BOUNCE, TILT, IMPACTS)}
 
 
+def sheet_frame(name: str, data) -> pd.DataFrame:
+    """A sheet's table from {column: values} (or a DataFrame), for the programs that write sheets
+    (``reconstruct``, ``synthesize``): the sheet's columns in its order, then the optional ones
+    given, in theirs.  A required column missing, or a column the sheet does not have, is a
+    ValueError naming it: the columns' one home is this module."""
+    sheet = SHEETS[name]
+    given = list(data.columns) if isinstance(data, pd.DataFrame) else list(data)
+    known = [c.name for c in sheet.columns] + [c.name for c in sheet.optional]
+    unknown = [c for c in given if c not in known]
+    missing = [c.name for c in sheet.columns if c.name not in given]
+    if unknown or missing:
+        raise ValueError(f"sheet {sheet.filename}: " + "; ".join(
+            ([f"no column {', '.join(unknown)} (its columns: {', '.join(known)})"] if unknown else [])
+            + ([f"column {', '.join(missing)} missing"] if missing else [])))
+    order = [c for c in known if c in given]
+    return pd.DataFrame({c: data[c] for c in order})
+
+
 def read_sheet(path, sheet: Sheet | str) -> pd.DataFrame:
     """Read and validate one sheet. Returns a DataFrame with typed columns and a ``_line`` column.
 

@@ -27,6 +27,7 @@ import pandas as pd
 from .discrepancy import CANDIDATES, Emulator, damping_for_restitution
 from .errors import InputError
 from .io import write_csv, write_json
+from .sheets import SHEETS, sheet_frame
 
 REFERENCE_EMULATOR = Path(__file__).resolve().parents[2] / "data" / "emulator" / "reference.json"
 OUTSIDE = {"force_offset": ("reading offset as a fraction of the 350 mm pot force (signed)", (-0.5, 0.5))}
@@ -176,7 +177,7 @@ def synthesize(effect="none", magnitude=0.0, seed=0, noise_cv=0.05, out_dir="syn
                          got=magnitude)
     n_sensels = max(len(em.sensel_fractions), 1)
     area = n_sensels * em.sensel_area_m2 * 1e6
-    imp = pd.DataFrame({"trial": np.arange(1, len(t) + 1), "specimen": t.specimen,
+    imp = dict({"trial": np.arange(1, len(t) + 1), "specimen": t.specimen,
                         "drop_height_mm": t.drop_height_mm.map(lambda v: f"{v:g}"),
                         "mean_pressure_kPa": (t.force / area * 1e3).round(4),
                         "contact_area_mm2": round(area, 2)})
@@ -186,6 +187,7 @@ def synthesize(effect="none", magnitude=0.0, seed=0, noise_cv=0.05, out_dir="syn
         imp["water_content_pct"] = [round(water[p], 2) for p in t.pot]
     if "order" in columns:
         imp["order"] = t.order.values
+    imp = sheet_frame("impacts", imp)
     # rebounds: pot on steel at every height, noise of CV C on the rebound height
     brows = []
     k = 1
@@ -202,17 +204,18 @@ def synthesize(effect="none", magnitude=0.0, seed=0, noise_cv=0.05, out_dir="syn
         brows.append({"trial": k, "pair": "pot-pot", "drop_height_mm": "350",
                       "rebound_height_mm": round(350 * e * e, 3)})
         k += 1
-    tilt = pd.DataFrame({"trial": np.arange(1, 21), "pair": ["pot-pot"] * 10 + ["pot-steel"] * 10,
+    tilt = sheet_frame("tilt", {"trial": np.arange(1, 21), "pair": ["pot-pot"] * 10 + ["pot-steel"] * 10,
                          "angle_deg": np.round(np.r_[rng.normal(40.0, 1.5, 10), rng.normal(38.3, 1.5, 10)], 2)})
-    pots = pd.DataFrame({"pot_id": [f"P{i + 1:02d}" for i in range(n_pots)], "top_side_mm": 40.0,
-                         "bottom_side_mm": 20.0, "height_mm": 45.0, "wet_mass_g": wet, "dry_mass_g": dry})
+    pots = sheet_frame("pots", {"pot_id": [f"P{i + 1:02d}" for i in range(n_pots)], "top_side_mm": 40.0,
+                                "bottom_side_mm": 20.0, "height_mm": 45.0, "wet_mass_g": wet, "dry_mass_g": dry})
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    tables = {"pots": pots, "bounce": pd.DataFrame(brows), "tilt": tilt, "impacts": imp}
+    bounce = sheet_frame("bounce", {c: [r[c] for r in brows] for c in brows[0]})
+    tables = {"pots": pots, "bounce": bounce, "tilt": tilt, "impacts": imp}
     for name in sheets:
         if name not in tables:
             raise InputError(None, "sheets among pots, bounce, tilt, impacts", option="--sheets", got=name)
-        write_csv(tables[name], out / f"{name}.csv", index=False)
+        write_csv(tables[name], out / SHEETS[name].filename, index=False)
     resid_sd = float(np.sqrt(np.mean((t.force - t.expected) ** 2)))
     truth = {"effect": effect, "magnitude": magnitude, "magnitude_means": MAGNITUDES[effect][0],
              "candidate_parameter": value, "seed": seed, "noise_cv": noise_cv,

@@ -139,11 +139,9 @@ def test_pair_chunk_equals_the_gathered_per_pair_outputs():
         sim.run_steps(10)
         assert sim.step < 400
     s = sim
-    tb = s.tables
     head = (s.x, s.v, s.w, s.vp, s.wp)
     mid = (s.radius, s.mass, s.inv_mass, s.inertia, s.material, s.pair_i, s.pair_j)
-    laws = (tb["youngs_star"], tb["shear_star"], tb["damping_ratio"], tb["static_friction"],
-            s.spring_limit, tb["rolling_friction"], s.dt)
+    laws = (s.laws, s.spring_limit, s.dt)
 
     def outputs():
         m = s.pair_i.size

@@ -1,12 +1,14 @@
-"""Pot-plate (particle-wall) contact mechanisms beyond Hertz + EDEM damping, each against an
-analytical or independent result:
+"""Contact mechanisms beyond Hertz + EDEM damping, for sphere-wall and sphere-sphere contacts (one
+contact chain, dem.contact_model), each against an analytical or independent result:
 
 * Kuwabara-Kono (rate-dependent) damping: restitution vs impact speed against a scipy solve_ivp
   integration of m x'' = -(K x^1.5 + 1.5 A K x^0.5 x'), and the 1 - e ~ v^(1/5) trend;
 * Thornton (1997) elastic-perfectly-plastic contact: restitution of a sphere on a plane against
   Thornton's closed form, exactly Hertz below yield;
+* the same two laws on a head-on collision of two spheres, against the same closed forms with the
+  pair's effective radius and mass;
 * added mass on the pot's top layer: total mass, centre of mass, free fall and momentum.
-All particle-wall only; defaults leave results bitwise unchanged (tested here and by the other files).
+Defaults leave results bitwise unchanged (tested here and by the other files).
 """
 import math
 
@@ -53,16 +55,17 @@ def engine_restitution(speed, **kw):
 
 
 # ----------------------------------------------------------------------------- Kuwabara-Kono
-def kk_restitution_ode(speed, damping_time):
-    """Independent: scipy DOP853 on m x'' = -(K x^1.5 + 1.5 A K x^0.5 x') from x = 0, x' = v
-    until x returns to 0 (no tensile clamp, as in the engine)."""
+def kk_restitution_ode(speed, damping_time, r_star=R, m_star=MASS):
+    """Independent: scipy DOP853 on m* x'' = -(K x^1.5 + 1.5 A K x^0.5 x'), K = 4/3 E* sqrt(R*),
+    from x = 0, x' = v until x returns to 0 (no tensile clamp, as in the engine)."""
     from scipy.integrate import solve_ivp
-    _, _, t_hertz = hertz_impact(E_STAR, R, MASS, speed)
+    _, _, t_hertz = hertz_impact(E_STAR, r_star, m_star, speed)
+    k = 4.0 / 3.0 * E_STAR * math.sqrt(r_star)
 
     def rhs(_t, s):
         x, xd = s
         xp = max(x, 0.0)
-        return [xd, -(K * xp ** 1.5 + 1.5 * damping_time * K * math.sqrt(xp) * xd) / MASS]
+        return [xd, -(k * xp ** 1.5 + 1.5 * damping_time * k * math.sqrt(xp) * xd) / m_star]
 
     def back(_t, s):
         return s[0]
@@ -117,17 +120,17 @@ def test_kk_adds_to_edem_damping():
     assert e_zero == e_edem
     np.testing.assert_array_equal(r0.history.to_numpy(), r1.history.to_numpy())
     assert e_both < e_edem - 1e-3
-    assert "wall_contact_laws" not in r1.summary
+    assert "contact_laws" not in r1.summary
 
 
 # ----------------------------------------------------------------------------- Thornton
 PY = 2.0e6   # Pa
 
 
-def yield_velocity(py):
+def yield_velocity(py, density=RHO):
     """V_y = pi^2/sqrt(40) (p_y^5 / (E*^4 rho))^0.5 (Thornton's 1.56): the Hertz impact that just
-    reaches a peak pressure p_y."""
-    return math.pi ** 2 / math.sqrt(40.0) * math.sqrt(py ** 5 / (E_STAR ** 4 * RHO))
+    reaches a peak pressure p_y.  For a pair, rho = 3 m* / (4 pi R*^3)."""
+    return math.pi ** 2 / math.sqrt(40.0) * math.sqrt(py ** 5 / (E_STAR ** 4 * density))
 
 
 def thornton_restitution(ratio):
@@ -190,7 +193,7 @@ def test_thornton_restitution_through_the_engine(ratio):
     vi = ratio * yield_velocity(PY)
     e, res = engine_restitution(vi, yield_pressure=PY)
     assert e == pytest.approx(thornton_restitution(ratio), rel=1e-3)   # measured: 1e-7
-    assert res.summary["wall_contact_laws"] == [{"materials": ["ball", "plate"], "yield_pressure": PY,
+    assert res.summary["contact_laws"] == [{"materials": ["ball", "plate"], "yield_pressure": PY,
                                                  "damping_time": 0.0}]
 
 
@@ -232,14 +235,85 @@ def test_scenario_keys_validated(change, match):
         run_scenario(sc)
 
 
-def test_scenario_keys_refused_for_particle_particle_pairs():
-    sc = sphere_on_plate(1.0)
-    sc["particles"].append({"position": [0.0, 0.0, 5 * R], "radius": R, "material": "ball"})
-    sc["interactions"].append({"materials": ["ball", "ball"], "restitution": 0.5, "static_friction": 0.0,
-                               "rolling_friction": 0.0, "damping_time": 1e-7})
-    with pytest.raises(ScenarioError, match=r"interactions\[1\]\.damping_time: applies to particle-wall "
-                                            r"contacts only.*\[ball, ball\]"):
-        run_scenario(sc)
+# ----------------------------------------------------------------------------- sphere pairs
+PAIR_R_STAR, PAIR_M_STAR = R / 2.0, MASS / 2.0   # two equal spheres
+PAIR_DENSITY = 3.0 * PAIR_M_STAR / (4.0 * math.pi * PAIR_R_STAR ** 3)
+
+
+def two_spheres(speed, yield_pressure=None, damping_time=None, restitution=1.0, gap=1e-4):
+    """Scenario dict: two equal spheres approaching head-on at relative speed `speed` (each at
+    speed/2), no gravity, no friction, no walls; the run covers the contact."""
+    _, _, t_hertz = hertz_impact(E_STAR, PAIR_R_STAR, PAIR_M_STAR, speed)
+    dt = t_hertz / STEPS_PER_CONTACT
+    duration = 3.0 * t_hertz + gap * R / speed
+    inter = {"materials": ["ball", "ball"], "restitution": restitution, "static_friction": 0.0,
+             "rolling_friction": 0.0}
+    if yield_pressure is not None:
+        inter["yield_pressure"] = yield_pressure
+    if damping_time is not None:
+        inter["damping_time"] = damping_time
+    half = R * (1.0 + 0.5 * gap)
+    return {"time_step": dt, "duration": duration, "gravity": [0.0, 0.0, 0.0], "output_interval": duration,
+            "materials": {"ball": {"density": RHO, "youngs_modulus": E, "poisson": NU}},
+            "interactions": [inter],
+            "particles": [{"position": [0.0, 0.0, -half], "radius": R, "material": "ball",
+                           "velocity": [0.0, 0.0, 0.5 * speed]},
+                          {"position": [0.0, 0.0, half], "radius": R, "material": "ball",
+                           "velocity": [0.0, 0.0, -0.5 * speed]}]}
+
+
+def pair_restitution(speed, **kw):
+    res = run_scenario(two_spheres(speed, **kw))
+    z = res.final_particles["z"].to_numpy()
+    assert z[1] - z[0] > 2 * R and not np.any(res.simulation.pair_overlap)   # apart again
+    vz = res.final_particles["vz"].to_numpy()
+    return float(vz[1] - vz[0]) / speed, res
+
+
+def test_kk_on_a_sphere_pair_matches_ode():
+    for v in (0.1, 10.0):
+        e, _ = pair_restitution(v, damping_time=KK_A)
+        e_ode = kk_restitution_ode(v, KK_A, PAIR_R_STAR, PAIR_M_STAR)
+        assert 1.0 - e == pytest.approx(1.0 - e_ode, rel=0.01) and e < 1.0
+
+
+@pytest.mark.parametrize("ratio", [3.0, 30.0])
+def test_thornton_on_a_sphere_pair(ratio):
+    vi = ratio * yield_velocity(PY, PAIR_DENSITY)
+    e, res = pair_restitution(vi, yield_pressure=PY)
+    assert e == pytest.approx(thornton_restitution(ratio), rel=1e-3)
+    assert res.summary["contact_laws"] == [{"materials": ["ball", "ball"], "yield_pressure": PY,
+                                            "damping_time": 0.0}]
+    assert not np.any(res.simulation.history)   # the contact's history (the dent) forgotten
+
+
+def test_sphere_pair_laws_off_are_bitwise_hertz():
+    """yield_pressure below the impact's peak pressure and damping_time 0 change nothing, to the bit."""
+    vi = 0.8 * yield_velocity(PY, PAIR_DENSITY)
+    e_h, rh = pair_restitution(vi)
+    e_t, rt = pair_restitution(vi, yield_pressure=PY, damping_time=0.0)
+    assert e_t == e_h and e_h == pytest.approx(1.0, abs=1e-6)
+    np.testing.assert_array_equal(rh.history.to_numpy(), rt.history.to_numpy())
+    np.testing.assert_array_equal(rh.simulation.x, rt.simulation.x)
+
+
+def test_thornton_pair_energy_is_the_unloading_curve():
+    """Through the contact, kinetic + the runner's elastic energy (Thornton's recoverable energy for
+    a plastic pair) never rises and ends at e^2 of the start (the plastic work is the loss)."""
+    from dem.runner import build_simulation, contact_elastic_energy
+    from dem.scenario import parse_scenario
+    vi = 10 * yield_velocity(PY, PAIR_DENSITY)
+    sim = build_simulation(parse_scenario(two_spheres(vi, yield_pressure=PY)))
+    sim.compute_initial_forces()
+    total = []
+    for _ in range(3 * STEPS_PER_CONTACT // 20):
+        sim.run_steps(20)
+        total.append(sum(sim.kinetic_energies()) + contact_elastic_energy(sim))
+    total = np.array(total)
+    start = 0.5 * PAIR_M_STAR * vi ** 2
+    assert np.all(np.diff(total) <= 1e-3 * start)          # loading and unloading: no energy gain
+    assert total.max() <= start * (1 + 1e-3)
+    assert total[-1] == pytest.approx(start * thornton_restitution(10.0) ** 2, rel=0.01)
 
 
 def test_kk_lowers_the_stability_limit():
