@@ -7,6 +7,7 @@ include: "workflow/rules/designs.smk"
 include: "workflow/rules/responses.smk"
 include: "workflow/rules/analysis.smk"
 include: "workflow/rules/validation.smk"
+include: "workflow/rules/edem.smk"
 include: "workflow/rules/discrepancy.smk"
 include: "workflow/rules/report.smk"
 

@@ -17,6 +17,10 @@ dem:
   start_gap_mm: 0.5
   peak_force: instantaneous   # or `stored`: the peak of the force saved every 1e-4 s (the paper's EDEM)
 
+edem_reproduction:            # beyond the paper: our DEM at EDEM's 35 published points (Tables 4, 6, 8)
+  enabled: true
+  seeds: [1]                  # for Tables 6 and 8; Table 4's points are the screening runs (dem.seeds)
+
 validation:
   drop_heights_mm: []         # empty: every height in impacts.csv
 

@@ -24,6 +24,7 @@ def check_config(cfg: dict, source="config") -> None:
                              got=f["measured"])
     if cfg.get("responses", "dem") == "dem":
         _check_model_parameters(factors, source)
+        _check_edem_reproduction(cfg, seen, source)
     for k in cfg["screening"].get("pin_factors") or []:
         if k not in seen:
             raise InputError(source, "symbols of configured factors", key="screening.pin_factors", got=k)
@@ -58,3 +59,20 @@ def _check_model_parameters(factors, source):
             if not ok(float(f[level])):
                 raise InputError(source, f"a valid {f['name']}: {f[level]:g} {what}", key=f"{key}.{level}",
                                  got=f[level])
+
+
+def _check_edem_reproduction(cfg, symbols, source):
+    """The EDEM reproduction compares with the paper's points: its factors must be the paper's eleven,
+    and its seeds packings the study makes."""
+    er = cfg.get("edem_reproduction") or {}
+    if not er.get("enabled", True):
+        return
+    paper = {f"X{i}" for i in range(1, 12)}
+    if set(symbols) != paper:
+        raise InputError(source, "the paper's eleven factors X1..X11 (Table 3), or edem_reproduction.enabled: "
+                                 "false", key="edem_reproduction.enabled", got=", ".join(sorted(symbols)))
+    seeds = [int(s) for s in cfg["dem"]["seeds"]]
+    for s in er.get("seeds") or []:
+        if int(s) not in seeds:
+            raise InputError(source, f"seeds among dem.seeds {seeds} (their packings are reused)",
+                             key="edem_reproduction.seeds", got=s)

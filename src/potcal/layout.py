@@ -2,7 +2,7 @@
 scripts, the library and the report notebook).
 
 Run ids.  A design point is ``<stage><row, 2 digits>-<8 hex digits>``: the stage (``pb``, ``sa``, ``bbd``,
-``val``), its 1-based row and a hash of its physical factor values, so that a changed design point is a
+``val``, ``edem``), its 1-based row and a hash of its physical factor values, so that a changed design point is a
 new job and raw floats never appear in paths.  A DEM run is a point on one replicate packing,
 ``<point>-s<seed>``; in replay mode the run id is the point id.
 
@@ -16,10 +16,10 @@ import re
 from dataclasses import dataclass
 
 CALIBRATION_STAGES = ("pb", "sa", "bbd")            # the calibration's designs
-STAGES = CALIBRATION_STAGES + ("val",)              # ... and the validation design (DEM mode)
-POINT_ID_PATTERN = r"(pb|sa|bbd|val)\d+-[0-9a-f]{8}"
+STAGES = CALIBRATION_STAGES + ("val", "edem")      # ... the validation design and EDEM's points (DEM mode)
+POINT_ID_PATTERN = r"(pb|sa|bbd|val|edem)\d+-[0-9a-f]{8}"
 RUN_ID_PATTERN = POINT_ID_PATTERN + r"(-s\d+)?"     # the Snakemake wildcard constraint of run_id
-_DEM_RUN_ID = re.compile(r"^(?P<point>(?P<stage>pb|sa|bbd|val)\d+-[0-9a-f]{8})-s(?P<seed>\d+)$")
+_DEM_RUN_ID = re.compile(r"^(?P<point>(?P<stage>pb|sa|bbd|val|edem)\d+-[0-9a-f]{8})-s(?P<seed>\d+)$")
 
 
 def point_id(stage: str, index: int, values: dict) -> str:
@@ -48,7 +48,7 @@ def split_run_id(run_id: str):
 
 def stage_of(run_id: str) -> str:
     """The stage of a point or run id."""
-    m = re.match(r"^(pb|sa|bbd|val)\d", run_id)
+    m = re.match(r"^(pb|sa|bbd|val|edem)\d", run_id)
     if not m:
         raise ValueError(f"not a point or run id: {run_id}")
     return m[1]
@@ -132,6 +132,10 @@ class Layout:
         f = self.figures
         return {"validation": f"{f}/validation.png", "histories": f"{f}/force_histories.png",
                 "pot": f"{f}/pot.png", "bond_counts": f"{f}/bond_counts.png"}
+
+    def edem_files(self):
+        return {"table": f"{self.tables}/edem_reproduction.csv", "scores": f"{self.tables}/edem_reproduction.json",
+                "figure": f"{self.figures}/edem_reproduction.png"}
 
     def discrepancy_files(self):
         d = self.discrepancy

@@ -274,3 +274,30 @@ def discrepancy_figures(residuals_csv, candidates_csv, verdict_json, validation_
            title=f"Candidates: verdict {verdict['cause']}")
     ax.legend(fontsize=8)
     save_figure(fig, out["evidence"])
+
+
+def edem_one_to_one(table: pd.DataFrame, scores: dict):
+    """Our DEM against EDEM at the paper's published points (edem_reproduction.csv), 1:1 line and
+    the +-15 % band of the held-out goal; Table 4 (where settings are identified) apart from Tables 6, 8."""
+    fig, ax = plt.subplots(figsize=(5.2, 4.8))
+    styles = {"table4": ("o", "Table 4 (Plackett-Burman)"), "table6": ("s", "Table 6 (steepest ascent)"),
+              "table8": ("^", "Table 8 (Box-Behnken)")}
+    for name, (marker, label) in styles.items():
+        t = table[table.table == name]
+        if len(t):
+            ax.errorbar(t.edem_N, t.ours_N, yerr=t.ours_sd_N.fillna(0.0), fmt=marker, ms=5, capsize=2,
+                        label=label)
+    hi = 1.1 * float(max(table.edem_N.max(), table.ours_N.max()))
+    line = np.array([0.0, hi])
+    ax.plot(line, line, "k-", lw=1, label="1:1")
+    ax.fill_between(line, line * np.exp(-0.15), line * np.exp(0.15), color="0.85", zorder=0,
+                    label="within 15 % (log ratio 0.15)")
+    ax.set_xlim(0, hi)
+    ax.set_ylim(0, hi)
+    ax.set_xlabel("EDEM impact force (paper) [N]")
+    ax.set_ylabel("our DEM impact force [N]")
+    ax.set_title(f"RMS log ratio: Table 4 {scores['rms_log_ratio_table4']:.2f}, "
+                 f"Tables 6+8 {scores['rms_log_ratio_tables6_8']:.2f}", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    return fig

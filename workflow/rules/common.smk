@@ -10,6 +10,7 @@ from potcal.config import check_config  # noqa: E402
 from potcal.errors import InputError  # noqa: E402
 from potcal.layout import CALIBRATION_STAGES, RUN_ID_PATTERN, Layout, dem_run_ids, packing_tag, stage_of  # noqa: E402
 from potcal.sheets import SHEETS, read_raw_dir  # noqa: E402
+from potcal.edem_reproduction import TABLE_FILES as EDEM_TABLE_FILES  # noqa: E402
 
 
 BASE = Path(workflow.basedir)  # the workflow's folder (Snakefile, config/, data/raw/, workflow/)
@@ -46,10 +47,13 @@ DEM = config["dem"]
 SEEDS = [int(x) for x in DEM["seeds"]]
 DEM_TAG = packing_tag(DEM)  # packings depend on the pot's resolution
 SHEET_FILES = [s.filename for s in SHEETS.values()]  # potcal/sheets.py: the sheets and their columns
+EDEM_ENABLED = bool(config["edem_reproduction"]["enabled"])
+EDEM_SEEDS = [int(x) for x in config["edem_reproduction"]["seeds"]]
+EDEM_PAPER_FILES = dict(EDEM_TABLE_FILES)  # the paper tables it reads: potcal/edem_reproduction.py
 
 wildcard_constraints:
     run_id=RUN_ID_PATTERN,
-    stage="pb|sa|bbd|val",
+    stage="pb|sa|bbd|val|edem",
     seed=r"\d+",
 
 # Validate the measurement sheets before any job runs: bad input stops the workflow with one message
@@ -65,11 +69,14 @@ def run_ids(stage):
     """Run ids of a design, known once its checkpoint has run."""
     import pandas as pd
 
-    name = {"pb": "design_pb", "sa": "design_steepest", "bbd": "design_bbd", "val": "design_validation"}[stage]
-    ck = getattr(checkpoints, name)  # design_validation exists in DEM mode only
+    name = {"pb": "design_pb", "sa": "design_steepest", "bbd": "design_bbd", "val": "design_validation",
+            "edem": "design_edem"}[stage]
+    ck = getattr(checkpoints, name)  # design_validation and design_edem exist in DEM mode only
     path = ck.get().output.design
     points = pd.read_csv(path).run_id.tolist()
-    return dem_run_ids(points, SEEDS) if MODE == "dem" else points
+    if MODE != "dem":
+        return points
+    return dem_run_ids(points, EDEM_SEEDS if stage == "edem" else SEEDS)
 
 
 def run_summaries(wildcards):
@@ -100,4 +107,6 @@ def all_outputs():
     out = [f"{PROPS}/properties.json", *TABLE_FILES.values(), *FIGURE_FILES.values(), f"{OUT}/report.html"]
     if MODE == "dem":
         out += [*DEM_FILES.values(), *DEM_FIGURES.values(), *DISC_FILES.values(), *DISC_FIGURES.values()]
+        if EDEM_ENABLED:
+            out += [*EDEM_FILES.values()]
     return out

@@ -41,6 +41,7 @@ rule report:
         paper_tables=list(PAPER_TABLES.values()),
         dem=[*DEM_FILES.values(), *DEM_FIGURES.values()] if MODE == "dem" else [],
         discrepancy=[*DISC_FILES.values(), *DISC_FIGURES.values()] if MODE == "dem" else [],
+        edem=[*EDEM_FILES.values()] if MODE == "dem" and EDEM_ENABLED else [],
         responses=[f"{OUT}/responses/{s}.csv" for s in STAGES],
         properties=f"{PROPS}/properties.json",
     output:

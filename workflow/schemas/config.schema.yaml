@@ -80,6 +80,23 @@ properties:
           Which peak is the simulated impact force: the instantaneous peak of the plate force, or the
           peak of the force saved every 1e-4 s (the paper's EDEM storage interval).
         default: instantaneous
+  edem_reproduction:
+    type: object
+    description: "Beyond the paper (DEM mode): our DEM at the paper's 35 published design points (Tables 4, 6, 8) beside EDEM's responses, with the RMS log ratio on Table 4 and, held out, on Tables 6 and 8 (results/dem/tables/edem_reproduction.csv and .json, a 1:1 figure, a report section)."
+    default: {enabled: true, seeds: [1]}
+    additionalProperties: false
+    properties:
+      enabled:
+        type: boolean
+        description: Run the reproduction stage (18 distinct points of Tables 6 and 8 per seed; Table 4's points are the screening runs).
+        default: true
+      seeds:
+        type: array
+        items: {type: integer, minimum: 0}
+        minItems: 1
+        uniqueItems: true
+        description: Replicate packing seeds for the points of Tables 6 and 8 (each must be one of dem.seeds, whose packings they reuse); Table 4's points carry the screening's seeds.
+        default: [1]
   validation:
     type: object
     description: Validation of the calibrated model (DEM mode).

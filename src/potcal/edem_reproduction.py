@@ -1,0 +1,213 @@
+"""Our DEM at the paper's 35 published design points, beside EDEM's responses (issue 13).
+
+The paper publishes EDEM's impact force at 35 parameter combinations: the 12 Plackett-Burman runs
+(Table 4), the 6 steepest-ascent steps (Table 6) and the 17 Box-Behnken runs (Table 8, coded on
+Table 7's levels).  They are an external reference nobody here wrote.
+
+* :func:`design_edem` writes the design of the ``edem`` stage: the points of Tables 6 and 8, every
+  factor the paper did not vary at the value the paper held it at (:data:`PAPER_HELD`).  Table 4's
+  points are the Plackett-Burman design's own rows (same coded matrix, Table 3's levels), so they are
+  not run twice: :func:`reproduction` takes their responses from the ``pb`` stage.
+* :func:`reproduction` joins EDEM's and our responses into ``edem_reproduction.csv`` (one row per
+  published point: table, run, factor values, edem_N, ours_N, ours_sd_N, log_ratio = ln(ours/EDEM))
+  and ``edem_reproduction.json``: the RMS log ratio on Table 4 and, separately, on Tables 6 and 8
+  (the held-out score when settings are identified on Table 4 alone), the slope and intercept of ours
+  against EDEM's, and our Table 5 (effects on the 12 Plackett-Burman runs, Lenth p-values, ranks)
+  beside EDEM's.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .io import read_json, write_csv, write_json
+from .layout import point_id
+from .screening import main_effects
+
+# The value the paper held each factor at where it did not vary it (Tables 6 and 8 vary X5, X9, X11
+# only): Table 1's measured means for the restitution and static friction coefficients, the middle of
+# Table 3's range for the rest (the same values as at its optimum, Section 3.4).
+PAPER_HELD = {"X1": 0.37, "X2": 1.4, "X3": 0.37, "X4": 0.84, "X6": 0.21, "X7": 0.79, "X8": 0.28, "X10": 0.11}
+PAPER_SYMBOLS = tuple(f"X{i}" for i in range(1, 12))
+TABLE_FILES = {"table4": "table4_pb_design_results.csv", "table6": "table6_steepest_ascent.csv",
+               "table7": "table7_bbd_levels.csv", "table8": "table8_bbd_design_results.csv",
+               "table5": "table5_pb_significance.csv"}
+FIT_TABLES = ("table4",)                  # settings are identified on these ...
+HELD_OUT_TABLES = ("table6", "table8")    # ... and judged on these
+
+
+def _paper(paper_dir, key) -> pd.DataFrame:
+    return pd.read_csv(Path(paper_dir) / TABLE_FILES[key])
+
+
+def published_points(paper_dir, factor_entries) -> pd.DataFrame:
+    """EDEM's 35 points: table, run, every factor's physical value (paper units, by symbol), edem_N.
+    Table 4 is coded on the config's factor levels (Table 3's); Table 8 on Table 7's levels."""
+    symbols = [e["symbol"] for e in factor_entries]
+    if sorted(symbols) != sorted(PAPER_SYMBOLS):
+        raise ValueError(f"the EDEM reproduction needs the paper's eleven factors X1..X11; the config has {symbols}")
+    levels = {e["symbol"]: (float(e["low"]), float(e["high"])) for e in factor_entries}
+    rows = []
+    t4 = _paper(paper_dir, "table4")
+    for _, r in t4.iterrows():
+        vals = {s: levels[s][0] if r[s] < 0 else levels[s][1] for s in symbols}
+        rows.append({"table": "table4", "table_run": int(r["run"]), **vals,
+                     **{f"{s}_coded": float(r[s]) for s in symbols}, "edem_N": float(r["impact_force_N"])})
+    t6 = _paper(paper_dir, "table6")
+    renamed = {c: c.split("_")[0] for c in t6.columns if c.startswith("X")}
+    for _, r in t6.rename(columns=renamed).iterrows():
+        vals = dict(PAPER_HELD)
+        vals.update({s: float(r[s]) for s in renamed.values()})
+        rows.append({"table": "table6", "table_run": int(r["step"]), **{s: vals[s] for s in symbols},
+                     "edem_N": float(r["impact_force_N"])})
+    t7 = _paper(paper_dir, "table7").set_index("factor")
+    t8 = _paper(paper_dir, "table8")
+    coded = [c for c in t8.columns if c.startswith("X")]
+    for _, r in t8.iterrows():
+        vals = dict(PAPER_HELD)
+        for s in coded:
+            lv = {-1: "level_minus1", 0: "level_0", 1: "level_plus1"}[int(r[s])]
+            vals[s] = float(t7.loc[s, lv])
+        rows.append({"table": "table8", "table_run": int(r["run"]), **{s: vals[s] for s in symbols},
+                     "edem_N": float(r["impact_force_N"])})
+    return pd.DataFrame(rows)
+
+
+def design_edem(paper_dir, factor_entries, out_csv) -> pd.DataFrame:
+    """The ``edem`` stage's design: the distinct points of Tables 6 and 8 (Table 4's are the PB design's
+    rows).  Points published more than once (Table 8's five centre runs, and Table 6's step 2, the same
+    parameters) are one design point: our runs at equal inputs are equal; ``published_as`` lists them."""
+    symbols = [e["symbol"] for e in factor_entries]
+    pts = published_points(paper_dir, factor_entries)
+    pts = pts[pts.table.isin(HELD_OUT_TABLES)]
+    rows = {}
+    for _, r in pts.iterrows():
+        key = tuple(float(f"{r[s]:.12g}") for s in symbols)
+        if key not in rows:
+            rows[key] = {"run": len(rows) + 1, **{s: float(r[s]) for s in symbols}, "published_as": []}
+        rows[key]["published_as"].append(f"{r.table}:{int(r.table_run)}")
+    design = pd.DataFrame(list(rows.values()))
+    design["published_as"] = design.published_as.map(";".join)
+    design.insert(0, "run_id", [point_id("edem", int(r.run), {s: r[s] for s in symbols})
+                                for _, r in design.iterrows()])
+    write_csv(design, out_csv)
+    return design
+
+
+def _ours_for_table4(pts4, pb_design, pb_responses, symbols):
+    """Our responses at Table 4's points: the PB design's row with the same coded levels."""
+    coded_cols = [f"{s}_coded" for s in symbols]
+    resp = pb_responses.set_index("run_id")
+    out = []
+    for _, r in pts4.iterrows():
+        hit = pb_design[(pb_design[coded_cols].to_numpy() == r[coded_cols].to_numpy(float)).all(axis=1)]
+        if len(hit) != 1:
+            raise ValueError(f"Table 4 run {r['table_run']}: no single row of the PB design has its levels")
+        rid = hit.run_id.iloc[0]
+        same = all(math.isclose(float(hit[s].iloc[0]), float(r[s]), rel_tol=1e-12) for s in symbols)
+        if not same:
+            raise ValueError(f"Table 4 run {r['table_run']}: the PB design's factor levels differ from Table 3's; "
+                             f"set factors to the paper's levels to compare with EDEM")
+        out.append((rid, float(resp.loc[rid, "impact_force_N"]), float(resp.loc[rid, "impact_force_sd"]),
+                    int(resp.loc[rid, "n_replicates"])))
+    return out
+
+
+def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, edem_design_csv,
+                 edem_responses_csv, out_csv, out_json) -> dict:
+    """The side-by-side table and its scores (see the module docstring)."""
+    symbols = [e["symbol"] for e in factor_entries]
+    pts = published_points(paper_dir, factor_entries)
+    pts4 = pts[pts.table == "table4"]
+    ours4 = _ours_for_table4(pts4, pd.read_csv(pb_design_csv), pd.read_csv(pb_responses_csv), symbols)
+    resp = pd.read_csv(edem_responses_csv)
+    design = pd.read_csv(edem_design_csv)
+    rows = []
+    for (_, r), (rid, mean, sd, n) in zip(pts4.iterrows(), ours4):
+        rows.append({"table": "table4", "run": int(r.table_run), "point_id": rid,
+                     **{s: float(r[s]) for s in symbols}, "edem_N": r.edem_N, "ours_N": mean,
+                     "ours_sd_N": sd, "n_replicates": n})
+    by_published = {}
+    for _, d in design.iterrows():
+        for tag in str(d.published_as).split(";"):
+            by_published[tag] = d.run_id
+    resp = resp.set_index("run_id")
+    for _, r in pts[pts.table.isin(HELD_OUT_TABLES)].iterrows():
+        rid = by_published.get(f"{r.table}:{int(r.table_run)}")
+        if rid is None or rid not in resp.index:
+            raise ValueError(f"{edem_responses_csv}: no response for {r.table} run {int(r.table_run)}")
+        rows.append({"table": r.table, "run": int(r.table_run), "point_id": rid,
+                     **{s: float(r[s]) for s in symbols}, "edem_N": float(r.edem_N),
+                     "ours_N": float(resp.loc[rid, "impact_force_N"]),
+                     "ours_sd_N": float(resp.loc[rid, "impact_force_sd"]),
+                     "n_replicates": int(resp.loc[rid, "n_replicates"])})
+    table = pd.DataFrame(rows)
+    table["log_ratio"] = np.log(table.ours_N / table.edem_N)
+    write_csv(table, out_csv)
+
+    def rms(mask):
+        lr = table.log_ratio[mask].to_numpy()
+        return float(np.sqrt(np.mean(lr ** 2))) if lr.size else None
+
+    slope, intercept = np.polyfit(table.edem_N.to_numpy(), table.ours_N.to_numpy(), 1)
+    coded = pts4[[f"{s}_coded" for s in symbols]].rename(columns=lambda c: c[:-6])
+    ours_eff = main_effects(coded, table.ours_N[table.table == "table4"].to_numpy())
+    edem_eff = main_effects(coded, pts4.edem_N.to_numpy())
+    paper5 = _paper(paper_dir, "table5").set_index("factor")
+    effects = []
+    for (_, o), (_, e) in zip(ours_eff.iterrows(), edem_eff.iterrows()):
+        f = o.factor
+        effects.append({"factor": f, "ours_effect_N": float(o.effect), "ours_lenth_p": float(o.lenth_p),
+                        "ours_rank": int(o["rank"]), "edem_effect_N": float(e.effect),
+                        "edem_lenth_p": float(e.lenth_p), "edem_rank": int(e["rank"]),
+                        "paper_table5_effect_N": float(paper5.loc[f, "effect"]) if f in paper5.index else None,
+                        "same_sign": bool(np.sign(o.effect) == np.sign(e.effect))})
+    held = pts[pts.table.isin(HELD_OUT_TABLES)]
+    key = held[symbols].round(12).astype(str).agg("|".join, axis=1)
+    repeated = held[key == key.value_counts().idxmax()]
+    repeats = repeated.edem_N.to_numpy()
+    result = {
+        "n_points": int(len(table)),
+        "n_distinct_points_run": int(len(design)) + int(len(pts4)),
+        "edem_repeat_log_sd": float(np.std(np.log(repeats), ddof=1)) if repeats.size > 1 else None,
+        "edem_repeats": [{"table": t, "run": int(r), "edem_N": float(f)}
+                         for t, r, f in zip(repeated.table, repeated.table_run, repeated.edem_N)],
+        "rms_log_ratio_table4": rms(table.table.isin(FIT_TABLES)),
+        "rms_log_ratio_tables6_8": rms(table.table.isin(HELD_OUT_TABLES)),
+        "rms_log_ratio_all": rms(np.ones(len(table), bool)),
+        "mean_log_ratio": float(table.log_ratio.mean()),
+        "ours_vs_edem": {"slope": float(slope), "intercept_N": float(intercept),
+                         "correlation": float(np.corrcoef(table.edem_N, table.ours_N)[0, 1])},
+        "goal_rms_log_ratio_held_out": 0.15,
+        "effects_table4": effects,
+        "definition": "log_ratio = ln(ours_N / edem_N); RMS over the points of a table; Table 4 is where "
+                      "unstated settings are identified, Tables 6 and 8 judge them (held out); effects: "
+                      "mean(+1) - mean(-1) on the 12 Plackett-Burman runs, Lenth (1989) p-values; "
+                      "edem_repeat_log_sd: the scatter of EDEM's own responses at one parameter set published "
+                      "several times (Table 8's centre points and Table 6's step 2), a floor for any RMS log "
+                      "ratio",
+    }
+    write_json(result, out_json)
+    return result
+
+
+def summary_lines(result_json) -> list[str]:
+    """A few lines for logs and the report."""
+    r = read_json(result_json)
+    return [f"RMS log ratio ours/EDEM: Table 4 {r['rms_log_ratio_table4']:.3f}, Tables 6+8 (held out) "
+            f"{r['rms_log_ratio_tables6_8']:.3f}; ours = {r['ours_vs_edem']['slope']:.2f} x EDEM + "
+            f"{r['ours_vs_edem']['intercept_N']:.2f} N"]
+
+
+def stage(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, edem_design_csv, edem_responses_csv,
+          out_csv, out_json, out_png) -> dict:
+    """The workflow's step: the table, its scores and the 1:1 figure."""
+    from .io import save_figure
+    from .plots import edem_one_to_one
+    result = reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, edem_design_csv,
+                          edem_responses_csv, out_csv, out_json)
+    save_figure(edem_one_to_one(pd.read_csv(out_csv), result), out_png, dpi=130)
+    return result

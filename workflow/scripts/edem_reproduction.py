@@ -1,0 +1,11 @@
+from potcal import edem_reproduction
+from potcal.scripting import run
+
+
+def step(sm):
+    i = sm.input
+    edem_reproduction.stage(sm.params.paper_dir, sm.params.factors, i.pb_design, i.pb_responses, i.edem_design,
+                            i.edem_responses, sm.output.table, sm.output.scores, sm.output.figure)
+
+
+run(step, snakemake)  # noqa: F821
