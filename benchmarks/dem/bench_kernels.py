@@ -68,7 +68,7 @@ def bond_figures(sim, repeats):
 def pair_figures(sim, repeats):
     s = copy.deepcopy(sim)
     args = (s.x, s.v, s.w, s.vp, s.wp, s.radius, s.mass, s.inv_mass, s.inertia, s.material, s.pair_i,
-            s.pair_j, s.history, s.laws, s.spring_limit, s.dt, s.pair_f, s.pair_ti,
+            s.pair_j, s.pair_bond, s.intact, s.history, s.laws, s.spring_limit, s.dt, s.pair_f, s.pair_ti,
             s.pair_tj, s.pair_overlap, s.pair_normal)
     sec = seconds_per_call(sphere_contact_forces, args, repeats)
     in_contact = int(np.count_nonzero(s.pair_overlap > 0))
@@ -99,8 +99,8 @@ def step_forces_figures(sim, repeats):
     consts = bond_constants(float(bp["normal_stiffness"]), float(bp["shear_stiffness"]),
                             float(bp["radius"]), s.dt)
     args = (s.x, s.v, s.w, s.vp, s.wp, False, s.radius, s.mass, s.inv_mass, s.inertia, s.material,
-            s.pair_i, s.pair_j, s.pair_start, s.pair_index, s.pair_chunks, s.pair_cross, s.pair_todo,
-            s.history, s.laws, s.spring_limit, s.dt, s.pair_f, s.pair_ti, s.pair_tj,
+            s.pair_i, s.pair_j, s.pair_bond, s.pair_start, s.pair_index, s.pair_chunks, s.pair_cross,
+            s.pair_todo, s.history, s.laws, s.spring_limit, s.dt, s.pair_f, s.pair_ti, s.pair_tj,
             s.pair_overlap, s.pair_normal, s.bond_i, s.bond_j, s.bond_start, s.bond_index,
             s.bond_chunks, s.bond_cross, s.intact, s.bond_state, *consts,
             float(bp["normal_strength"]), float(bp["shear_strength"]), 1, s.broken_at, s.bond_f,

@@ -21,8 +21,8 @@ from .contact_model import contact_response, material_pair
 
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
-               pair_j, history, laws, spring_limit, dt, store, force_j, torque_i, torque_j,
-               overlap_out, normal_out):
+               pair_j, pair_bond, intact, history, laws, spring_limit, dt, store, force_j, torque_i,
+               torque_j, overlap_out, normal_out):
     """Hertz-Mindlin force of candidate pair k (see :func:`sphere_contact_forces`).  predicted
     False: vp, wp equal v, w (``Simulation.damping_prediction`` 0, the default) and are not read.
 
@@ -46,6 +46,9 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
     if d2 < sum_r * sum_r and d2 != 0.0:
         d = math.sqrt(d2)
         overlap = sum_r - d
+        b = pair_bond[k]
+        if b >= 0 and intact[b] != 0:   # the bond alone carries the pair
+            overlap = 0.0
     if overlap <= 0.0:
         # no contact.  Invariant: overlap_out[k] == 0 means every output and the history of k
         # are already 0 (zero-initialised, zeroed here, or carried so by Simulation.rebuild), so
@@ -128,8 +131,8 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
 
 @njit(cache=True, parallel=True)
 def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
-                          history, laws, spring_limit, dt, force_j, torque_i, torque_j, overlap_out,
-                          normal_out):
+                          pair_bond, intact, history, laws, spring_limit, dt, force_j, torque_i, torque_j,
+                          overlap_out, normal_out):
     """Per-pair contact forces.  history[k]: the tangential displacement and largest overlap of pair k.
 
     v, w: mid-step velocities (they increment the tangential spring); vp, wp: velocities predicted
@@ -137,8 +140,8 @@ def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mate
     damping instead of the first-order error of damping the mid-step velocity)."""
     for k in prange(pair_i.shape[0]):
         pair_force(k, x, v, w, vp, wp, True, radius, mass, inv_mass, inertia, material, pair_i,
-                   pair_j, history, laws, spring_limit, dt, True, force_j, torque_i, torque_j,
-                   overlap_out, normal_out)
+                   pair_j, pair_bond, intact, history, laws, spring_limit, dt, True, force_j,
+                   torque_i, torque_j, overlap_out, normal_out)
 
 
 @njit(cache=True, inline="always")
@@ -252,8 +255,9 @@ def gather_earlier_chunks(p, first_item, incident_start, incident_pair, active, 
 
 @njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py
 def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radius, mass, inv_mass,
-               inertia, material, pair_i, pair_j, incident_start, incident_pair, todo, history,
-               laws, spring_limit, dt, force_j, torque_i, torque_j, overlap_out, normal_out, sums):
+               inertia, material, pair_i, pair_j, pair_bond, intact, incident_start, incident_pair, todo,
+               history, laws, spring_limit, dt, force_j, torque_i, torque_j, overlap_out, normal_out,
+               sums):
     """The pairs of one chunk (particles p_lo <= p < p_hi, pairs k_lo <= k < k_hi, see
     ``engine.pair_and_bond_forces``) into the chunk's particles' sums (columns 0-5): first the
     shares of the earlier chunks' pairs, then the chunk's pairs in order, each added as it is
@@ -290,8 +294,8 @@ def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radiu
         if listed or j < p_hi:   # listed: stored, nothing added; else added, not stored
             (touching, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz) = pair_force(
                 k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
-                pair_j, history, laws, spring_limit, dt, listed, force_j, torque_i, torque_j,
-                overlap_out, normal_out)
+                pair_j, pair_bond, intact, history, laws, spring_limit, dt, listed, force_j,
+                torque_i, torque_j, overlap_out, normal_out)
             if touching and not listed:
                 scatter_item(pair_i[k], j, 0, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, sums)
         else:   # done beforehand, j in a later chunk, touching: i's share only

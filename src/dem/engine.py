@@ -29,8 +29,8 @@ STATUS_TOO_FAST = 3
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material,
-                         pair_i, pair_j, pair_start, pair_index, pair_chunks, pair_cross, pair_todo,
-                         history, laws, spring_limit, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
+                         pair_i, pair_j, pair_bond, pair_start, pair_index, pair_chunks, pair_cross,
+                         pair_todo, history, laws, spring_limit, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
                          bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact,
                          bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
                          normal_strength, shear_strength, step, broken_at, bond_f, bond_ti, bond_tj,
@@ -78,8 +78,8 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
                 k_lo = pair_chunks[1, t]
                 k_hi = pair_chunks[1, t + 1]
             pair_chunk(p_lo, p_hi, k_lo, k_hi, cross, x, v, w, vp, wp, predicted, radius, mass,
-                       inv_mass, inertia, material, pair_i, pair_j, pair_start, pair_listing,
-                       pair_todo, history, laws, spring_limit, dt, pair_f, pair_ti, pair_tj, pair_overlap,
+                       inv_mass, inertia, material, pair_i, pair_j, pair_bond, intact, pair_start,
+                       pair_listing, pair_todo, history, laws, spring_limit, dt, pair_f, pair_ti, pair_tj, pair_overlap,
                        pair_normal, sums)
             if cross:
                 bond_run(t * n_bond_cross // n_chunks, (t + 1) * n_bond_cross // n_chunks,
@@ -180,8 +180,8 @@ def _first_bad(x, v, w, radius, dt):
 def advance(n_steps, resume, forces_only, step0, dt, gravity,
             x, v, w, vp, wp, force, torque, radius, mass, inv_mass, inertia, inv_inertia, material,
             x_ref, shift, shift_particle, half_skin_sq,
-            pair_i, pair_j, pair_start, pair_index, pair_chunks, pair_cross, pair_todo, history,
-            pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
+            pair_i, pair_j, pair_bond, pair_start, pair_index, pair_chunks, pair_cross, pair_todo,
+            history, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
             laws, spring_limit,
             bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact, bond_state,
             bond_normal_stiffness, bond_shear_stiffness, bond_radius, bond_normal_strength,
@@ -220,7 +220,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     while forces_only or done < n_steps:
         step = step0 + done + 1
         pair_and_bond_forces(x, v, w, vp, wp, damping_prediction != 0.0, radius, mass, inv_mass,
-                             inertia, material, pair_i, pair_j, pair_start, pair_index,
+                             inertia, material, pair_i, pair_j, pair_bond, pair_start, pair_index,
                              pair_chunks, pair_cross, pair_todo, history, laws, spring_limit,
                              dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
                              pair_normal, bond_i, bond_j, bond_start, bond_index, bond_chunks,
@@ -260,6 +260,23 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     return done, STATUS_DONE, -1
 
 
+def pair_bonds(pair_i, pair_j, bond_i, bond_j, n, look_up):
+    """For each candidate pair, the index of the bond joining it, or -1 (all -1 unless look_up)."""
+    out = np.full(pair_i.shape[0], -1, np.int64)
+    if not look_up or bond_i.shape[0] == 0 or pair_i.shape[0] == 0:
+        return out
+    lo = np.minimum(bond_i, bond_j).astype(np.int64)
+    hi = np.maximum(bond_i, bond_j).astype(np.int64)
+    keys = lo * n + hi
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    want = np.minimum(pair_i, pair_j).astype(np.int64) * n + np.maximum(pair_i, pair_j)
+    pos = np.minimum(np.searchsorted(sorted_keys, want), sorted_keys.shape[0] - 1)
+    hit = sorted_keys[pos] == want
+    out[hit] = order[pos[hit]]
+    return out
+
+
 class Simulation:
     """State and parameters of one run (SI units), advanced by :meth:`run_steps`.
 
@@ -275,7 +292,7 @@ class Simulation:
 
     def __init__(self, position, velocity, angular_velocity, radius, mass, inertia, material, fixed,
                  tables, dt, gravity=(0.0, 0.0, 0.0), walls=None, bonds=None, bond_params=None,
-                 skin=None):
+                 skin=None, contact_while_bonded=True):
         f64 = np.float64
         self.x = np.ascontiguousarray(position, dtype=f64).reshape(-1, 3).copy()
         n = self.x.shape[0]
@@ -328,6 +345,9 @@ class Simulation:
             bp.update(bond_params)
         self.bond_params = bp
         self.bond_start, self.bond_index = incident_lists(n, self.bond_i, self.bond_j)
+        # False: a sphere pair joined by an intact bond has no Hertz-Mindlin contact (the bond alone
+        # carries it; EDEM leaves this unstated); True (default): both act
+        self.contact_while_bonded = bool(contact_while_bonded)
         self.intact = np.ones(nb, np.uint8)
         self.bond_state = bond_state_array(nb)   # normal, shear force, twisting, bending moment
         self.broken_at = np.full(nb, -1, np.int64)
@@ -376,6 +396,8 @@ class Simulation:
         self.history = np.ascontiguousarray(carried[:, :HISTORY_WIDTH])
         self.pair_overlap = np.ascontiguousarray(carried[:, HISTORY_WIDTH])
         self.pair_i, self.pair_j = new_i, new_j
+        self.pair_bond = pair_bonds(new_i, new_j, self.bond_i, self.bond_j, self.n,
+                                    not self.contact_while_bonded)
         self.pair_start, self.pair_index = incident_lists(self.n, new_i, new_j)
         m = new_i.shape[0]
         self.pair_f = np.zeros((m, 3))
@@ -411,7 +433,7 @@ class Simulation:
             self.x, self.v, self.w, self.vp, self.wp, self.force, self.torque, self.radius, self.mass, self.inv_mass,
             self.inertia, self.inv_inertia, self.material, self.x_ref, self.reference_shift,
             self.shift_particle, 0.25 * self.skin ** 2,
-            self.pair_i, self.pair_j, self.pair_start, self.pair_index, self.pair_chunks,
+            self.pair_i, self.pair_j, self.pair_bond, self.pair_start, self.pair_index, self.pair_chunks,
             self.pair_cross, self.pair_todo, self.history, self.pair_f, self.pair_ti, self.pair_tj,
             self.pair_overlap, self.pair_normal,
             self.laws, self.spring_limit,

@@ -74,7 +74,8 @@ def build_simulation(sc: Scenario, check_time_step=True):
                  material=sc.wall_material)
     sim = Simulation(sc.position, sc.velocity, sc.angular_velocity, sc.radius, sc.mass, sc.inertia,
                      sc.material, sc.fixed, sc.tables, sc.time_step, sc.gravity, walls=walls,
-                     bonds=bonds, bond_params=bond_params, skin=sc.neighbour_skin)
+                     bonds=bonds, bond_params=bond_params, skin=sc.neighbour_skin,
+                     contact_while_bonded=sc.bonds is None or sc.bonds.get("contact_while_bonded", True))
     sim.stability_limit = limit
     sim.spring_limit = 1 if sc.tangential_limit == "spring" else 0
     return sim

@@ -33,7 +33,7 @@ INTERACTION_OPTIONAL_KEYS = ("yield_pressure", "damping_time")
 PARTICLE_KEYS = ("position", "radius", "material", "velocity", "angular_velocity", "fixed")
 WALL_KEYS = ("name", "point", "normal", "material", "velocity")
 BOND_KEYS = ("materials", "radius", "formation_distance", "normal_stiffness", "shear_stiffness",
-             "normal_strength", "shear_strength")
+             "normal_strength", "shear_strength", "contact_while_bonded")
 PARTICLE_COLUMNS = ("x", "y", "z", "radius", "material", "vx", "vy", "vz", "wx", "wy", "wz")
 
 # plausible magnitudes for SI input (a value outside is almost surely in the wrong unit)
@@ -350,7 +350,8 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
     if data.get("bonds") is not None:
         bnode = data["bonds"]
         path = "bonds"
-        _check_keys(ctx, bnode, path, BOND_KEYS, tuple(k for k in BOND_KEYS if k != "formation_distance"))
+        _check_keys(ctx, bnode, path, BOND_KEYS,
+                    tuple(k for k in BOND_KEYS if k not in ("formation_distance", "contact_while_bonded")))
         pair = bnode["materials"]
         if not isinstance(pair, list) or len(pair) != 2:
             ctx.fail("bonds.materials", f"expected two material names, got {pair!r}", bnode, "materials")
@@ -359,8 +360,12 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         br = _number(ctx, bnode, "radius", path, plausible="bond_radius")
         fd = (_number(ctx, bnode, "formation_distance", path, lo=0.0, lo_open=True, plausible="radius")
               if "formation_distance" in bnode else 2.0 * br)
+        cwb = bnode.get("contact_while_bonded", True)
+        if not isinstance(cwb, bool):
+            ctx.fail("bonds.contact_while_bonded", f"expected true or false, got {cwb!r}", bnode,
+                     "contact_while_bonded")
         bonds = dict(
-            materials=(ba, bb), radius=br, formation_distance=fd,
+            materials=(ba, bb), radius=br, formation_distance=fd, contact_while_bonded=cwb,
             normal_stiffness=_number(ctx, bnode, "normal_stiffness", path, plausible="bond_stiffness"),
             shear_stiffness=_number(ctx, bnode, "shear_stiffness", path, plausible="bond_stiffness"),
             normal_strength=_number(ctx, bnode, "normal_strength", path, plausible="bond_strength"),

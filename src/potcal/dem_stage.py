@@ -37,6 +37,13 @@ def point_parameters(row: pd.Series, factor_entries) -> dict:
     return {dem_parameter_name(e): float(row[e["symbol"]]) for e in factor_entries}
 
 
+def model_conventions(settings: dict) -> dict:
+    """``run_drop``'s keywords for the conventions EDEM leaves unstated (config ``dem``; mm -> m here, once)."""
+    fd = settings.get("bond_formation_distance_mm")
+    return {"bond_formation_distance": None if fd is None else float(fd) * 1e-3,
+            "contact_while_bonded": bool(settings.get("contact_while_bonded", True))}
+
+
 def pack(seed: int, props_json, settings: dict, outdir):
     from .model.pot import build_pot
 
@@ -82,7 +89,7 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
     result = run_drop(pot_dir, params, h_mm * 1e-3, rayleigh_fraction=float(settings["rayleigh_fraction"]),
                       start_gap=float(settings["start_gap_mm"]) * 1e-3, threads=1,
                       scale_bond_radius=bool(settings.get("scale_bond_radius", False)),
-                      added_mass=added_g * 1e-3)
+                      added_mass=added_g * 1e-3, **model_conventions(settings))
     which = "peak_force_N" if settings["peak_force"] == "instantaneous" else "peak_force_stored_N"
     s = result.summary
     s.update({

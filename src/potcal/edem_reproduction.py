@@ -180,7 +180,8 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
         "rms_log_ratio_all": rms(np.ones(len(table), bool)),
         "mean_log_ratio": float(table.log_ratio.mean()),
         "ours_vs_edem": {"slope": float(slope), "intercept_N": float(intercept),
-                         "correlation": float(np.corrcoef(table.edem_N, table.ours_N)[0, 1])},
+                         "correlation": (float(np.corrcoef(table.edem_N, table.ours_N)[0, 1])
+                                         if table.ours_N.std() > 0 else None)},
         "goal_rms_log_ratio_held_out": 0.15,
         "effects_table4": effects,
         "definition": "log_ratio = ln(ours_N / edem_N); RMS over the points of a table; Table 4 is where "

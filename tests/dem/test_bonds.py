@@ -174,3 +174,54 @@ def test_cantilever_euler_bernoulli():
     mean = float(np.mean(samples))
     assert tip / length < 0.01                   # small strain
     assert mean == pytest.approx(tip, rel=0.05)
+
+
+# ----------------------------------------------------------------------------- contact while bonded
+def _pressed_pair(contact_while_bonded, strength=1e12, steps=400, speed=0.05):
+    """Two fixed spheres bonded while touching (centre distance 1.995 R), then pressed together at
+    `speed` each: the force on each is the bond's, plus Hertz-Mindlin where both act."""
+    sc = pair_scenario(v=((speed, 0, 0), (-speed, 0, 0)), fixed=(True, True), dt=1e-7, strength=strength)
+    sc["particles"][1]["position"] = [1.995 * R, 0, 0]
+    sc["bonds"]["contact_while_bonded"] = contact_while_bonded
+    _, sim = simulation(sc)
+    sim.run_steps(steps)
+    return sim
+
+
+def test_bond_alone_carries_a_bonded_pair_when_contact_while_bonded_is_false():
+    """contact_while_bonded false: the force is the bond's closed form S_n A v_rel t alone; true: the
+    difference is the Hertz force at the overlap plus EDEM's normal damping (closed forms)."""
+    from dem.contact_laws import hertz_normal, viscous_damping_coefficient
+    from dem.materials import edem_damping_ratio, effective_youngs_modulus
+    speed, steps = 0.05, 400
+    alone = _pressed_pair(False, steps=steps, speed=speed)
+    both = _pressed_pair(True, steps=steps, speed=speed)
+    area, _ = bond_section(BOND_RADIUS)
+    # the bond force grows from the first step's relative velocity: S_n A (2 v) (steps) dt, compression
+    bond = SN * area * 2 * speed * steps * alone.dt
+    assert alone.force[1, 0] == pytest.approx(bond, rel=1e-9)      # pushes j away (+x)
+    assert alone.pair_overlap.max() == 0.0 and alone.n_contacts() == 0
+    overlap = 2 * R - (1.995 * R - 2 * speed * steps * alone.dt)
+    e_star = effective_youngs_modulus(1e7, 0.3, 1e7, 0.3)
+    f_hertz, s_n = hertz_normal(e_star, R / 2, overlap)
+    m_star = MASS / 2.0    # two fixed spheres: m* from the masses
+    damping = viscous_damping_coefficient(edem_damping_ratio(0.5), s_n, m_star) * 2 * speed
+    assert both.force[1, 0] - alone.force[1, 0] == pytest.approx(f_hertz + damping, rel=1e-6)
+
+
+def test_hertz_returns_once_the_bond_breaks():
+    """The pair's contact reads the bond's intact flag each step: once the bond is broken (set here as
+    the bond kernel does), Hertz-Mindlin acts at the next force evaluation."""
+    sim = _pressed_pair(False, steps=200)
+    assert sim.n_contacts() == 0
+    sim.intact[0] = 0
+    sim.run_steps(1)
+    assert sim.pair_overlap.max() > 0 and sim.n_contacts() == 1
+
+
+def test_contact_while_bonded_must_be_a_boolean():
+    from dem.errors import ScenarioError
+    sc = pair_scenario()
+    sc["bonds"]["contact_while_bonded"] = "no"
+    with pytest.raises(ScenarioError, match=r"bonds.contact_while_bonded: expected true or false"):
+        simulation(sc)

@@ -140,7 +140,7 @@ def test_pair_chunk_equals_the_gathered_per_pair_outputs():
         assert sim.step < 400
     s = sim
     head = (s.x, s.v, s.w, s.vp, s.wp)
-    mid = (s.radius, s.mass, s.inv_mass, s.inertia, s.material, s.pair_i, s.pair_j)
+    mid = (s.radius, s.mass, s.inv_mass, s.inertia, s.material, s.pair_i, s.pair_j, s.pair_bond, s.intact)
     laws = (s.laws, s.spring_limit, s.dt)
 
     def outputs():

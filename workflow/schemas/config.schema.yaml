@@ -32,7 +32,8 @@ properties:
     type: object
     description: The DEM model of the pot and its drop test (responses = dem).
     default: {seeds: [1, 2, 3], n_particles: 2587, particle_radius_mm: 1.3, use_bulk_density: false,
-              rayleigh_fraction: 0.01, scale_bond_radius: false, start_gap_mm: 0.5, peak_force: instantaneous}
+              rayleigh_fraction: 0.01, scale_bond_radius: false, start_gap_mm: 0.5, peak_force: instantaneous,
+              bond_formation_distance_mm: null, contact_while_bonded: true}
     additionalProperties: false
     properties:
       seeds:
@@ -80,6 +81,24 @@ properties:
           Which peak is the simulated impact force: the instantaneous peak of the plate force, or the
           peak of the force saved every 1e-4 s (the paper's EDEM storage interval).
         default: instantaneous
+      bond_formation_distance_mm:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        description: >-
+          Centre distance [mm] below which two spheres are bonded when the drop starts; null: twice the
+          bond radius (the bond disc's diameter, our rule, so the bond count follows X11). EDEM bonds the
+          pairs "in contact" by a contact radius that its manual says must be set larger than the physical
+          radius; the paper states neither it nor the rule, and reports 42 027 bonds for every design.
+          Scaled with the bond radius when scale_bond_radius is true.
+        default: null
+      contact_while_bonded:
+        type: boolean
+        description: >-
+          Whether two spheres joined by an intact bond also push on each other through Hertz-Mindlin where
+          they overlap (true: both act, our default) or the bond alone carries them (false). EDEM's manual
+          says the bond acts in addition to the base model and that broken-bond particles interact as hard
+          spheres; it does not say whether the base model acts between bonded spheres.
+        default: true
   edem_reproduction:
     type: object
     description: "Beyond the paper (DEM mode): our DEM at the paper's 35 published design points (Tables 4, 6, 8) beside EDEM's responses, with the RMS log ratio on Table 4 and, held out, on Tables 6 and 8 (results/dem/tables/edem_reproduction.csv and .json, a 1:1 figure, a report section)."

@@ -86,9 +86,14 @@ def load_params(spec) -> tuple[dict, dict]:
 # ----------------------------------------------------------------------------- scenario
 def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_GAP,
                   rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, duration=0.05, threads=1,
-                  time_step=None):
+                  time_step=None, bond_formation_distance=None, contact_while_bonded=True):
     """The drop's :class:`~dem.scenario.Scenario` (SI): the pot x (bottom at z = 0) placed start_gap above
-    the plate at z = 0, falling at the analytic velocity; returns (scenario, v0, gap)."""
+    the plate at z = 0, falling at the analytic velocity; returns (scenario, v0, gap).
+
+    Two conventions EDEM leaves unstated (issue 13): ``bond_formation_distance`` (m), the centre
+    distance below which two spheres bond (None: 2 R_B, the bond disc's diameter, our default; EDEM
+    judges it by a contact radius it says must exceed the physical one); ``contact_while_bonded``:
+    whether spheres joined by an intact bond also push through Hertz-Mindlin (True, our default)."""
     if not drop_height > 0:
         raise ScenarioError(f"drop height must be positive, got {drop_height * 1e3:g} mm")
     gap = min(float(start_gap), float(drop_height))
@@ -118,8 +123,13 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
         "walls": [{"name": "plate", "point": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"}],
         "bonds": {"materials": ["pot", "pot"], "radius": si["bond_radius"],
                   "normal_stiffness": si["bond_stiffness"], "shear_stiffness": si["bond_stiffness"],
-                  "normal_strength": si["ultimate_stress"], "shear_strength": si["ultimate_stress"]},
+                  "normal_strength": si["ultimate_stress"], "shear_strength": si["ultimate_stress"],
+                  "contact_while_bonded": bool(contact_while_bonded)},
     }
+    if bond_formation_distance is not None:
+        if not bond_formation_distance > 0:
+            raise ScenarioError(f"bond formation distance must be positive, got {bond_formation_distance * 1e3:g} mm")
+        settings["bonds"]["formation_distance"] = float(bond_formation_distance)
     sc = Scenario.from_arrays(settings, position=pos, radius=radius, material="pot",
                               velocity=np.array([0.0, 0.0, -v0]), source="drop")
     return sc, v0, gap
@@ -173,12 +183,15 @@ class DropResult:
 def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
              rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, time_step=None, after_contact=0.03,
              separation_hold=2.0e-3, threads=1, scale_bond_radius=False, vtk_interval=None,
-             history_interval=HISTORY_INTERVAL, max_time=None, added_mass=0.0):
+             history_interval=HISTORY_INTERVAL, max_time=None, added_mass=0.0,
+             bond_formation_distance=None, contact_while_bonded=True):
     """One drop.  pot: folder (particles.csv, pot.json) or (x, radius, info); params: file or dict
     in paper units; drop_height in m.  The run stops ``separation_hold`` after the pot has left the
     plate (no plate contact; the rebound then follows from the ballistic flight of the centre of
     mass) or ``after_contact`` after the first contact.  ``added_mass`` (kg): the stem and leaves of a
-    whole seedling, carried by the spheres in the top 20 % of the fill (:func:`add_top_mass`)."""
+    whole seedling, carried by the spheres in the top 20 % of the fill (:func:`add_top_mass`).
+    ``bond_formation_distance`` (m; None = 2 R_B) and ``contact_while_bonded``: see :func:`drop_scenario`;
+    with ``scale_bond_radius`` the formation distance scales with the bond radius."""
     from dem.runner import (Probe, bond_elastic_energy, build_simulation, contact_elastic_energy, run_loop,
                             set_threads)
     from .pot import PAPER_RADIUS, read_pot
@@ -193,10 +206,14 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     drop_height = float(drop_height)
     if scale_bond_radius:
         si = dict(si, bond_radius=si["bond_radius"] * radius / PAPER_RADIUS)
+        if bond_formation_distance is not None:
+            bond_formation_distance = bond_formation_distance * radius / PAPER_RADIUS
     fall_time = math.sqrt(2.0 * max(drop_height - min(start_gap, drop_height), 0.0) / GRAVITY)
     est = (math.sqrt(2 * min(start_gap, drop_height) / GRAVITY) if drop_height > 0 else 0) + after_contact + 0.01
     sc, v0, gap = drop_scenario(x, radius, density, si, drop_height, start_gap, rayleigh_fraction,
-                                     duration=est, threads=threads, time_step=time_step)
+                                duration=est, threads=threads, time_step=time_step,
+                                bond_formation_distance=bond_formation_distance,
+                                contact_while_bonded=contact_while_bonded)
     threads_used = set_threads(threads)
     pot_mass = float(np.sum(sc.mass))
     sc.mass, sc.inertia, top = add_top_mass(sc.position, sc.radius, sc.mass, sc.inertia, added_mass)
@@ -350,6 +367,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
         "added_mass_particles": int(top.size),
         "bond_radius_used_mm": si["bond_radius"] * 1e3,
         "bond_radius_scaled": bool(scale_bond_radius),
+        "bond_formation_distance_mm": (sc.bonds["formation_distance"] * 1e3),
+        "contact_while_bonded": bool(contact_while_bonded),
         "drop_height_mm": drop_height * 1e3,
         "start_gap_mm": gap * 1e3,
         "impact_velocity_m_s": v_impact,
@@ -509,6 +528,10 @@ def add_drop_arguments(p):
     p.add_argument("--scale-bond-radius", action=argparse.BooleanOptionalAction, default=True,
                    help="scale bond_radius_mm by the pot's particle radius / 1.3 mm, as `potcal bonds` does "
                         "(default: on; no effect on the paper's 1.3 mm pot)")
+    p.add_argument("--bond-formation-distance-mm", type=float, default=None,
+                   help="bond the spheres closer than this centre distance (default: 2 x the bond radius)")
+    p.add_argument("--contact-while-bonded", action=argparse.BooleanOptionalAction, default=True,
+                   help="spheres joined by an intact bond also push through Hertz-Mindlin (default: on)")
     p.add_argument("--vtk-ms", type=float, default=None, help="write a VTK frame every this many ms")
     p.add_argument("--added-mass-g", type=float, default=0.0,
                    help="mass (g) of a seedling's stem and leaves, carried by the spheres in the top "
@@ -528,12 +551,17 @@ def run_drop_cli(args):
             raise ScenarioError(f"--start-gap-mm: must be >= 0, got {args.start_gap_mm:g}")
         if not (math.isfinite(args.after_contact_ms) and args.after_contact_ms > 0):
             raise ScenarioError(f"--after-contact-ms: must be positive, got {args.after_contact_ms:g}")
+        fd = getattr(args, "bond_formation_distance_mm", None)
+        if fd is not None and not (math.isfinite(fd) and fd > 0):
+            raise ScenarioError(f"--bond-formation-distance-mm: must be positive, got {fd:g}")
         res = run_drop(args.pot, args.params, args.drop_height_mm * 1e-3,
                        start_gap=args.start_gap_mm * 1e-3, rayleigh_fraction=args.rayleigh_fraction,
                        after_contact=args.after_contact_ms * 1e-3, threads=args.threads,
                        scale_bond_radius=args.scale_bond_radius,
                        vtk_interval=args.vtk_ms * 1e-3 if args.vtk_ms else None,
-                       added_mass=added_g * 1e-3)
+                       added_mass=added_g * 1e-3,
+                       bond_formation_distance=None if fd is None else fd * 1e-3,
+                       contact_while_bonded=getattr(args, "contact_while_bonded", True))
     except (ScenarioError, BlowUpError) as exc:
         write_drop_failure(args.outdir, exc)
         raise

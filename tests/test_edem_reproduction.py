@@ -1,0 +1,148 @@
+"""The EDEM reproduction stage (issue 13): the paper's 35 published points, and the scores of ours against
+EDEM's, checked against the paper's own Table 5 and against planted ratios."""
+import copy
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from potcal import edem_reproduction as er
+from potcal.designs import factors_from_config, plackett_burman
+from potcal.errors import InputError
+from potcal.io import write_csv
+from support import ROOT
+
+PAPER = ROOT / "data" / "raw" / "paper"
+CONFIG = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+FACTORS = CONFIG["factors"]
+SYMBOLS = [f["symbol"] for f in FACTORS]
+
+
+def test_edem_effects_from_table4_are_the_papers_table5():
+    """EDEM's effects as the stage computes them from Table 4's responses reproduce the paper's printed
+    Table 5 (effects to 2 decimals, ranks), so the comparison of factors uses the paper's numbers."""
+    from potcal.screening import main_effects
+    pts = er.published_points(PAPER, FACTORS)
+    t4 = pts[pts.table == "table4"]
+    coded = t4[[f"{s}_coded" for s in SYMBOLS]].rename(columns=lambda c: c[:-6])
+    eff = main_effects(coded, t4.edem_N.to_numpy()).set_index("factor")
+    t5 = pd.read_csv(PAPER / "table5_pb_significance.csv").set_index("factor")
+    for f in t5.index:
+        assert eff.loc[f, "effect"] == pytest.approx(t5.loc[f, "effect"], abs=0.005 + 1e-9), f
+        assert eff.loc[f, "rank"] == t5.loc[f, "rank"], f
+
+
+def test_published_points_and_design():
+    pts = er.published_points(PAPER, FACTORS)
+    assert pts.groupby("table").size().to_dict() == {"table4": 12, "table6": 6, "table8": 17}
+    t7 = pd.read_csv(PAPER / "table7_bbd_levels.csv").set_index("factor")
+    t8 = pts[pts.table == "table8"]
+    assert set(t8.X9) == set(t7.loc["X9", ["level_minus1", "level_0", "level_plus1"]])
+    for s, v in er.PAPER_HELD.items():           # the factors the paper did not vary
+        assert (pts[pts.table != "table4"][s] == v).all()
+    t4 = pts[pts.table == "table4"]
+    lo = {f["symbol"]: f["low"] for f in FACTORS}
+    assert (t4.X11[t4.X11_coded < 0] == lo["X11"]).all()
+
+
+def test_design_runs_each_distinct_point_once(tmp_path):
+    design = er.design_edem(PAPER, FACTORS, tmp_path / "edem_design.csv")
+    tags = ";".join(design.published_as).split(";")
+    assert len(tags) == 23 and len(set(tags)) == 23          # every point of Tables 6 and 8, once
+    assert len(design) == 18                                # 5 centre runs + Table 6 step 2: one point
+    assert design.run_id.is_unique and design.run_id.str.match(r"^edem\d{2}-[0-9a-f]{8}$").all()
+    centre = design[design.published_as.str.contains("table8:1;")]
+    assert centre[["X5", "X9", "X11"]].iloc[0].tolist() == [0.37, 0.4, 1.77]
+    again = er.design_edem(PAPER, FACTORS, tmp_path / "again.csv")
+    assert again.run_id.tolist() == design.run_id.tolist()  # stable ids
+
+
+def _responses(tmp_path, ours_table4, ours_distinct):
+    """PB design and responses, edem design and responses, with our responses given by functions of
+    EDEM's values (a planted relation); returns the stage's result and table."""
+    pb = plackett_burman(factors_from_config(FACTORS))
+    write_csv(pb, tmp_path / "pb_design.csv")
+    pts = er.published_points(PAPER, FACTORS)
+    t4 = pts[pts.table == "table4"]
+    coded = [f"{s}_coded" for s in SYMBOLS]
+    force = []
+    for _, row in pb.iterrows():
+        hit = t4[(t4[coded].to_numpy() == row[coded].to_numpy(float)).all(axis=1)]
+        force.append(ours_table4(float(hit.edem_N.iloc[0])))
+    write_csv(pd.DataFrame({"run_id": pb.run_id, "impact_force_N": force, "impact_force_sd": 0.1,
+                            "n_replicates": 3}), tmp_path / "pb.csv")
+    design = er.design_edem(PAPER, FACTORS, tmp_path / "edem_design.csv")
+    held = pts[pts.table != "table4"].set_index(["table", "table_run"]).edem_N
+    forces = []
+    for tags in design.published_as:
+        edem = [held[(t.split(":")[0], int(t.split(":")[1]))] for t in tags.split(";")]
+        forces.append(ours_distinct(edem))
+    write_csv(pd.DataFrame({"run_id": design.run_id, "impact_force_N": forces, "impact_force_sd": 0.2,
+                            "n_replicates": 1}), tmp_path / "edem.csv")
+    result = er.reproduction(PAPER, FACTORS, tmp_path / "pb_design.csv", tmp_path / "pb.csv",
+                             tmp_path / "edem_design.csv", tmp_path / "edem.csv", tmp_path / "t.csv",
+                             tmp_path / "t.json")
+    return result, pd.read_csv(tmp_path / "t.csv"), held
+
+
+def test_a_planted_ratio_is_measured(tmp_path):
+    """Ours = 1.2 x EDEM on Table 4 and 1.2 x the geometric mean of EDEM's values at each distinct point
+    of Tables 6 and 8: the scores are the planted ones, computed here independently."""
+    result, table, held = _responses(tmp_path, lambda e: 1.2 * e,
+                                     lambda es: 1.2 * math.exp(np.mean(np.log(es))))
+    assert len(table) == 35
+    assert result["rms_log_ratio_table4"] == pytest.approx(math.log(1.2), rel=1e-12)
+    # held out: at a point published k times, ln(ours / EDEM_i) = ln 1.2 + ln gm - ln EDEM_i
+    design = pd.read_csv(tmp_path / "edem_design.csv")
+    lr = []
+    for tags in design.published_as:
+        edem = np.array([held[(t.split(":")[0], int(t.split(":")[1]))] for t in tags.split(";")])
+        lr += list(math.log(1.2) + np.mean(np.log(edem)) - np.log(edem))
+    assert result["rms_log_ratio_tables6_8"] == pytest.approx(math.sqrt(np.mean(np.square(lr))), rel=1e-12)
+    # Table 4 effects scale by 1.2; Lenth's test is scale-free: the same p-values and ranks
+    for e in result["effects_table4"]:
+        assert e["ours_effect_N"] == pytest.approx(1.2 * e["edem_effect_N"], rel=1e-9, abs=1e-12)
+        assert e["ours_lenth_p"] == pytest.approx(e["edem_lenth_p"], rel=1e-9)
+        assert e["ours_rank"] == e["edem_rank"] and e["same_sign"]
+    assert result["edem_repeat_log_sd"] == pytest.approx(np.std(np.log([7.67, 9.68, 9.53, 9.87, 9.46, 9.08]),
+                                                                ddof=1), rel=1e-12)
+
+
+def test_no_relation_is_found_where_none_is_planted(tmp_path):
+    """Ours constant (a pot whose force ignores every factor): the correlation with EDEM is 0, the
+    slope 0 (the correlation undefined), and every one of our effects 0 while EDEM's are not."""
+    result, table, _ = _responses(tmp_path, lambda e: 20.0, lambda es: 20.0)
+    assert result["ours_vs_edem"]["slope"] == pytest.approx(0.0, abs=1e-12)
+    assert result["ours_vs_edem"]["correlation"] is None
+    assert all(abs(e["ours_effect_N"]) < 1e-12 for e in result["effects_table4"])
+    assert max(abs(e["edem_effect_N"]) for e in result["effects_table4"]) > 3.0
+    assert np.allclose(table.log_ratio, np.log(20.0 / table.edem_N))
+
+
+def test_a_missing_response_is_named(tmp_path):
+    _responses(tmp_path, lambda e: e, lambda es: es[0])
+    resp = pd.read_csv(tmp_path / "edem.csv").iloc[1:]
+    write_csv(resp, tmp_path / "edem.csv")
+    with pytest.raises(ValueError, match=r"edem.csv: no response for table6 run 1"):
+        er.reproduction(PAPER, FACTORS, tmp_path / "pb_design.csv", tmp_path / "pb.csv",
+                        tmp_path / "edem_design.csv", tmp_path / "edem.csv", tmp_path / "t.csv", tmp_path / "t.json")
+
+
+def test_config_checks():
+    from potcal.config import check_config
+    from snakemake.utils import validate
+    cfg = copy.deepcopy(CONFIG)
+    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"), set_default=True)
+    check_config(copy.deepcopy(cfg))
+    bad = copy.deepcopy(cfg)
+    bad["edem_reproduction"]["seeds"] = [7]
+    with pytest.raises(InputError, match=r"edem_reproduction.seeds.*among dem.seeds"):
+        check_config(bad)
+    few = copy.deepcopy(cfg)
+    few["factors"] = [f for f in few["factors"] if f["symbol"] != "X2"]
+    with pytest.raises(InputError, match=r"edem_reproduction.enabled"):
+        check_config(few)
+    few["edem_reproduction"]["enabled"] = False
+    check_config(few)
