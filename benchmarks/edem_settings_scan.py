@@ -10,6 +10,8 @@ A setting is one choice of each convention (the config keys of ``dem``):
   fixed centre distance, found on this packing, that forms the paper's 42 027 bonds at every X11);
 * ``contact_while_bonded``: ``hertz`` (bonded spheres also push through Hertz-Mindlin) or ``bond_only``;
 * ``density``: ``mass`` (pot mass / sphere volume, our default) or ``bulk`` (Table 1's bulk density);
+* ``rolling``: ``capped`` (the rolling-friction torque capped at I |w| / dt per contact, ours) or
+  ``uncapped`` (EDEM's constant torque as documented);
 * ``peak``: ``instantaneous`` or ``stored`` (the 1e-4 s save grid) - both read from the same drop.
 
 Each setting runs our DEM at the points of the chosen tables (Table 4: the 12 Plackett-Burman runs, at
@@ -23,7 +25,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import math
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -37,7 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
 
 SETTINGS = {"formation": ("2RB", "paper_count"), "contact": ("hertz", "bond_only"),
-            "density": ("mass", "bulk")}
+            "density": ("mass", "bulk"), "rolling": ("capped", "uncapped")}
 
 
 def paper_count_distance(x, radius, target=None):
@@ -61,7 +62,8 @@ def _one(job):
     params = {dem_parameter_name(e): float(values[e["symbol"]]) for e in factors}
     t0 = time.perf_counter()
     res = run_drop((x, radius, info), params, 0.35, threads=1, bond_formation_distance=fd,
-                   contact_while_bonded=setting["contact"] == "hertz")
+                   contact_while_bonded=setting["contact"] == "hertz",
+                   rolling_torque_cap=setting.get("rolling", "capped") == "capped")
     s = res.summary
     return {**setting, "peak_force_N": s["peak_force_N"], "peak_force_stored_N": s["peak_force_stored_N"],
             "restitution": s["restitution"], "bonds_formed": s["bonds_formed"], "steps": s["steps"],
@@ -76,7 +78,8 @@ def main():
     ap.add_argument("--pot", required=True, help="a packing folder of the paper pot (particles.csv, pot.json)")
     ap.add_argument("--tables", default="table4", help="comma-separated: table4, table6, table8")
     ap.add_argument("--settings", default="all",
-                    help="'all', or ';'-separated formation,contact,density triples, e.g. 2RB,hertz,mass")
+                    help="'all', or ';'-separated formation,contact,density[,rolling] choices, e.g. "
+                         "2RB,hertz,mass;paper_count,bond_only,bulk,uncapped (rolling default: capped)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "edem_settings"))
     a = ap.parse_args()
@@ -92,7 +95,8 @@ def main():
     if a.settings == "all":
         combos = list(itertools.product(*SETTINGS.values()))
     else:
-        combos = [tuple(t.split(",")) for t in a.settings.split(";")]
+        combos = [tuple(t.split(",")) + (("capped",) if len(t.split(",")) == 3 else ())
+                  for t in a.settings.split(";")]
     jobs = []
     for combo in combos:
         setting = dict(zip(SETTINGS, combo))

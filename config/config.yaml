@@ -16,6 +16,10 @@ dem:
   scale_bond_radius: false   # true for a coarse pot: bond radius scaled by sphere radius / 1.3 mm
   start_gap_mm: 0.5
   peak_force: instantaneous   # or `stored`: the peak of the force saved every 1e-4 s (the paper's EDEM)
+  # conventions EDEM leaves unstated (issue 13; the schema says what EDEM's manual documents for each)
+  bond_formation_distance_mm: null  # null: bonds below 2 R_B (the count follows X11); a number: one fixed distance
+  contact_while_bonded: true        # false: an intact bond alone carries its pair (no Hertz between them)
+  rolling_friction_torque: capped   # or `uncapped`: EDEM's constant torque without our I|w|/dt cap
 
 edem_reproduction:            # beyond the paper: our DEM at EDEM's 35 published points (Tables 4, 6, 8)
   enabled: true

@@ -179,7 +179,9 @@ def rolling_friction_torque(wx, wy, wz, rolling_friction, normal_force, lever_ar
 
     R_i is the distance from the particle centre to the contact point and w the particle's own
     angular velocity.  The magnitude is capped at I |w| / dt so that the torque alone cannot
-    reverse the spin within one step (the model's chatter at rest is removed).
+    reverse the spin within one step (the model's chatter at rest is removed); dt = 0: no cap
+    (EDEM's model as documented; callers pass dt times the pair's rolling_torque_cap, 1 or 0).
+    The cap is per contact: a sphere with n contacts can still receive up to n I |w| / dt.
     """
     if rolling_friction == 0.0:
         return 0.0, 0.0, 0.0

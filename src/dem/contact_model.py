@@ -23,7 +23,9 @@ from .contact_laws import (kuwabara_kono_damping_coefficient, mindlin_tangential
 
 # rows of the stacked material-pair table (Simulation.laws); material_pair reads them in this order
 LAW_TABLE = ("youngs_star", "shear_star", "damping_ratio", "static_friction", "rolling_friction",
-             "yield_pressure", "damping_time")
+             "yield_pressure", "damping_time", "rolling_torque_cap")
+# optional rows and the value they take when a scenario does not set them
+LAW_TABLE_DEFAULTS = {"yield_pressure": 0.0, "damping_time": 0.0, "rolling_torque_cap": 1.0}
 # contact history slots: tangential displacement (0-2), largest overlap (3, Thornton's law)
 HISTORY_WIDTH = 4
 
@@ -31,9 +33,11 @@ HISTORY_WIDTH = 4
 @njit(cache=True, inline="always")
 def material_pair(laws, a, b):
     """The laws of material pair (a, b): (E*, G*, damping ratio beta, static friction, rolling
-    friction, yield pressure p_y (0 = Hertz), Kuwabara-Kono damping time A (0 = off))."""
+    friction, yield pressure p_y (0 = Hertz), Kuwabara-Kono damping time A (0 = off), rolling torque
+    cap (1: each contact's torque capped at I |w| / dt, our default; 0: EDEM's constant torque as
+    documented, uncapped))."""
     return (laws[0, a, b], laws[1, a, b], laws[2, a, b], laws[3, a, b], laws[4, a, b],
-            laws[5, a, b], laws[6, a, b])
+            laws[5, a, b], laws[6, a, b], laws[7, a, b])
 
 
 @njit(cache=True, inline="always")

@@ -98,7 +98,7 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
         py = vry
         pz = vrz
         pn = vn
-    youngs, shear, beta, mu_s, mu_r, p_y, a_kk = material_pair(laws, mi, mj)
+    youngs, shear, beta, mu_s, mu_r, p_y, a_kk, cap = material_pair(laws, mi, mj)
     fn, f_el, ftx, fty, ftz, hx, hy, hz, max_overlap = contact_response(
         nx, ny, nz, overlap, r_star, m_star, vtx, vty, vtz, px - pn * nx, py - pn * ny, pz - pn * nz,
         pn, history[k, 0], history[k, 1], history[k, 2], history[k, 3], youngs, shear, beta, mu_s,
@@ -114,8 +114,10 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
     bx = ny * ftz - nz * fty
     by = nz * ftx - nx * ftz
     bz = nx * fty - ny * ftx
-    rix, riy, riz = rolling_friction_torque(w[i, 0], w[i, 1], w[i, 2], mu_r, f_el, li, inertia[i], dt)
-    rjx, rjy, rjz = rolling_friction_torque(w[j, 0], w[j, 1], w[j, 2], mu_r, f_el, lj, inertia[j], dt)
+    rix, riy, riz = rolling_friction_torque(w[i, 0], w[i, 1], w[i, 2], mu_r, f_el, li, inertia[i],
+                                            dt * cap)   # cap 0: uncapped
+    rjx, rjy, rjz = rolling_friction_torque(w[j, 0], w[j, 1], w[j, 2], mu_r, f_el, lj, inertia[j],
+                                            dt * cap)
     tix = -li * bx + rix
     tiy = -li * by + riy
     tiz = -li * bz + riz

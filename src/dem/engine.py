@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit, prange
 
 from .bonds import bond_chunk, bond_constants, bond_run, bond_state_array, unpack_bond_state
-from .contact_model import HISTORY_WIDTH, LAW_TABLE
+from .contact_model import HISTORY_WIDTH, LAW_TABLE, LAW_TABLE_DEFAULTS
 from .contacts import pair_chunk
 from .integrator import kick_drift_particle, kick_drift_predict, predict_velocities, reset_forces
 from .neighbours import (build_pair_list, carry_history, incident_lists, item_chunks,
@@ -284,7 +284,8 @@ class Simulation:
     inertia (N,); material (N,) int; fixed (N,) bool (velocity prescribed).
     Material-pair tables (n_mat, n_mat): youngs_star, shear_star, damping_ratio, static_friction,
     rolling_friction; optional (0 = off), for sphere pairs and walls alike: yield_pressure
-    (Thornton's limiting contact pressure, Pa) and damping_time (Kuwabara-Kono A, s); kept
+    (Thornton's limiting contact pressure, Pa) and damping_time (Kuwabara-Kono A, s), and
+    rolling_torque_cap (1, default: capped at I |w| / dt per contact; 0: uncapped); kept
     stacked in ``laws`` (contact_model.LAW_TABLE), ``tables`` names its rows.  Walls: wall_point, wall_normal, wall_velocity (W,3); wall_material (W,).
     Bonds: bond_i, bond_j and ``bond_params`` dict(normal_stiffness, shear_stiffness, radius,
     normal_strength, shear_strength).
@@ -316,7 +317,9 @@ class Simulation:
         for row, k in enumerate(LAW_TABLE):
             if k in tables:
                 self.laws[row] = np.asarray(tables[k], dtype=f64).reshape(n_mat, n_mat)
-            elif k not in ("yield_pressure", "damping_time"):
+            elif k in LAW_TABLE_DEFAULTS:
+                self.laws[row] = LAW_TABLE_DEFAULTS[k]
+            else:
                 raise KeyError(f"material-pair table {k!r} missing")
         walls = walls or {}
         n_walls = len(walls.get("point", []))

@@ -314,15 +314,20 @@ def contact_laws_beyond_hertz(sc: Scenario):
     out = []
     py = sc.tables.get("yield_pressure")
     a = sc.tables.get("damping_time")
+    cap = sc.tables.get("rolling_torque_cap")
     if py is None or a is None:
         return out
     nm = len(sc.material_names)
     for i in range(nm):
         for j in range(i, nm):
-            if py[i, j] > 0 or a[i, j] > 0:
-                out.append({"materials": [sc.material_names[i], sc.material_names[j]],
-                            "yield_pressure": float(py[i, j]) if py[i, j] > 0 else None,
-                            "damping_time": float(a[i, j])})
+            uncapped = cap is not None and cap[i, j] == 0.0
+            if py[i, j] > 0 or a[i, j] > 0 or uncapped:
+                rec = {"materials": [sc.material_names[i], sc.material_names[j]],
+                       "yield_pressure": float(py[i, j]) if py[i, j] > 0 else None,
+                       "damping_time": float(a[i, j])}
+                if uncapped:   # only when used: records of capped runs are unchanged
+                    rec["rolling_torque_cap"] = False
+                out.append(rec)
     return out
 
 

@@ -29,7 +29,9 @@ INTERACTION_KEYS = ("materials", "restitution", "static_friction", "rolling_fric
 # optional, for sphere-sphere and sphere-wall contacts alike (one contact chain, dem.contact_model):
 # Thornton's limiting contact pressure (Pa; absent = off = Hertz) and the Kuwabara-Kono dissipative
 # time constant (s; absent or 0 = off)
-INTERACTION_OPTIONAL_KEYS = ("yield_pressure", "damping_time")
+# rolling_torque_cap: false drops the cap of the rolling-friction torque at I |w| / dt (EDEM's constant
+# torque as documented; true, the default: capped per contact)
+INTERACTION_OPTIONAL_KEYS = ("yield_pressure", "damping_time", "rolling_torque_cap")
 PARTICLE_KEYS = ("position", "radius", "material", "velocity", "angular_velocity", "fixed")
 WALL_KEYS = ("name", "point", "normal", "material", "velocity")
 BOND_KEYS = ("materials", "radius", "formation_distance", "normal_stiffness", "shear_stiffness",
@@ -315,7 +317,11 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
                       plausible="yield_pressure") if "yield_pressure" in entry else 0.0)
         a_kk = (_number(ctx, entry, "damping_time", path, lo=0.0, unit="s", plausible="damping_time")
                 if "damping_time" in entry else 0.0)
-        given[key] = (e, mu, mur, py, a_kk)
+        cap = entry.get("rolling_torque_cap", True)
+        if not isinstance(cap, bool):
+            ctx.fail(f"{path}.rolling_torque_cap", f"expected true or false, got {cap!r}", entry,
+                     "rolling_torque_cap")
+        given[key] = (e, mu, mur, py, a_kk, 1.0 if cap else 0.0)
 
     used = sorted(set(material.tolist()))
     needed = set()
@@ -332,12 +338,13 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
                                      f"[{names[key[0]]}, {names[key[1]]}], which can touch", data, "interactions")
     tables = {k: np.zeros((nm, nm)) for k in
               ("youngs_star", "shear_star", "damping_ratio", "static_friction", "rolling_friction",
-               "restitution", "yield_pressure", "damping_time")}
+               "restitution", "yield_pressure", "damping_time", "rolling_torque_cap")}
     for a in range(nm):
         for b in range(nm):
             tables["youngs_star"][a, b] = effective_youngs_modulus(ym[a], nu[a], ym[b], nu[b])
             tables["shear_star"][a, b] = effective_shear_modulus(sm[a], nu[a], sm[b], nu[b])
-            e, mu, mur, py, a_kk = given.get((min(a, b), max(a, b)), (1.0, 0.0, 0.0, 0.0, 0.0))
+            e, mu, mur, py, a_kk, cap = given.get((min(a, b), max(a, b)), (1.0, 0.0, 0.0, 0.0, 0.0, 1.0))
+            tables["rolling_torque_cap"][a, b] = cap
             tables["restitution"][a, b] = e
             tables["yield_pressure"][a, b] = py
             tables["damping_time"][a, b] = a_kk

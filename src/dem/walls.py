@@ -62,7 +62,7 @@ def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wa
         py = vp[p, 1] - lever * (wp[p, 2] * nx - wp[p, 0] * nz) - wall_velocity[q, 1]
         pz = vp[p, 2] - lever * (wp[p, 0] * ny - wp[p, 1] * nx) - wall_velocity[q, 2]
         pn = px * nx + py * ny + pz * nz
-        youngs, shear, beta, mu_s, mu_r, p_y, a_kk = material_pair(laws, mp, mw)
+        youngs, shear, beta, mu_s, mu_r, p_y, a_kk, cap = material_pair(laws, mp, mw)
         fn, f_el, ftx, fty, ftz, hx, hy, hz, max_overlap = contact_response(
             nx, ny, nz, overlap, r, mass[p], vtx, vty, vtz, px - pn * nx, py - pn * ny, pz - pn * nz,
             pn, history[q, p, 0], history[q, p, 1], history[q, p, 2], history[q, p, 3], youngs, shear,
@@ -74,7 +74,8 @@ def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wa
         fx = fn * nx + ftx
         fy = fn * ny + fty
         fz = fn * nz + ftz
-        rx, ry, rz = rolling_friction_torque(w[p, 0], w[p, 1], w[p, 2], mu_r, f_el, lever, inertia[p], dt)
+        rx, ry, rz = rolling_friction_torque(w[p, 0], w[p, 1], w[p, 2], mu_r, f_el, lever, inertia[p],
+                                             dt * cap)
         force[p, 0] += fx
         force[p, 1] += fy
         force[p, 2] += fz

@@ -41,7 +41,8 @@ def model_conventions(settings: dict) -> dict:
     """``run_drop``'s keywords for the conventions EDEM leaves unstated (config ``dem``; mm -> m here, once)."""
     fd = settings.get("bond_formation_distance_mm")
     return {"bond_formation_distance": None if fd is None else float(fd) * 1e-3,
-            "contact_while_bonded": bool(settings.get("contact_while_bonded", True))}
+            "contact_while_bonded": bool(settings.get("contact_while_bonded", True)),
+            "rolling_torque_cap": settings.get("rolling_friction_torque", "capped") == "capped"}
 
 
 def pack(seed: int, props_json, settings: dict, outdir):

@@ -298,6 +298,6 @@ def edem_one_to_one(table: pd.DataFrame, scores: dict):
     ax.set_ylabel("our DEM impact force [N]")
     ax.set_title(f"RMS log ratio: Table 4 {scores['rms_log_ratio_table4']:.2f}, "
                  f"Tables 6+8 {scores['rms_log_ratio_tables6_8']:.2f}", fontsize=10)
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     return fig

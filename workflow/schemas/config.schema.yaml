@@ -33,7 +33,7 @@ properties:
     description: The DEM model of the pot and its drop test (responses = dem).
     default: {seeds: [1, 2, 3], n_particles: 2587, particle_radius_mm: 1.3, use_bulk_density: false,
               rayleigh_fraction: 0.01, scale_bond_radius: false, start_gap_mm: 0.5, peak_force: instantaneous,
-              bond_formation_distance_mm: null, contact_while_bonded: true}
+              bond_formation_distance_mm: null, contact_while_bonded: true, rolling_friction_torque: capped}
     additionalProperties: false
     properties:
       seeds:
@@ -99,6 +99,14 @@ properties:
           says the bond acts in addition to the base model and that broken-bond particles interact as hard
           spheres; it does not say whether the base model acts between bonded spheres.
         default: true
+      rolling_friction_torque:
+        type: string
+        enum: [capped, uncapped]
+        description: >-
+          EDEM's constant directional torque -mu_r F_n R w/|w| per contact: capped (ours, the default) at
+          I |w| / dt per contact, so that one contact cannot reverse the spin within a step; uncapped: as
+          EDEM documents it (no cap is documented; the torque then reverses a slow spin every step).
+        default: capped
   edem_reproduction:
     type: object
     description: "Beyond the paper (DEM mode): our DEM at the paper's 35 published design points (Tables 4, 6, 8) beside EDEM's responses, with the RMS log ratio on Table 4 and, held out, on Tables 6 and 8 (results/dem/tables/edem_reproduction.csv and .json, a 1:1 figure, a report section)."

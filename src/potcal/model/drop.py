@@ -86,14 +86,17 @@ def load_params(spec) -> tuple[dict, dict]:
 # ----------------------------------------------------------------------------- scenario
 def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_GAP,
                   rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, duration=0.05, threads=1,
-                  time_step=None, bond_formation_distance=None, contact_while_bonded=True):
+                  time_step=None, bond_formation_distance=None, contact_while_bonded=True,
+                  rolling_torque_cap=True):
     """The drop's :class:`~dem.scenario.Scenario` (SI): the pot x (bottom at z = 0) placed start_gap above
     the plate at z = 0, falling at the analytic velocity; returns (scenario, v0, gap).
 
     Two conventions EDEM leaves unstated (issue 13): ``bond_formation_distance`` (m), the centre
     distance below which two spheres bond (None: 2 R_B, the bond disc's diameter, our default; EDEM
     judges it by a contact radius it says must exceed the physical one); ``contact_while_bonded``:
-    whether spheres joined by an intact bond also push through Hertz-Mindlin (True, our default)."""
+    whether spheres joined by an intact bond also push through Hertz-Mindlin (True, our default);
+    ``rolling_torque_cap``: the rolling-friction torque capped at I |w| / dt per contact (True, our
+    default) or EDEM's constant torque as documented (False)."""
     if not drop_height > 0:
         raise ScenarioError(f"drop height must be positive, got {drop_height * 1e3:g} mm")
     gap = min(float(start_gap), float(drop_height))
@@ -126,6 +129,9 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
                   "normal_strength": si["ultimate_stress"], "shear_strength": si["ultimate_stress"],
                   "contact_while_bonded": bool(contact_while_bonded)},
     }
+    if not rolling_torque_cap:
+        for inter in settings["interactions"]:
+            inter["rolling_torque_cap"] = False
     if bond_formation_distance is not None:
         if not bond_formation_distance > 0:
             raise ScenarioError(f"bond formation distance must be positive, got {bond_formation_distance * 1e3:g} mm")
@@ -184,13 +190,14 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
              rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, time_step=None, after_contact=0.03,
              separation_hold=2.0e-3, threads=1, scale_bond_radius=False, vtk_interval=None,
              history_interval=HISTORY_INTERVAL, max_time=None, added_mass=0.0,
-             bond_formation_distance=None, contact_while_bonded=True):
+             bond_formation_distance=None, contact_while_bonded=True, rolling_torque_cap=True):
     """One drop.  pot: folder (particles.csv, pot.json) or (x, radius, info); params: file or dict
     in paper units; drop_height in m.  The run stops ``separation_hold`` after the pot has left the
     plate (no plate contact; the rebound then follows from the ballistic flight of the centre of
     mass) or ``after_contact`` after the first contact.  ``added_mass`` (kg): the stem and leaves of a
     whole seedling, carried by the spheres in the top 20 % of the fill (:func:`add_top_mass`).
-    ``bond_formation_distance`` (m; None = 2 R_B) and ``contact_while_bonded``: see :func:`drop_scenario`;
+    ``bond_formation_distance`` (m; None = 2 R_B), ``contact_while_bonded``, ``rolling_torque_cap``: see
+    :func:`drop_scenario`;
     with ``scale_bond_radius`` the formation distance scales with the bond radius."""
     from dem.runner import (Probe, bond_elastic_energy, build_simulation, contact_elastic_energy, run_loop,
                             set_threads)
@@ -213,7 +220,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     sc, v0, gap = drop_scenario(x, radius, density, si, drop_height, start_gap, rayleigh_fraction,
                                 duration=est, threads=threads, time_step=time_step,
                                 bond_formation_distance=bond_formation_distance,
-                                contact_while_bonded=contact_while_bonded)
+                                contact_while_bonded=contact_while_bonded,
+                                rolling_torque_cap=rolling_torque_cap)
     threads_used = set_threads(threads)
     pot_mass = float(np.sum(sc.mass))
     sc.mass, sc.inertia, top = add_top_mass(sc.position, sc.radius, sc.mass, sc.inertia, added_mass)
@@ -369,6 +377,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
         "bond_radius_scaled": bool(scale_bond_radius),
         "bond_formation_distance_mm": (sc.bonds["formation_distance"] * 1e3),
         "contact_while_bonded": bool(contact_while_bonded),
+        "rolling_torque_cap": bool(rolling_torque_cap),
         "drop_height_mm": drop_height * 1e3,
         "start_gap_mm": gap * 1e3,
         "impact_velocity_m_s": v_impact,
@@ -532,6 +541,9 @@ def add_drop_arguments(p):
                    help="bond the spheres closer than this centre distance (default: 2 x the bond radius)")
     p.add_argument("--contact-while-bonded", action=argparse.BooleanOptionalAction, default=True,
                    help="spheres joined by an intact bond also push through Hertz-Mindlin (default: on)")
+    p.add_argument("--rolling-torque-cap", action=argparse.BooleanOptionalAction, default=True,
+                   help="cap each contact's rolling-friction torque at I |w| / dt (default: on; off: EDEM's "
+                        "constant torque as documented)")
     p.add_argument("--vtk-ms", type=float, default=None, help="write a VTK frame every this many ms")
     p.add_argument("--added-mass-g", type=float, default=0.0,
                    help="mass (g) of a seedling's stem and leaves, carried by the spheres in the top "
@@ -561,7 +573,8 @@ def run_drop_cli(args):
                        vtk_interval=args.vtk_ms * 1e-3 if args.vtk_ms else None,
                        added_mass=added_g * 1e-3,
                        bond_formation_distance=None if fd is None else fd * 1e-3,
-                       contact_while_bonded=getattr(args, "contact_while_bonded", True))
+                       contact_while_bonded=getattr(args, "contact_while_bonded", True),
+                       rolling_torque_cap=getattr(args, "rolling_torque_cap", True))
     except (ScenarioError, BlowUpError) as exc:
         write_drop_failure(args.outdir, exc)
         raise
