@@ -146,3 +146,18 @@ def test_config_checks():
         check_config(few)
     few["edem_reproduction"]["enabled"] = False
     check_config(few)
+
+
+def test_edem_like_overlay_is_a_valid_config():
+    """config/edem_like.yaml (the settings identified on Table 4) merged over config.yaml as Snakemake
+    does: valid against the schema and the config checks, with the conventions it names."""
+    from potcal.config import check_config
+    from snakemake.utils import update_config, validate
+    cfg = copy.deepcopy(CONFIG)
+    update_config(cfg, yaml.safe_load((ROOT / "config" / "edem_like.yaml").read_text()))
+    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"), set_default=True)
+    check_config(cfg)
+    dem = cfg["dem"]
+    assert dem["contact_while_bonded"] is False and dem["use_bulk_density"] is True
+    assert dem["peak_force"] == "stored" and dem["bond_formation_distance_mm"] == 5.12
+    assert dem["seeds"] == CONFIG["dem"]["seeds"]          # merged, not replaced

@@ -27,18 +27,24 @@ K = 4.0 / 3.0 * E_STAR * math.sqrt(R)
 STEPS_PER_CONTACT = 2000
 
 
-def sphere_on_plate(speed, yield_pressure=None, damping_time=None, restitution=1.0, gap=1e-4):
-    """Scenario dict: one sphere moving at `speed` towards a plane wall from `gap` R above it,
-    no gravity, no friction; the run covers the contact (about 3 Hertz durations)."""
-    _, _, t_hertz = hertz_impact(E_STAR, R, MASS, speed)
-    dt = t_hertz / STEPS_PER_CONTACT
-    duration = 3.0 * t_hertz + gap * R / speed
-    inter = {"materials": ["ball", "plate"], "restitution": restitution, "static_friction": 0.0,
+def impact_settings(speed, r_star, m_star, materials, restitution, yield_pressure, damping_time, gap):
+    """(time step, duration, interaction) of a frictionless normal impact: the run covers the contact
+    (about 3 Hertz durations, STEPS_PER_CONTACT steps per duration); the optional laws only when given."""
+    _, _, t_hertz = hertz_impact(E_STAR, r_star, m_star, speed)
+    inter = {"materials": list(materials), "restitution": restitution, "static_friction": 0.0,
              "rolling_friction": 0.0}
     if yield_pressure is not None:
         inter["yield_pressure"] = yield_pressure
     if damping_time is not None:
         inter["damping_time"] = damping_time
+    return t_hertz / STEPS_PER_CONTACT, 3.0 * t_hertz + gap * R / speed, inter
+
+
+def sphere_on_plate(speed, yield_pressure=None, damping_time=None, restitution=1.0, gap=1e-4):
+    """Scenario dict: one sphere moving at `speed` towards a plane wall from `gap` R above it,
+    no gravity, no friction; the run covers the contact (about 3 Hertz durations)."""
+    dt, duration, inter = impact_settings(speed, R, MASS, ("ball", "plate"), restitution, yield_pressure,
+                                          damping_time, gap)
     return {"time_step": dt, "duration": duration, "gravity": [0.0, 0.0, 0.0], "output_interval": duration,
             "materials": {"ball": {"density": RHO, "youngs_modulus": E, "poisson": NU},
                           "plate": {"density": 7800.0, "youngs_modulus": E, "poisson": NU}},
@@ -243,15 +249,8 @@ PAIR_DENSITY = 3.0 * PAIR_M_STAR / (4.0 * math.pi * PAIR_R_STAR ** 3)
 def two_spheres(speed, yield_pressure=None, damping_time=None, restitution=1.0, gap=1e-4):
     """Scenario dict: two equal spheres approaching head-on at relative speed `speed` (each at
     speed/2), no gravity, no friction, no walls; the run covers the contact."""
-    _, _, t_hertz = hertz_impact(E_STAR, PAIR_R_STAR, PAIR_M_STAR, speed)
-    dt = t_hertz / STEPS_PER_CONTACT
-    duration = 3.0 * t_hertz + gap * R / speed
-    inter = {"materials": ["ball", "ball"], "restitution": restitution, "static_friction": 0.0,
-             "rolling_friction": 0.0}
-    if yield_pressure is not None:
-        inter["yield_pressure"] = yield_pressure
-    if damping_time is not None:
-        inter["damping_time"] = damping_time
+    dt, duration, inter = impact_settings(speed, PAIR_R_STAR, PAIR_M_STAR, ("ball", "ball"), restitution,
+                                          yield_pressure, damping_time, gap)
     half = R * (1.0 + 0.5 * gap)
     return {"time_step": dt, "duration": duration, "gravity": [0.0, 0.0, 0.0], "output_interval": duration,
             "materials": {"ball": {"density": RHO, "youngs_modulus": E, "poisson": NU}},
