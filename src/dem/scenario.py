@@ -9,6 +9,8 @@ import csv
 import difflib
 import math
 import os
+import re
+import reprlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -51,6 +53,27 @@ RANGES = {
     "damping_time": (0.0, 1.0e-2, "s"),
 }
 MAX_INITIAL_OVERLAP = 0.01  # fraction of the (smaller) radius
+MAX_COORDINATE = 1.0e3      # m: particle positions beyond this are refused (a sane domain)
+
+class _Shown(reprlib.Repr):
+    """reprlib's bounded repr, which also bounds the YAML reader's list and dict types (reprlib
+    dispatches on the type's name and would give those the full, unbounded builtin repr)."""
+
+    def repr_LineList(self, x, level):
+        return self.repr_list(x, level)
+
+    def repr_LineDict(self, x, level):
+        return self.repr_dict(x, level)
+
+
+_SHOWN = _Shown()
+_SHOWN.maxlevel, _SHOWN.maxlist, _SHOWN.maxdict, _SHOWN.maxstring, _SHOWN.maxother = 2, 4, 4, 40, 40
+
+
+def shown(value) -> str:
+    """A bounded repr of an input value for error messages: never the whole of an unbounded value
+    (a YAML alias bomb, a file's content), control characters escaped."""
+    return _SHOWN.repr(value)
 
 
 @dataclass
@@ -121,7 +144,7 @@ class _Ctx:
 
 def _check_keys(ctx, node, path, allowed, required=()):
     if not isinstance(node, dict):
-        ctx.fail(path, f"expected a mapping, got {type(node).__name__} {node!r}")
+        ctx.fail(path, f"expected a mapping, got {type(node).__name__} {shown(node)}")
     for k in node:
         if k not in allowed:
             hint = difflib.get_close_matches(str(k), allowed, n=1)
@@ -137,12 +160,12 @@ def _number(ctx, node, key, path, lo=None, hi=None, lo_open=False, hi_open=False
     value = node[key]
     full = f"{path}.{key}" if path else key
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        ctx.fail(full, f"expected a number, got {value!r}", node, key)
+        ctx.fail(full, f"expected a number, got {shown(value)}", node, key)
     value = float(value)
     if not math.isfinite(value):
-        ctx.fail(full, f"must be finite, got {value!r}", node, key)
+        ctx.fail(full, f"must be finite, got {shown(value)}", node, key)
     if integer and value != int(value):
-        ctx.fail(full, f"must be an integer, got {value!r}", node, key)
+        ctx.fail(full, f"must be an integer, got {shown(value)}", node, key)
     u = f" {unit}" if unit else ""
     if lo is not None and (value < lo or (lo_open and value == lo)):
         ctx.fail(full, f"{value:g}{u} is out of range (must be {'>' if lo_open else '>='} {lo:g})", node, key)
@@ -161,7 +184,7 @@ def _vector(ctx, node, key, path, nonzero=False):
     full = f"{path}.{key}" if path else key
     if not isinstance(value, list) or len(value) != 3 or any(
             isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c) for c in value):
-        ctx.fail(full, f"expected a list of 3 finite numbers, got {value!r}", node, key)
+        ctx.fail(full, f"expected a list of 3 finite numbers, got {shown(value)}", node, key)
     vec = np.array(value, dtype=float)
     if nonzero and not np.any(vec):
         ctx.fail(full, "must not be the zero vector", node, key)
@@ -223,11 +246,11 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         threads = int(_number(ctx, data, "threads", "", lo=1, integer=True))
     tangential_limit = data.get("tangential_limit", "total")
     if tangential_limit not in ("total", "spring"):
-        ctx.fail("tangential_limit", f"expected 'total' or 'spring', got {tangential_limit!r}", data,
+        ctx.fail("tangential_limit", f"expected 'total' or 'spring', got {shown(tangential_limit)}", data,
                  "tangential_limit")
     record = data.get("record_wall_contacts", False)
     if not isinstance(record, bool):
-        ctx.fail("record_wall_contacts", f"expected true or false, got {record!r}", data, "record_wall_contacts")
+        ctx.fail("record_wall_contacts", f"expected true or false, got {shown(record)}", data, "record_wall_contacts")
 
     # materials
     mats = data["materials"]
@@ -259,7 +282,7 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         if value not in index:
             hint = difflib.get_close_matches(str(value), names, n=1)
             extra = f" (did you mean '{hint[0]}'?)" if hint else f" (defined: {', '.join(names)})"
-            ctx.fail(path, f"unknown material {value!r}{extra}", node, key)
+            ctx.fail(path, f"unknown material {shown(value)}{extra}", node, key)
         return index[value]
 
     # particles
@@ -283,9 +306,9 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         _check_keys(ctx, wall, path, WALL_KEYS, ("name", "point", "normal", "material"))
         wname = wall["name"]
         if not isinstance(wname, str) or not wname.isidentifier():
-            ctx.fail(f"{path}.name", f"expected a simple name (letters, digits, _), got {wname!r}", wall, "name")
+            ctx.fail(f"{path}.name", f"expected a simple name (letters, digits, _), got {shown(wname)}", wall, "name")
         if wname in w_names:
-            ctx.fail(f"{path}.name", f"duplicate wall name {wname!r}", wall, "name")
+            ctx.fail(f"{path}.name", f"duplicate wall name {shown(wname)}", wall, "name")
         w_names.append(wname)
         w_point.append(_vector(ctx, wall, "point", path))
         nrm = _vector(ctx, wall, "normal", path, nonzero=True)
@@ -304,7 +327,7 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         _check_keys(ctx, entry, path, INTERACTION_KEYS + INTERACTION_OPTIONAL_KEYS, INTERACTION_KEYS)
         pair = entry["materials"]
         if not isinstance(pair, list) or len(pair) != 2:
-            ctx.fail(f"{path}.materials", f"expected two material names, got {pair!r}", entry, "materials")
+            ctx.fail(f"{path}.materials", f"expected two material names, got {shown(pair)}", entry, "materials")
         a = material_index(pair[0], f"{path}.materials", entry, "materials")
         b = material_index(pair[1], f"{path}.materials", entry, "materials")
         key = (min(a, b), max(a, b))
@@ -319,7 +342,7 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
                 if "damping_time" in entry else 0.0)
         cap = entry.get("rolling_torque_cap", True)
         if not isinstance(cap, bool):
-            ctx.fail(f"{path}.rolling_torque_cap", f"expected true or false, got {cap!r}", entry,
+            ctx.fail(f"{path}.rolling_torque_cap", f"expected true or false, got {shown(cap)}", entry,
                      "rolling_torque_cap")
         given[key] = (e, mu, mur, py, a_kk, 1.0 if cap else 0.0)
 
@@ -361,7 +384,7 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
                     tuple(k for k in BOND_KEYS if k not in ("formation_distance", "contact_while_bonded")))
         pair = bnode["materials"]
         if not isinstance(pair, list) or len(pair) != 2:
-            ctx.fail("bonds.materials", f"expected two material names, got {pair!r}", bnode, "materials")
+            ctx.fail("bonds.materials", f"expected two material names, got {shown(pair)}", bnode, "materials")
         ba = material_index(pair[0], "bonds.materials", bnode, "materials")
         bb = material_index(pair[1], "bonds.materials", bnode, "materials")
         br = _number(ctx, bnode, "radius", path, plausible="bond_radius")
@@ -369,7 +392,7 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
               if "formation_distance" in bnode else 2.0 * br)
         cwb = bnode.get("contact_while_bonded", True)
         if not isinstance(cwb, bool):
-            ctx.fail("bonds.contact_while_bonded", f"expected true or false, got {cwb!r}", bnode,
+            ctx.fail("bonds.contact_while_bonded", f"expected true or false, got {shown(cwb)}", bnode,
                      "contact_while_bonded")
         bonds = dict(
             materials=(ba, bb), radius=br, formation_distance=fd, contact_while_bonded=cwb,
@@ -433,7 +456,7 @@ def _particle_arrays(ctx, arrays: dict, material_index):
         fixed = np.broadcast_to(np.asarray(arrays.get("fixed", False), dtype=bool), (n,)).copy()
         names = np.broadcast_to(np.asarray(arrays["material"], dtype=object), (n,))
     except KeyError as exc:
-        ctx.fail("particles", f"missing array {exc.args[0]!r}")
+        ctx.fail("particles", f"missing array {shown(exc.args[0])}")
     except (TypeError, ValueError) as exc:
         ctx.fail("particles", f"arrays of mismatched shapes or types: {exc}")
     if n == 0:
@@ -465,10 +488,16 @@ def _read_particles(ctx, data, base_dir, material_index):
         _check_keys(ctx, node, "particles", ("file",), ("file",))
         fname = node["file"]
         if not isinstance(fname, str):
-            ctx.fail("particles.file", f"expected a file name, got {fname!r}", node, "file")
+            ctx.fail("particles.file", f"expected a file name, got {shown(fname)}", node, "file")
         fpath = Path(fname)
         if not fpath.is_absolute():
             fpath = Path(base_dir) / fpath
+        # path rules: a regular file named *.csv (relative paths from the scenario's folder); no
+        # device, pipe or /proc entry, and nothing that is not a particle table
+        if fpath.suffix.lower() != ".csv":
+            ctx.fail("particles.file", f"expected a .csv particle file, got {shown(fname)}", node, "file")
+        if fpath.exists() and not fpath.is_file():
+            ctx.fail("particles.file", f"{shown(str(fpath))} is not a regular file", node, "file")
         try:
             fh = open(fpath, newline="")
         except OSError as exc:
@@ -484,9 +513,14 @@ def _read_particles(ctx, data, base_dir, material_index):
                 missing = [c for c in PARTICLE_COLUMNS if c not in header]
                 unknown = [c for c in header if c not in PARTICLE_COLUMNS + ("fixed",)]
                 if missing or unknown:
+                    # quote only column-name-like unknowns, at most three (never a file's content)
+                    names = [c for c in unknown if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_ .-]{0,30}", c)]
+                    other = len(unknown) - len(names[:3])
+                    told = ", ".join(names[:3]) + (f" and {other} more" if other and names[:3] else
+                                                   f"{other} that are not column names" if other else "")
                     raise ScenarioError(
                         f"{fpath} line 1: header must have columns {','.join(PARTICLE_COLUMNS)} and "
-                        f"optionally fixed; missing {missing}, unknown {unknown}")
+                        f"optionally fixed; missing {', '.join(missing) or 'none'}; unknown: {told or 'none'}")
                 col = {c: header.index(c) for c in header}
                 for row in reader:
                     line = reader.line_num
@@ -503,9 +537,9 @@ def _read_particles(ctx, data, base_dir, material_index):
                         try:
                             vals[c] = float(s)
                         except ValueError:
-                            raise ScenarioError(f"{where}: column {c}: {s!r} is not a number") from None
+                            raise ScenarioError(f"{where}: column {c}: {shown(s)} is not a number") from None
                         if not math.isfinite(vals[c]):
-                            raise ScenarioError(f"{where}: column {c}: {s!r} is not finite")
+                            raise ScenarioError(f"{where}: column {c}: {shown(s)} is not finite")
                     mname = row[col["material"]].strip()
                     try:
                         m = material_index(mname, "material", None, None)
@@ -541,7 +575,7 @@ def _read_particles(ctx, data, base_dir, material_index):
             om.append(_vector(ctx, p, "angular_velocity", path) if "angular_velocity" in p else np.zeros(3))
             f = p.get("fixed", False)
             if not isinstance(f, bool):
-                ctx.fail(f"{path}.fixed", f"expected true or false, got {f!r}", p, "fixed")
+                ctx.fail(f"{path}.fixed", f"expected true or false, got {shown(f)}", p, "fixed")
             fix.append(f)
             line = node.lines[k] if hasattr(node, "lines") else None
             origin.append(f"particle {k} (particles[{k}]" + (f", line {line})" if line else ")"))
@@ -555,10 +589,16 @@ def _read_particles(ctx, data, base_dir, material_index):
 
 
 def check_initial_overlaps(sc: Scenario):
-    """Refuse initial overlaps deeper than 1 % of the smaller radius (sphere-sphere and sphere-wall)."""
+    """Refuse positions outside a sane domain (|x| <= MAX_COORDINATE in each axis) and initial
+    overlaps deeper than 1 % of the smaller radius (sphere-sphere and sphere-wall)."""
     from .neighbours import build_pair_list
 
     x, r = sc.position, sc.radius
+    far = np.nonzero(np.max(np.abs(x), axis=1) > MAX_COORDINATE)[0] if len(r) else []
+    if len(far):
+        p = int(far[0])
+        raise ScenarioError(f"{sc.source}: particles: {sc.particle_origin[p]} lies at {shown(x[p].tolist())} m, "
+                            f"outside the domain |x|, |y|, |z| <= {MAX_COORDINATE:g} m (positions are in metres)")
     if len(r) > 1:
         pi, pj, _ = build_pair_list(x, r, 1.0, 0.0)
         if len(pi):

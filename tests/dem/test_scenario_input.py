@@ -211,3 +211,48 @@ def test_from_arrays_equals_the_mapping_form():
         Scenario.from_arrays(settings, position=x, radius=10.0, material="glass")
     with pytest.raises(ScenarioError, match="unknown material"):
         Scenario.from_arrays(settings, position=x, radius=0.01, material="gold")
+
+
+def test_positions_outside_a_sane_domain_are_refused(tmp_path):
+    """Two particles at +-1e308 m once crashed the neighbour search (signal 11): refused by name."""
+    text = GOOD.replace("- {position: [0, 0, 0.0101], radius: 0.01, material: glass, velocity: [0, 0, -0.2], "
+                        "angular_velocity: [0, 0, 0]}",
+                        "- {position: [1e308, 0, 0.0101], radius: 0.01, material: glass}\n"
+                        "  - {position: [-1e308, 0, 0.0101], radius: 0.01, material: glass}")
+    text = text.replace("interactions:\n", "interactions:\n  - {materials: [glass, glass], restitution: 0.5, "
+                                           "static_friction: 0.3, rolling_friction: 0.0}\n")
+    msg = _error(tmp_path, text)
+    assert "particle 0" in msg and "outside the domain |x|, |y|, |z| <= 1000 m" in msg
+
+
+def test_an_alias_bomb_gets_a_short_message(tmp_path):
+    """A YAML alias bomb (9^8 leaves) as gravity once spent 85 s here (283 s and 2.4 GB in the issue)
+    building the error message: the message quotes a depth-bounded excerpt and names the key."""
+    anchors = ["&a0 [1, 1, 1, 1, 1, 1, 1, 1, 1]"]
+    for k in range(1, 9):
+        anchors.append(f"&a{k} [" + ", ".join([f"*a{k - 1}"] * 9) + "]")
+    text = GOOD.replace("gravity: [0.0, 0.0, -9.81]\n",
+                        "description: [" + ", ".join(anchors) + "]\ngravity: *a8\n")
+    msg = _error(tmp_path, text)
+    assert "gravity: expected a list of 3 finite numbers" in msg
+    # depth-bounded (the old repr built the whole 9^8-leaf string, then cut it to 40 characters)
+    assert len(msg) < 300 and "got [[[...], [...]" in msg
+
+
+def test_particle_file_path_rules_and_no_content_echo(tmp_path):
+    """A particle file must be a regular *.csv file; a header that is not column names is not quoted
+    (it once echoed /etc/passwd's first line and /proc/self/environ into the error)."""
+    base = GOOD.replace(
+        "particles:\n  - {position: [0, 0, 0.0101], radius: 0.01, material: glass, velocity: [0, 0, -0.2], "
+        "angular_velocity: [0, 0, 0]}", "particles: {file: FILE}")
+    assert "FILE" in base
+    for target, expected in (("/proc/self/environ", "particles.file: expected a .csv particle file"),
+                             ("/etc/passwd", "particles.file: expected a .csv particle file")):
+        assert expected in _error(tmp_path, base.replace("FILE", target))
+    (tmp_path / "dir.csv").mkdir()
+    assert "is not a regular file" in _error(tmp_path, base.replace("FILE", "dir.csv"))
+    (tmp_path / "secret.csv").write_text("SECRET=hunter2\x00TOKEN=abc:def\n1,2,3\n")
+    msg = _error(tmp_path, base.replace("FILE", "secret.csv"))
+    assert "hunter2" not in msg and "TOKEN" not in msg and "1 that are not column names" in msg
+    (tmp_path / "colour.csv").write_text("x,y,z,radius,material,vx,vy,vz,wx,wy,wz,colour\n")
+    assert "unknown: colour" in _error(tmp_path, base.replace("FILE", "colour.csv"))
