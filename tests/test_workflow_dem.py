@@ -6,7 +6,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from support import copy_project, snakemake
+from support import ROOT, copy_project, snakemake
+
+
+NO_EDEM = ROOT / "tests" / "configs" / "no_edem.yaml"   # reruns that check something else skip the EDEM stage
 
 
 @pytest.fixture(scope="module")
@@ -28,6 +31,9 @@ def test_every_table_and_the_report_exist(quick):
                 "figures/candidate_evidence.png"):
         assert (quick / "discrepancy" / rel).exists(), rel
     assert "Beyond the paper" in (D / "report.html").read_text()
+    for rel in ("tables/edem_reproduction.csv", "tables/edem_reproduction.json", "figures/edem_reproduction.png"):
+        assert (D / rel).exists(), rel
+    assert "published points" in (D / "report.html").read_text()
 
 
 def test_planted_dataset_through_the_workflow(tmp_path):
@@ -43,7 +49,8 @@ def test_planted_dataset_through_the_workflow(tmp_path):
                           "--seed", "5", "-o", str(raw), "--truth", str(tmp_path / "truth.json")],
                          capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
-    res = snakemake(work, "--configfile", "config/quick.yaml", "--config", f"raw_dir={raw}", f"results_dir={out}",
+    res = snakemake(work, "--configfile", "config/quick.yaml", str(NO_EDEM), "--config", f"raw_dir={raw}",
+                    f"results_dir={out}",
                     "discrepancy={emulator: data/emulator/reference.json}", timeout=1200)
     assert res.returncode == 0, (res.stdout + res.stderr)[-5000:]
     verdict = json.loads((out / "discrepancy" / "verdict.json").read_text())
@@ -105,7 +112,7 @@ def test_killed_run_resumes_to_the_same_results(quick, tmp_path):
     import time
 
     work = copy_project(tmp_path / "p")
-    cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--configfile", "config/quick.yaml"]
+    cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--configfile", "config/quick.yaml", str(NO_EDEM)]
     proc = subprocess.Popen(cmd, cwd=work, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     runs = work / "results_quick" / "dem" / "runs"
