@@ -30,7 +30,8 @@ STATUS_TOO_FAST = 3
 @njit(cache=True, parallel=True, error_model="numpy")
 def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material,
                          pair_i, pair_j, pair_bond, pair_start, pair_index, pair_chunks, pair_cross,
-                         pair_todo, history, laws, spring_limit, dt, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
+                         pair_todo, history, laws, spring_limit, dt, pair_f, pair_ti, pair_tj,
+                         pair_overlap, pair_normal,
                          bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact,
                          bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
                          normal_strength, shear_strength, step, broken_at, bond_f, bond_ti, bond_tj,
@@ -79,8 +80,8 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
                 k_hi = pair_chunks[1, t + 1]
             pair_chunk(p_lo, p_hi, k_lo, k_hi, cross, x, v, w, vp, wp, predicted, radius, mass,
                        inv_mass, inertia, material, pair_i, pair_j, pair_bond, intact, pair_start,
-                       pair_listing, pair_todo, history, laws, spring_limit, dt, pair_f, pair_ti, pair_tj, pair_overlap,
-                       pair_normal, sums)
+                       pair_listing, pair_todo, history, laws, spring_limit, dt, pair_f, pair_ti,
+                       pair_tj, pair_overlap, pair_normal, sums)
             if cross:
                 bond_run(t * n_bond_cross // n_chunks, (t + 1) * n_bond_cross // n_chunks,
                          bond_cross, listed, x.shape[0], not listed, x, v, w, radius, bond_i,
