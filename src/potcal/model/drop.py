@@ -186,6 +186,18 @@ class DropResult:
     frames: list = field(default_factory=list)   # optional VTK frames (t, x)
 
 
+def storage_step_after(step, dt, t_off, interval=STORAGE_INTERVAL):
+    """The smallest step after ``step`` whose time (``t_off`` + step * dt, s since the release) is the
+    nearest step to a point of the save grid (multiples of ``interval``): where EDEM would write the
+    geometry's force.  Every grid point after ``step`` gets its own step while dt < interval."""
+    k = math.ceil(((step + 0.5) * dt + t_off) / interval)
+    s = int(round((k * interval - t_off) / dt))
+    while s <= step:
+        k += 1
+        s = int(round((k * interval - t_off) / dt))
+    return s
+
+
 def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
              rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, time_step=None, after_contact=0.03,
              separation_hold=2.0e-3, threads=1, scale_bond_radius=False, vtk_interval=None,
@@ -243,13 +255,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     t_off = fall_time
 
     def store_step_after(step):
-        """Smallest step > step whose time is nearest a storage time."""
-        k = math.ceil(((step + 0.5) * dt + t_off) / STORAGE_INTERVAL)
-        s = int(round((k * STORAGE_INTERVAL - t_off) / dt))
-        while s <= step:
-            k += 1
-            s = int(round((k * STORAGE_INTERVAL - t_off) / dt))
-        return s
+        return storage_step_after(step, dt, t_off)
 
     rows = []
     recs = []          # (sample index, particles, points, fn, a, overlap)
