@@ -161,3 +161,50 @@ def test_edem_like_overlay_is_a_valid_config():
     assert dem["contact_while_bonded"] is False and dem["use_bulk_density"] is True
     assert dem["peak_force"] == "stored" and dem["bond_formation_distance_mm"] == 5.12
     assert dem["seeds"] == CONFIG["dem"]["seeds"]          # merged, not replaced
+
+
+def _pb12():
+    pts = er.published_points(PAPER, FACTORS)
+    t4 = pts[pts.table == "table4"]
+    return t4[[f"{s}_coded" for s in SYMBOLS]].rename(columns=lambda c: c[:-6]).reset_index(drop=True), t4
+
+
+def test_interaction_alias_on_edems_table4():
+    """EDEM's X5 effect (Table 5: -3.18 N) is not the X9 x X11 interaction read in X5's column: each pair
+    among X1, X9, X11 sits in X5's column at +-1/3, the raw effect splits exactly into X5's own part and
+    the aliased interactions, and X5's own part stays significant."""
+    coded, t4 = _pb12()
+    a = er.interaction_alias(coded, t4.edem_N.to_numpy())
+    t5 = pd.read_csv(PAPER / "table5_pb_significance.csv").set_index("factor")
+    assert a["raw_effect"] == pytest.approx(t5.loc["X5", "effect"], abs=0.005)
+    assert sorted(abs(i["alias_coefficient"]) for i in a["interactions"]) == pytest.approx([1 / 3] * 3)
+    # mean(+1) - mean(-1) of X5's column = X5's own effect + sum(alias coefficient x interaction effect)
+    split = a["effect_without_interactions"] + sum(i["alias_coefficient"] * i["effect"] for i in a["interactions"])
+    assert split == pytest.approx(a["raw_effect"], abs=1e-9)
+    assert a["residual_df"] == 12 - 8
+    assert a["effect_without_interactions"] < -2.0 and a["p"] < 0.05
+
+
+def test_interaction_alias_finds_a_planted_interaction_and_a_planted_effect():
+    coded, _ = _pb12()
+    x = coded.astype(float)
+    rng = np.random.default_rng(5)
+    # an interaction and no X5: X5's column shows -1/3 of the X9 x X11 effect (3 N), X5 itself nothing
+    y = 10 + 2 * x.X9 + 2.5 * x.X11 + 1.5 * x.X9 * x.X11
+    a = er.interaction_alias(coded, y + rng.normal(0, 0.05, 12))
+    assert a["raw_effect"] == pytest.approx(-1.0, abs=0.1)
+    assert a["effect_without_interactions"] == pytest.approx(0.0, abs=0.15) and a["p"] > 0.05
+    inter = {i["pair"]: i for i in a["interactions"]}
+    assert inter["X9*X11"]["effect"] == pytest.approx(3.0, abs=0.15) and inter["X9*X11"]["p"] < 0.01
+    # a real X5 effect and no interaction: it stays
+    a = er.interaction_alias(coded, 10 + 2 * x.X9 - 1.5 * x.X5 + rng.normal(0, 0.05, 12))
+    assert a["effect_without_interactions"] == pytest.approx(-3.0, abs=0.15) and a["p"] < 0.01
+    assert all(abs(i["effect"]) < 0.2 for i in a["interactions"])
+
+
+def test_interaction_alias_refuses_what_it_cannot_fit():
+    coded, _ = _pb12()
+    with pytest.raises(ValueError, match="no column X12"):
+        er.interaction_alias(coded, np.ones(12), large=("X9", "X12"))
+    with pytest.raises(ValueError, match="cannot fit"):
+        er.interaction_alias(coded.iloc[:6], np.arange(6.0))

@@ -165,6 +165,9 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
                         "edem_lenth_p": float(e.lenth_p), "edem_rank": int(e["rank"]),
                         "paper_table5_effect_N": float(paper5.loc[f, "effect"]) if f in paper5.index else None,
                         "same_sign": bool(np.sign(o.effect) == np.sign(e.effect))})
+    y4 = table.ours_N[table.table == "table4"].to_numpy()
+    alias = {"edem": interaction_alias(coded, pts4.edem_N.to_numpy()),
+             "ours": interaction_alias(coded, y4) if np.ptp(y4) > 0 else None}
     held = pts[pts.table.isin(HELD_OUT_TABLES)]
     key = held[symbols].round(12).astype(str).agg("|".join, axis=1)
     repeated = held[key == key.value_counts().idxmax()]
@@ -184,15 +187,65 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
                                          if table.ours_N.std() > 0 else None)},
         "goal_rms_log_ratio_held_out": 0.15,
         "effects_table4": effects,
+        "x5_interaction_alias": alias,
         "definition": "log_ratio = ln(ours_N / edem_N); RMS over the points of a table; Table 4 is where "
                       "unstated settings are identified, Tables 6 and 8 judge them (held out); effects: "
                       "mean(+1) - mean(-1) on the 12 Plackett-Burman runs, Lenth (1989) p-values; "
                       "edem_repeat_log_sd: the scatter of EDEM's own responses at one parameter set published "
                       "several times (Table 8's centre points and Table 6's step 2), a floor for any RMS log "
-                      "ratio",
+                      "ratio; x5_interaction_alias: X5's Table 4 effect with and without the interactions "
+                      "among X1, X9 and X11 (each aliased into X5's column at +-1/3), fitted by least squares "
+                      "(interaction_alias), in N",
     }
     write_json(result, out_json)
     return result
+
+
+# The factors with large effects in EDEM's Table 4 besides the one examined (Table 5: X11, X9, X1): the
+# interactions among them are the likeliest to hide in another factor's column of the Plackett-Burman design
+ALIAS_EXAMINED = "X5"
+ALIAS_LARGE = ("X1", "X9", "X11")
+
+
+def interaction_alias(coded: pd.DataFrame, y, factor=ALIAS_EXAMINED, large=ALIAS_LARGE) -> dict:
+    """What the two-factor interactions among ``large`` put into ``factor``'s main-effect column.
+
+    A 12-run Plackett-Burman design aliases every two-factor interaction not involving a factor into that
+    factor's column with a coefficient of +-1/3, so a main effect read off the design can be an
+    interaction.  This fits y = b0 + sum b_i x_i (``factor`` and ``large``) + sum b_ij x_i x_j (the pairs
+    of ``large``) by least squares on the coded design and returns the raw effect (mean(+1) - mean(-1)),
+    each pair's alias coefficient mean(x_f x_i x_j) and interaction effect 2 b_ij, and the effect left to
+    ``factor`` itself, 2 b_f, with its t-test p-value (residual degrees of freedom: runs - terms).
+    Effects in the response's unit."""
+    import itertools
+    import statsmodels.api as sm
+    y = np.asarray(y, float)
+    cols = [factor, *large]
+    missing = [c for c in cols if c not in coded.columns]
+    if missing:
+        raise ValueError(f"interaction_alias: the design has no column {missing[0]}")
+    X = coded[cols].astype(float).reset_index(drop=True).copy()
+    pairs = list(itertools.combinations(large, 2))
+    for a, b in pairs:
+        X[f"{a}*{b}"] = X[a] * X[b]
+    df_resid = len(y) - (X.shape[1] + 1)
+    if df_resid < 1:
+        raise ValueError(f"interaction_alias: {len(y)} runs cannot fit {X.shape[1] + 1} terms")
+    fit = sm.OLS(y, sm.add_constant(X, has_constant="add")).fit()
+    xf = X[factor].to_numpy()
+    p = float(fit.pvalues[factor])
+    return {
+        "factor": factor,
+        "raw_effect": float(y[xf > 0].mean() - y[xf < 0].mean()),
+        "interactions": [{"pair": f"{a}*{b}",
+                          "alias_coefficient": float(np.mean(xf * X[a].to_numpy() * X[b].to_numpy())),
+                          "effect": float(2 * fit.params[f"{a}*{b}"]),
+                          "p": float(fit.pvalues[f"{a}*{b}"]) if np.isfinite(fit.pvalues[f"{a}*{b}"]) else None}
+                         for a, b in pairs],
+        "effect_without_interactions": float(2 * fit.params[factor]),
+        "p": p if np.isfinite(p) else None,
+        "residual_df": int(df_resid),
+    }
 
 
 def summary_lines(result_json) -> list[str]:
@@ -200,7 +253,10 @@ def summary_lines(result_json) -> list[str]:
     r = read_json(result_json)
     return [f"RMS log ratio ours/EDEM: Table 4 {r['rms_log_ratio_table4']:.3f}, Tables 6+8 (held out) "
             f"{r['rms_log_ratio_tables6_8']:.3f}; ours = {r['ours_vs_edem']['slope']:.2f} x EDEM + "
-            f"{r['ours_vs_edem']['intercept_N']:.2f} N"]
+            f"{r['ours_vs_edem']['intercept_N']:.2f} N"] + [
+        f"X5 ({who}): {a['raw_effect']:+.2f} N on Table 4, {a['effect_without_interactions']:+.2f} N without "
+        f"the interactions among {', '.join(ALIAS_LARGE)} (p = {a['p']:.3g})"
+        for who, a in r.get("x5_interaction_alias", {}).items() if a is not None and a["p"] is not None]
 
 
 def stage(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, edem_design_csv, edem_responses_csv,
