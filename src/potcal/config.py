@@ -7,6 +7,58 @@ from .errors import InputError
 MEASURABLE = {"restitution.pot_pot", "restitution.pot_steel", "static_friction.pot_pot", "static_friction.pot_steel"}
 
 
+# a command-line string longer than this is not read as YAML (no value of the schema needs more)
+COMMAND_LINE_VALUE_MAX_CHARS = 2000
+_JSON_TYPES = {"integer": (int,), "number": (int, float), "boolean": (bool,), "null": (type(None),),
+               "array": (list,), "object": (dict,), "string": (str,)}
+
+
+def _fits(value, types) -> bool:
+    for t in types:
+        if isinstance(value, bool) and t in ("integer", "number"):
+            continue                      # YAML's true is not the number 1
+        if isinstance(value, _JSON_TYPES.get(t, ())):
+            return True
+    return False
+
+
+def coerce_command_line_strings(cfg, schema):
+    """Snakemake reads a nested ``--config`` value (``dem={n_particles: 300}``) with YAML's base loader,
+    so its leaves arrive as strings (``'300'``).  Where the schema wants anything but a string, a string
+    leaf is read as YAML (the safe loader) and replaced by what it reads as when that has a type the
+    schema allows; otherwise it is left for the schema to refuse with its own message.  Values the schema
+    types as strings are never touched.  Returns ``cfg``, changed in place."""
+    import yaml
+
+    def walk(value, node):
+        if not isinstance(node, dict):
+            return value
+        types = node.get("type")
+        types = [types] if isinstance(types, str) else list(types or [])
+        if isinstance(value, str) and types and "string" not in types:
+            if len(value) <= COMMAND_LINE_VALUE_MAX_CHARS:
+                try:
+                    read = yaml.safe_load(value)
+                except yaml.YAMLError:
+                    return value
+                if _fits(read, types):
+                    value = read
+            if not isinstance(value, (dict, list)):
+                return value
+        if isinstance(value, dict):
+            props = node.get("properties") or {}
+            extra = node.get("additionalProperties")
+            for k in list(value):
+                sub = props.get(k, extra if isinstance(extra, dict) else None)
+                value[k] = walk(value[k], sub)
+        elif isinstance(value, list) and isinstance(node.get("items"), dict):
+            for i, item in enumerate(value):
+                value[i] = walk(item, node["items"])
+        return value
+
+    return walk(cfg, schema)
+
+
 def check_config(cfg: dict, source="config") -> None:
     factors = cfg.get("factors") or []
     if len(factors) < 2:

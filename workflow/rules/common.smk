@@ -2,11 +2,12 @@
 import sys
 from pathlib import Path
 
+import yaml
 from snakemake.utils import validate
 
 sys.path.insert(0, str(Path(workflow.basedir) / "src"))  # importable without an install, too
 
-from potcal.config import check_config  # noqa: E402
+from potcal.config import check_config, coerce_command_line_strings  # noqa: E402
 from potcal.errors import InputError  # noqa: E402
 from potcal.layout import CALIBRATION_STAGES, RUN_ID_PATTERN, Layout, dem_run_ids, packing_tag, stage_of  # noqa: E402
 from potcal.sheets import SHEETS, read_raw_dir  # noqa: E402
@@ -18,6 +19,8 @@ BASE = Path(workflow.basedir)  # the workflow's folder (Snakefile, config/, data
 configfile: str(BASE / "config" / "config.yaml")
 
 
+# nested --config values arrive as strings: read them by the type the schema gives them
+coerce_command_line_strings(config, yaml.safe_load((BASE / "workflow" / "schemas" / "config.schema.yaml").read_text()))
 validate(config, schema="../schemas/config.schema.yaml", set_default=True)
 check_config(config)
 
