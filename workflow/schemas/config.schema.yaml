@@ -210,8 +210,8 @@ properties:
       additionalProperties: false
       required: [symbol, name, low, high]
       properties:
-        symbol: {type: string, pattern: "^X[0-9]+$", description: Factor symbol (X1, X2, ...).}
-        name: {type: string, description: Domain name of the DEM parameter, e.g. bond_radius.}
+        symbol: {type: string, pattern: "^X[0-9]+$", description: "Factor symbol (X1, X2, ...)."}
+        name: {type: string, description: "Domain name of the DEM parameter, e.g. bond_radius (potcal/model/params.py lists them)."}
         unit: {type: string, description: Unit of low and high (paper units)., default: "-"}
         low: {type: number, description: Level coded -1.}
         high: {type: number, description: Level coded +1.}
