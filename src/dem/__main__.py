@@ -8,6 +8,7 @@ import json
 import sys
 
 from . import __version__
+from .cli_help import HelpWithDefaults
 from .errors import exit_code
 
 
@@ -19,14 +20,21 @@ def _cmd_run(args):
                                         "bonds_formed", "bonds_broken")}))
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m dem", description="Bonded-particle DEM engine")
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m dem", description="Bonded-particle DEM engine",
+                                     formatter_class=HelpWithDefaults)
     parser.add_argument("--version", action="version", version=f"dem {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="run a scenario file")
+    run = sub.add_parser("run", help="run a scenario file", formatter_class=HelpWithDefaults,
+                         description="Run a scenario file (its keys: docs/dem.md) and write its outputs to OUTDIR.")
     run.add_argument("scenario", help="scenario YAML file")
     run.add_argument("-o", "--outdir", required=True, help="output folder")
     run.add_argument("--threads", type=int, default=None, help="override the scenario's threads (default: its own, 1)")
+    return parser
+
+
+def main(argv=None):
+    parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] in ("pot", "bonds", "drop", "sensor", "synthesize"):
         print(f"error: '{argv[0]}' is the pot experiment's command: run `potcal {argv[0]}` "

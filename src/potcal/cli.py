@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from dem.cli_help import HelpWithDefaults
 from dem.errors import exit_code
 
 from . import __version__
@@ -45,48 +46,62 @@ def _cmd_drop(args):
     run_drop_cli(args)
 
 
-def main(argv=None):
+def build_parser() -> argparse.ArgumentParser:
+    fmt = HelpWithDefaults
     parser = argparse.ArgumentParser(prog="potcal", description="The plug-seedling pot on the DEM engine: "
-                                     "packing, bonds, drop test, virtual sensor, planted-effect sheets")
+                                     "packing, bonds, drop test, virtual sensor, planted-effect sheets",
+                                     formatter_class=fmt)
     parser.add_argument("--version", action="version", version=f"potcal {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    pot = sub.add_parser("pot", help="pack the paper's pot (gravity deposition into the frustum)")
+    pot = sub.add_parser("pot", help="pack the paper's pot (gravity deposition into the frustum)", formatter_class=fmt,
+                         description="Pack the pot: spheres deposited into the frustum under gravity, pressed and "
+                                     "tapped until the deposit fits below the rim (docs/dem.md).")
     pot.add_argument("-o", "--outdir", required=True, help="output folder (particles.csv, pot.json)")
-    pot.add_argument("--seed", type=int, default=0)
-    pot.add_argument("--n-particles", type=int, default=2587)
+    pot.add_argument("--seed", type=int, default=0, help="packing seed (one replicate pot per seed)")
+    pot.add_argument("--n-particles", type=int, default=2587, help="spheres in the pot (the paper's 2587)")
     pot.add_argument("--radius", type=float, default=None,
                      help="sphere radius in mm (default: 1.3 mm for 2587 spheres, scaled to fill the pot "
                           "at the same solid fraction for other counts)")
-    pot.add_argument("--mass-g", type=float, default=15.0, help="measured pot mass in g (default 15)")
+    pot.add_argument("--mass-g", type=float, default=15.0, help="measured pot mass in g")
     pot.add_argument("--bulk-density", action="store_true",
                      help="use the bulk density (mass / pot volume) as particle density")
-    pot.add_argument("--threads", type=int, default=1)
+    pot.add_argument("--threads", type=int, default=1, help="threads of the packing run")
 
-    bonds = sub.add_parser("bonds", help="bond count against bond radius for a packed pot")
-    bonds.add_argument("--pot", required=True, help="pot folder")
+    bonds = sub.add_parser("bonds", help="bond count against bond radius for a packed pot", formatter_class=fmt,
+                           description="Count the bonds a packed pot forms at each bond radius (2 R_B rule).")
+    bonds.add_argument("--pot", required=True, help="pot folder from `potcal pot`")
     bonds.add_argument("-o", "--output", required=True, help="CSV file")
-    bonds.add_argument("--plot", default=None, help="PNG file for a plot")
-    bonds.add_argument("--min-mm", type=float, default=1.56)
-    bonds.add_argument("--max-mm", type=float, default=2.60)
-    bonds.add_argument("--step-mm", type=float, default=0.13)
+    bonds.add_argument("--plot", default=None, help="PNG file for a plot (default: no plot)")
+    bonds.add_argument("--min-mm", type=float, default=1.56, help="smallest bond radius, mm (Table 3's low level)")
+    bonds.add_argument("--max-mm", type=float, default=2.60, help="largest bond radius, mm (Table 3's high level)")
+    bonds.add_argument("--step-mm", type=float, default=0.13, help="bond radius step, mm")
     bonds.add_argument("--no-scale", "--no-scale-bond-radius", dest="no_scale", action="store_true",
                        help="use the bond radii as given also for a coarse pot (default: scaled by R / 1.3 mm)")
 
     from .model.drop import add_drop_arguments
-    drop = sub.add_parser("drop", help="drop a packed pot onto the steel plate")
+    drop = sub.add_parser("drop", help="drop a packed pot onto the steel plate", formatter_class=fmt,
+                          description="Drop a packed pot onto the steel plate and write its force history, "
+                                      "plate contacts and summary (peak force, rebound).")
     add_drop_arguments(drop)
 
-    sensor = sub.add_parser("sensor", help="what the Tekscan 5250 would read from a stored drop")
+    sensor = sub.add_parser("sensor", help="what the Tekscan 5250 would read from a stored drop", formatter_class=fmt,
+                            description="Read a stored drop's plate contacts as the pressure mat would.")
     sensor.add_argument("run", help="drop output folder (plate_contacts.npz) or an npz file")
-    sensor.add_argument("--scan-rate", type=float, default=100.0, help="Hz (default 100)")
-    sensor.add_argument("--phase-ms", type=float, default=0.0, help="time of the first frame after the release")
-    sensor.add_argument("--saturation-mpa", type=float, default=0.179)
-    sensor.add_argument("--threshold-kpa", type=float, default=0.0, help="noise threshold")
-    sensor.add_argument("--levels", type=int, default=None, help="quantisation steps (8-bit: 255)")
+    sensor.add_argument("--scan-rate", type=float, default=100.0, help="frames per second, Hz")
+    sensor.add_argument("--phase-ms", type=float, default=0.0, help="time of the first frame after the release, ms")
+    sensor.add_argument("--saturation-mpa", type=float, default=0.179,
+                        help="pressure at which a sensel clips, MPa (the 5250 at its nominal sensitivity)")
+    sensor.add_argument("--threshold-kpa", type=float, default=0.0, help="noise threshold, kPa")
+    sensor.add_argument("--levels", type=int, default=None,
+                        help="quantisation steps, e.g. 255 for 8 bits (default: not quantised)")
 
     sub.add_parser("synthesize", add_help=False,
                    help="planted-effect measurement sheets for the discrepancy stage (--help for its options)")
+    return parser
 
+
+def main(argv=None):
+    parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] == "synthesize":
         from .synthesize import main as synthesize_main

@@ -532,14 +532,14 @@ def write_drop_failure(outdir, exc):
 def add_drop_arguments(p):
     p.add_argument("--pot", required=True, help="pot folder from `potcal pot`")
     p.add_argument("--params", required=True, help="parameter file (YAML/JSON, the paper's names and units)")
-    p.add_argument("--drop-height-mm", type=float, required=True)
-    p.add_argument("-o", "--outdir", required=True)
+    p.add_argument("--drop-height-mm", type=float, required=True, help="fall height of the pot's bottom, mm")
+    p.add_argument("-o", "--outdir", required=True, help="output folder")
     p.add_argument("--rayleigh-fraction", type=float, default=DEFAULT_RAYLEIGH_FRACTION,
-                   help=f"time step as a fraction of the Rayleigh step (default {DEFAULT_RAYLEIGH_FRACTION})")
+                   help="time step as a fraction of the Rayleigh step")
     p.add_argument("--start-gap-mm", type=float, default=DEFAULT_START_GAP * 1e3,
-                   help="start this far above the plate with the analytic fall velocity (default 0.5)")
-    p.add_argument("--after-contact-ms", type=float, default=30.0, help="longest run after the first contact")
-    p.add_argument("--threads", type=int, default=1)
+                   help="start this far above the plate with the analytic fall velocity, mm")
+    p.add_argument("--after-contact-ms", type=float, default=30.0, help="longest run after the first contact, ms")
+    p.add_argument("--threads", type=int, default=1, help="threads of the run")
     p.add_argument("--scale-bond-radius", action=argparse.BooleanOptionalAction, default=True,
                    help="scale bond_radius_mm by the pot's particle radius / 1.3 mm, as `potcal bonds` does "
                         "(default: on; no effect on the paper's 1.3 mm pot)")
@@ -550,7 +550,7 @@ def add_drop_arguments(p):
     p.add_argument("--rolling-torque-cap", action=argparse.BooleanOptionalAction, default=True,
                    help="cap each contact's rolling-friction torque at I |w| / dt (default: on; off: EDEM's "
                         "constant torque as documented)")
-    p.add_argument("--vtk-ms", type=float, default=None, help="write a VTK frame every this many ms")
+    p.add_argument("--vtk-ms", type=float, default=None, help="write a VTK frame every this many ms (default: none)")
     p.add_argument("--added-mass-g", type=float, default=0.0,
                    help="mass (g) of a seedling's stem and leaves, carried by the spheres in the top "
                         "20 %% of the fill (default 0: the pot alone)")
