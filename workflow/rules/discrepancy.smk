@@ -30,7 +30,7 @@ if MODE == "dem":
             residuals=DISC_FILES["residuals"],
             catalogue=DISC_FILES["catalogue"],
         params:
-            raw_dir=RAW,
+            raw_dir=lambda wc, input: str(Path(input.sheets[0]).parent),
             settings=config["discrepancy"],
         log:
             f"{LOGS}/discrepancy.log",

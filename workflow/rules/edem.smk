@@ -13,7 +13,7 @@ if MODE == "dem" and EDEM_ENABLED:
         output:
             design=design_csv("edem"),
         params:
-            paper_dir=PAPER,
+            paper_dir=lambda wc, input: str(Path(input.table4).parent),  # from the inputs: no shared-path assumption
             factors=config["factors"],
         log:
             f"{LOGS}/design_edem.log",
@@ -32,7 +32,7 @@ if MODE == "dem" and EDEM_ENABLED:
             scores=EDEM_FILES["scores"],
             figure=report(EDEM_FILES["figure"], caption="../report/edem_reproduction.rst", category="EDEM reproduction"),
         params:
-            paper_dir=PAPER,
+            paper_dir=lambda wc, input: str(Path(input.table4).parent),  # from the inputs: no shared-path assumption
             factors=config["factors"],
         log:
             f"{LOGS}/edem_reproduction.log",

@@ -1,5 +1,5 @@
 # Responses: one job per run id. In replay mode a run is a design point and its response is the paper's;
-# in DEM mode a run is a design point on one replicate packing (run id = point id + "-s<seed>").
+# in DEM mode a run is a design point on one replicate packing (run id: the point id, then "-s<seed>").
 
 from potcal.replay import PAPER_FILES as REPLAY_FILES
 
