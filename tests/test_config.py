@@ -85,3 +85,13 @@ def test_config_doc_check_fails_when_out_of_date(tmp_path, monkeypatch):
     monkeypatch.setattr(config_doc, "PAGE", tmp_path / "README.md")
     assert config_doc.main(["--check"]) == 1
     assert config_doc.main([]) == 0 and config_doc.main(["--check"]) == 0
+
+
+def test_lint_finds_no_hard_coded_paths(tmp_path):
+    """`snakemake --lint`: no param that is a hard-coded path prefix (jobs on a cluster without a shared
+    file system), no path composition with '+'; only the advice to name a conda environment remains."""
+    res = snakemake(tmp_path, "--lint", "--config", f"results_dir={tmp_path / 'out'}")
+    text = res.stdout + res.stderr
+    assert "Lints for" in text or res.returncode == 0, text[-2000:]
+    assert "hardcoded" not in text and "Path composition" not in text
+    assert not (tmp_path / "out").exists()
