@@ -97,3 +97,24 @@ def test_bbd_contains_the_papers_runs():
     paper = paper_table("table8_bbd_design_results.csv")[["X5", "X9", "X11"]].to_numpy(int)
     assert sorted(map(tuple, coded)) == sorted(map(tuple, paper))
     assert (d.X1 == 0.37).all()
+
+
+@pytest.mark.parametrize("k", [1, 2])
+@pytest.mark.parametrize("centre_points", [1, 5])
+def test_response_surface_design_for_one_or_two_factors(k, centre_points):
+    """Box-Behnken needs three factors; for one or two the 3^k full factorial takes its place with the
+    same total number of centre points: every point of the 3^k grid once, the centre centre_points times
+    (the grid's own centre counts), 3^k + centre_points - 1 runs."""
+    t7 = paper_table("table7_bbd_levels.csv")
+    fk = [designs.Factor(r.factor, r.name, r.unit, r.level_minus1, r.level_plus1) for r in t7.itertuples()][:k]
+    d = designs.box_behnken(fk, {"X1": 0.37}, centre_points=centre_points)
+    coded = d[[f"{f.symbol}_coded" for f in fk]].to_numpy()
+    assert len(d) == 3 ** k + centre_points - 1 and d.run_id.is_unique
+    rows = [tuple(r) for r in coded]
+    assert rows.count((0.0,) * k) == centre_points
+    grid = {tuple(float(v) for v in p) for p in np.array(np.meshgrid(*[[-1, 0, 1]] * k)).reshape(k, -1).T}
+    assert set(rows) == grid
+    assert all(rows.count(p) == 1 for p in grid if p != (0.0,) * k)
+    # physical values: -1/0/+1 are Table 7's levels (X5 0.35, 0.365, 0.38)
+    assert sorted(set(np.round(d.X5, 10))) == [0.35, 0.365, 0.38]
+    assert (d.X1 == 0.37).all()

@@ -75,3 +75,20 @@ def test_force_is_pressure_times_area(derived):
 def test_seedling_vs_pot_definition():
     s = pd.DataFrame({"specimen": ["pot", "seedling"], "drop_height_mm": [350.0, 350.0], "mean": [6.0, 8.0]})
     assert seedling_vs_pot(s).relative_error_pct.iloc[0] == pytest.approx(25.0)  # divided by the seedling force
+
+
+def test_target_confidence_half_width_is_student_t(derived):
+    """The target's 95 % half-width is t(0.975, n - 1) sd / sqrt(n) with the five 350 mm pot trials of
+    the shipped sheet: t(0.975, 4) = 2.7764 (any t table: 2.776; the normal 1.96 would be 30 % narrower),
+    sd with ddof = 1 of F = P A 1e-3 computed here from the CSV."""
+    _, rec = derived
+    imp = pd.read_csv(RAW / "impacts.csv")
+    pot = imp[(imp.specimen == "pot") & (imp.drop_height_mm == 350)]
+    f = (pot.mean_pressure_kPa * pot.contact_area_mm2 * 1e-3).to_numpy()
+    assert len(f) == 5
+    sd = np.sqrt(np.sum((f - f.mean()) ** 2) / (5 - 1))
+    t_975_4 = 2.7764451051977934
+    tgt = rec["target"]
+    assert tgt["sd_N"] == pytest.approx(sd, rel=1e-12)
+    assert tgt["ci_half_width_N"] == pytest.approx(t_975_4 * sd / np.sqrt(5), rel=1e-9)
+    assert round(tgt["ci_half_width_N"] / (sd / np.sqrt(5)), 3) == 2.776

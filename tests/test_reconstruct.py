@@ -51,12 +51,29 @@ def test_regeneration_is_byte_identical(tmp_path):
         assert filecmp.cmp(tmp_path / name, RAW / name, shallow=False), name
 
 
+# SHA-256 of the paper's tables as transcribed (the shared originals, byte-identical to these copies
+# when they were checked in); the repo's copy in data/raw/paper/ is what every test reads
+PAPER_TABLES_SHA256 = {
+    "table1_pot_basic_properties.csv": "a18935b6aa9b91b2a9c1625d51bfc99bf815198beea04d194b3e37e2ef5fcd1a",
+    "table2_impact_force_by_height.csv": "aaa3db66ec6cbbe3216c9c4f21ee05ec0bf9565cee02c06669a470921ad5b555",
+    "table3_pb_factor_levels.csv": "ade8f234f1deaf5379e836df82a09dcacb852c1d56f9f30cf20ac7cd3ecf8c34",
+    "table4_pb_design_results.csv": "7636e50dcb9c894ac740b3c8bddfebb25f92f081421134ce5797881f3a081680",
+    "table5_pb_significance.csv": "da952908c3c3fd91b7a73a01698c4bef17c490c8b3222d7667d9fb6ad6bc9d82",
+    "table6_steepest_ascent.csv": "0c3770888a269117eddb275744d8892371ba38c93ecd1dba9c7f704a623c3d7b",
+    "table7_bbd_levels.csv": "8d251f6584b648bbf9b1f504b219a8a1d07ea52e2df2d1bbf18ec2eac6607153",
+    "table8_bbd_design_results.csv": "01612351d4ccdadc5f8cf8356d3f905b61cd52ae8a09c57d9d17465d70497dfc",
+    "table9_bbd_anova.csv": "27fa8a5cd332f2642f596b92afc0dcc6261330e79dbe639e807979e7a6c61242",
+}
+
+
 def test_paper_tables_copied_unchanged():
-    shared = Path("/work/shared/paper/tables")
-    if not shared.is_dir():
-        pytest.skip("shared paper tables not available in this checkout")
-    for src in sorted(shared.glob("*.csv")):
-        assert filecmp.cmp(src, PAPER / src.name, shallow=False), src.name
+    """The repo's copy of the paper's nine tables (data/raw/paper/) is the transcription, unchanged:
+    no other file there, each file's SHA-256 as recorded.  Reads only the repo, so it runs in any clone."""
+    import hashlib
+
+    assert sorted(p.name for p in PAPER.glob("*.csv")) == sorted(PAPER_TABLES_SHA256)
+    for name, digest in PAPER_TABLES_SHA256.items():
+        assert hashlib.sha256((PAPER / name).read_bytes()).hexdigest() == digest, name
 
 
 def test_columns(sheets):

@@ -54,6 +54,10 @@ def test_shipped_sheets_read_cleanly():
         ("impacts.csv", 9, "contact_area_mm2", "nan", "expected a number > 0"),
         ("impacts.csv", 10, "drop_height_mm", "-50", "expected a number > 0"),
         ("impacts.csv", 11, "order", "2.5", "an integer"),
+        ("bounce.csv", 3, "rebound_height_mm", "-0.1", "expected a number >= 0 (in mm)"),
+        ("pots.csv", 3, "bottom_side_mm", "40.5", "not above the top side (40 mm) of the inverted frustum"),
+        ("impacts.csv", 4, "water_content_pct", "100", "expected a number >= 0 and < 100 (in %)"),
+        ("impacts.csv", 5, "water_content_pct", "-0.01", "expected a number >= 0 and < 100 (in %)"),
     ],
 )
 def test_bad_cell_names_file_line_column(raw, sheet, line, column, value, expected):
@@ -139,3 +143,17 @@ def test_sheet_writers_take_the_columns_from_one_home():
     for name, decimals in DECIMALS.items():
         names = {c.name for c in SHEETS[name].columns + SHEETS[name].optional}
         assert set(decimals) <= names, name
+
+
+def test_values_on_the_bounds_are_accepted(raw):
+    """The inclusive ends of the sheets' ranges are data, not errors: a pot that does not bounce
+    (rebound 0 mm, e = 0), a prism (bottom side = top side), water content 0 % and 99.99 %."""
+    edit(raw / "bounce.csv", 2, "rebound_height_mm", "0")
+    edit(raw / "bounce.csv", 3, "rebound_height_mm", "350")        # rebound = drop height: e = 1
+    edit(raw / "pots.csv", 2, "bottom_side_mm", "40.0")
+    edit(raw / "impacts.csv", 2, "water_content_pct", "0")
+    edit(raw / "impacts.csv", 3, "water_content_pct", "99.99")
+    sheets = read_raw_dir(raw)
+    assert sheets["bounce"].rebound_height_mm.iloc[:2].tolist() == [0.0, 350.0]
+    assert sheets["pots"].bottom_side_mm.iloc[0] == sheets["pots"].top_side_mm.iloc[0] == 40.0
+    assert sheets["impacts"].water_content_pct.iloc[:2].tolist() == [0.0, 99.99]

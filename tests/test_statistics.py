@@ -48,6 +48,51 @@ def test_lenth_pse_by_hand(table5_ours):
     assert round(pse, 2) == 0.78
 
 
+def test_lenth_pse_t_and_p_on_table4_by_hand(table5_ours):
+    """Lenth (1989) step by step on Table 4's effects, computed here from the design itself:
+    s0 = 1.5 median|c|, PSE = 1.5 median{|c| : |c| < 2.5 s0}, t = c / PSE, p two-sided on m/3
+    degrees of freedom, the t tail written as the regularised incomplete beta function
+    P(|T| > t) = I_{nu/(nu + t^2)}(nu/2, 1/2).  Pins the degrees of freedom (m - 1 = 10 gives
+    p(X1) = 0.0039 instead of 0.0235) and the PSE."""
+    from scipy import special
+    t4 = paper_table("table4_pb_design_results.csv")
+    y = t4.impact_force_N.to_numpy()
+    c = np.array([y[t4[f] > 0].mean() - y[t4[f] < 0].mean() for f in FACTORS])
+    a = np.sort(np.abs(c))                      # 0.04 0.33 0.45 0.52 0.643 0.677 1.70 2.92 3.18 4.87 4.94
+    s0 = 1.5 * a[5]                             # the median of 11 is the 6th: 1.5 x 0.6767 = 1.015
+    assert s0 == pytest.approx(1.015)
+    kept = a[a < 2.5 * s0]                      # below 2.5375: the seven smallest (1.70 in, 2.92 out)
+    assert len(kept) == 7
+    pse = 1.5 * kept[3]                         # median of 7 is the 4th, |X6| = 0.52: PSE = 0.78
+    assert pse == pytest.approx(0.78, abs=1e-12)
+    nu = 11 / 3.0
+    t = c / pse
+    p = special.betainc(nu / 2, 0.5, nu / (nu + t * t))
+    assert screening.lenth_pseudo_se(c) == pytest.approx(pse, rel=1e-12)
+    assert table5_ours.attrs["lenth_pse"] == pytest.approx(pse, rel=1e-12)
+    assert np.allclose(table5_ours.lenth_t.to_numpy(), t, rtol=1e-10)
+    assert np.allclose(table5_ours.lenth_p.to_numpy(), p, rtol=1e-8)
+    # the same numbers to 4 decimals: X1 t = 2.9167/0.78 = 3.7393, p = 0.0235; X11 t = 6.3291, p = 0.0043
+    for f, t_printed, p_printed in (("X1", 3.7393, 0.0235), ("X11", 6.3291, 0.0043)):
+        assert round(table5_ours.loc[f, "lenth_t"], 4) == t_printed and round(table5_ours.loc[f, "lenth_p"], 4) == p_printed
+    assert round(table5_ours.loc["X3", "lenth_p"], 3) == 0.101      # X3 (rank 5) is not significant
+
+
+def test_lenth_trims_below_two_and_a_half_s0():
+    """An effect between 2.0 s0 and 2.5 s0 stays in the trimmed set.  |c| = 0.2 0.4 0.6 1.0 1.2 3.5 10:
+    median 1.0, s0 = 1.5, 2.5 s0 = 3.75 > 3.5 (> 2.0 s0 = 3.0), so the kept set is the six smallest,
+    median (0.6 + 1.0)/2 = 0.8 and PSE = 1.2 (a bound of 2.0 s0 would drop 3.5: PSE = 0.9);
+    t = c/1.2 with 7/3 degrees of freedom."""
+    from scipy import special
+    c = np.array([0.2, -0.4, 0.6, 1.0, -1.2, 3.5, -10.0])
+    assert screening.lenth_pseudo_se(c) == pytest.approx(1.2, rel=1e-12)
+    t, p, pse = screening.lenth_test(c)
+    assert pse == pytest.approx(1.2, rel=1e-12)
+    assert np.allclose(t, c / 1.2, rtol=1e-12)
+    nu = 7 / 3.0
+    assert np.allclose(p, special.betainc(nu / 2, 0.5, nu / (nu + (c / 1.2) ** 2)), rtol=1e-8)
+
+
 def test_selection_rule_gives_papers_factors(table5_ours):
     sel = screening.select_significant(table5_ours.reset_index(), alpha=0.05, max_factors=3)
     assert sel["selected"] == ["X5", "X9", "X11"]
@@ -118,6 +163,28 @@ def test_fit_statistics(bbd_fit):
     assert round(fit.fit["lack_of_fit_p"], 3) == 0.051
 
 
+def test_adequate_precision_by_hand(bbd_fit):
+    """Design-Expert's adequate precision, (max yhat - min yhat) / sqrt(mean prediction variance), by hand
+    for Table 8's fit: least squares on the ten quadratic columns written out here, MSE = SSE / (17 - 10),
+    the mean prediction variance MSE x mean_i x_i' (X'X)^-1 x_i (= p MSE / n, since trace H = p).  From
+    the paper's printed numbers alone (Eq. 7's coefficients at Table 8's points: range 7.33 N; Table 9's
+    residual mean square 0.29) it is 7.33 / sqrt(10 x 0.29 / 17) = 17.75."""
+    fit, t8 = bbd_fit
+    a, b, c = (t8[k].to_numpy(float) for k in ("X5", "X9", "X11"))
+    X = np.column_stack([np.ones(len(a)), a, b, c, a * b, a * c, b * c, a * a, b * b, c * c])
+    y = t8.impact_force_N.to_numpy()
+    beta, *_ = np.linalg.lstsq(X, y, rcond=None)
+    yhat = X @ beta
+    mse = np.sum((y - yhat) ** 2) / (17 - 10)
+    mean_var = mse * np.mean(np.einsum("ij,jk,ik->i", X, np.linalg.inv(X.T @ X), X))
+    assert fit.fit["adeq_precision"] == pytest.approx((yhat.max() - yhat.min()) / np.sqrt(mean_var), rel=1e-9)
+    eq7 = np.array([9.52, -0.57, 0.45, -0.40, 2.13, 1.82, -1.51, 1.81, -1.17, -0.44])
+    printed = np.ptp(X @ eq7) / np.sqrt(10 * 0.29 / 17)
+    assert printed == pytest.approx(17.75, abs=0.01)
+    assert fit.fit["adeq_precision"] == pytest.approx(printed, rel=0.01)
+    assert fit.fit["adeq_precision"] > 4    # Design-Expert's rule: above 4 the signal is adequate
+
+
 def test_anova_matches_statsmodels_type3(bbd_fit):
     """Our partial sums of squares equal statsmodels' type III ANOVA on the same formula."""
     fit, t8 = bbd_fit
@@ -173,6 +240,26 @@ def test_level_set_and_paper_optima(bbd_fit):
     # the Chinese abstract's optimum is far from the target
     assert zh.predicted_force_N > 8.5 and not zh.within_uncertainty
     assert summary["target_reachable"] and 0 < summary["fraction_of_design_region"] < 0.5
+
+
+def test_outside_design_region_is_any_factor_beyond_its_range(bbd_fit):
+    """A solution is outside the design region when any one factor lies beyond its +-1 level (the
+    region is the cube), not only when all do.  Table 7's levels: X5 0.35-0.38 (coded (x - 0.365)/0.015),
+    X9 0.2-0.6, X11 1.56-1.98."""
+    fit, _ = bbd_fit
+    t7 = paper_table("table7_bbd_levels.csv")
+    f3 = [designs.Factor(r.factor, r.name, r.unit, r.level_minus1, r.level_plus1) for r in t7.itertuples()]
+    table = optimise.solutions_table(fit, f3, 6.84, 0.3, {
+        "one out": {"X5": 0.41, "X9": 0.4, "X11": 1.77},      # X5 coded +3, the others at the centre
+        "all out": {"X5": 0.41, "X9": 0.9, "X11": 2.40},      # coded +3, +2.5, +3
+        "inside": {"X5": 0.37, "X9": 0.3, "X11": 1.70},       # coded +0.33, -0.5, -0.33
+        "on the edge": {"X5": 0.38, "X9": 0.4, "X11": 1.77}}).set_index("solution")
+    assert table.loc["one out", "X5_coded"] == pytest.approx(3.0)
+    assert table.loc["one out", "outside_design_region"] and table.loc["all out", "outside_design_region"]
+    assert not table.loc["inside", "outside_design_region"] and not table.loc["inside", "at_range_edge"]
+    # on the +1 level exactly: at the edge (never a match) but not outside
+    assert table.loc["on the edge", "at_range_edge"] and not table.loc["on the edge", "outside_design_region"]
+    assert not table.loc["one out", "match"]
 
 
 def test_unreachable_target_is_said(bbd_fit):

@@ -71,11 +71,40 @@ def test_runs_are_recorded_per_point_and_seed(quick):
 
 
 def test_anova_adds_up_and_optimum_is_consistent(quick):
+    """The ANOVA of the DEM's response surface against sums of squares computed here from the
+    responses alone (plain numpy, not rsm.py): corrected total, the least-squares residual of the
+    full quadratic, the model as their difference, pure error from the replicated design points, lack
+    of fit as the rest, one term's partial SS by refitting without it; degrees of freedom by counting."""
+    from itertools import combinations
+
     an = pd.read_csv(quick / "dem" / "tables" / "bbd_anova.csv").set_index("source")
-    assert an.loc["Model", "sum_of_squares"] + an.loc["Residual", "sum_of_squares"] == pytest.approx(
-        an.loc["Cor Total", "sum_of_squares"], rel=1e-9)
-    assert an.loc["Lack of Fit", "sum_of_squares"] + an.loc["Pure Error", "sum_of_squares"] == pytest.approx(
-        an.loc["Residual", "sum_of_squares"], rel=1e-9, abs=1e-12)
+    d = pd.read_csv(quick / "dem" / "responses" / "bbd_runs.csv")
+    syms = [c[: -len("_coded")] for c in d.columns if c.endswith("_coded")]
+    x = d[[f"{s}_coded" for s in syms]].to_numpy(float)
+    y = d.impact_force_N.to_numpy(float)
+    n, k = x.shape
+    X = np.column_stack([np.ones(n)] + [x[:, i] for i in range(k)]
+                        + [x[:, i] * x[:, j] for i, j in combinations(range(k), 2)] + [x[:, i] ** 2 for i in range(k)])
+    p = X.shape[1]
+
+    def sse_of(M):
+        b, *_ = np.linalg.lstsq(M, y, rcond=None)
+        return float(np.sum((y - M @ b) ** 2))
+
+    sst = float(np.sum((y - y.mean()) ** 2))
+    sse = sse_of(X)
+    reps = {}
+    for row, yi in zip(map(tuple, np.round(x, 9)), y):
+        reps.setdefault(row, []).append(yi)
+    ss_pe = float(sum(np.sum((np.array(v) - np.mean(v)) ** 2) for v in reps.values()))
+    df_pe = sum(len(v) - 1 for v in reps.values())
+    tol = dict(rel=1e-9, abs=1e-12 * max(sst, 1e-300))
+    hand = {"Cor Total": (sst, n - 1), "Residual": (sse, n - p), "Model": (sst - sse, p - 1),
+            "Pure Error": (ss_pe, df_pe), "Lack of Fit": (sse - ss_pe, n - p - df_pe),
+            syms[0]: (sse_of(np.delete(X, 1, axis=1)) - sse, 1)}
+    for source, (ss, df) in hand.items():
+        assert an.loc[source, "sum_of_squares"] == pytest.approx(ss, **tol), source
+        assert an.loc[source, "df"] == df, source
     level = json.loads((quick / "dem" / "tables" / "target_level_set.json").read_text())
     opt = pd.read_csv(quick / "dem" / "tables" / "optimum.csv").iloc[0]
     if level["target_reachable"]:

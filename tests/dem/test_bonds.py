@@ -129,6 +129,57 @@ def test_bond_breaks_at_strength_and_not_below(shear):
     assert stresses2.max() < 1.01 * strength
 
 
+SPIN = 5.0
+
+
+def _spin_apart(axis, k_step, normal_strength=1e12, shear_strength=1e12):
+    """Two fixed spheres bonded along x, spun in opposite senses about `axis` (1: y, bending; 0: x,
+    twisting) at SPIN each, with no relative translation at the bond point; returns (sim, the bond's
+    |moment| after each step while intact)."""
+    w = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    w[0][axis], w[1][axis] = -SPIN, SPIN
+    _, sim = simulation(pair_scenario(w=w, fixed=(True, True), dt=1e-7, strength=normal_strength,
+                                      shear_strength=shear_strength))
+    moments = []
+    for _ in range(k_step):
+        sim.run_steps(1)
+        if not sim.intact[0]:
+            break
+        _, _, mn, mt = sim.bond_loads()
+        moments.append(abs(mn[0]) if axis == 0 else np.linalg.norm(mt[0]))
+    return sim, np.array(moments)
+
+
+@pytest.mark.parametrize("mode", ["bending", "twisting"])
+def test_bond_breaks_in_bending_and_twisting_at_the_closed_form_moment(mode):
+    """Opposite spins load the bond in pure bending (or pure twisting): after k steps the moment is
+    the closed form k dt (2 SPIN) Sn J/2 (bending) or k dt (2 SPIN) St J (twisting), with no force.
+    The disc-edge stress is sigma = |M_b| R_B/(J/2) in bending, tau = |M_t| R_B/J in twisting
+    (J = pi R_B^4 / 2), so the bond must break at |M_b| = sigma_c J / (2 R_B) or |M_t| = tau_c J / R_B:
+    the strength is set so that the critical moment falls half way between steps 1000 and 1001 (the
+    bond holds at 0.9995 of it and is gone at 1.0005)."""
+    _, polar = bond_section(BOND_RADIUS)
+    assert polar == pytest.approx(math.pi * BOND_RADIUS ** 4 / 2, rel=1e-14)
+    dt = 1e-7
+    if mode == "bending":
+        per_step = SN * polar / 2 * 2 * SPIN * dt
+        strength = 1000.5 * per_step * 2 * BOND_RADIUS / polar     # |M_b| = sigma_c J/(2 R_B) at k = 1000.5
+        kw, axis = {"normal_strength": strength}, 1
+    else:
+        per_step = ST * polar * 2 * SPIN * dt
+        strength = 1000.5 * per_step * BOND_RADIUS / polar         # |M_t| = tau_c J / R_B at k = 1000.5
+        kw, axis = {"shear_strength": strength}, 0
+    sim, moments = _spin_apart(axis, 1000, **kw)
+    assert sim.intact[0] == 1
+    assert moments == pytest.approx(per_step * np.arange(1, 1001), rel=1e-6)
+    fn, ft, _, _ = sim.bond_loads()
+    tiny = 1e-12 * per_step / BOND_RADIUS      # no force: pure bending or twisting
+    assert abs(fn[0]) < tiny and np.linalg.norm(ft[0]) < tiny
+    sim.run_steps(1)
+    assert sim.intact[0] == 0 and sim.broken_at[0] == 1001
+    assert np.all(sim.torque == 0.0)          # a broken bond transmits nothing
+
+
 def test_broken_bond_never_reforms():
     sim, _ = _pull(2.0e5, steps=3000)
     assert sim.intact[0] == 0

@@ -51,3 +51,20 @@ def test_scenario_key_is_checked_and_reaches_the_simulation():
     sc["tangential_limit"] = "springs"
     with pytest.raises(ScenarioError, match="tangential_limit: expected 'total' or 'spring'"):
         parse_scenario(sc)
+
+
+@pytest.mark.parametrize("spring_limit", [0, 1])
+@pytest.mark.parametrize("h, limit, sliding", [(0.05, 60.0, False), (8e-5, 0.06, True),
+                                               (0.05, 49.0, True), (8e-5, 0.09, False)],
+                         ids=["50N-under-60N", "0.08N-over-0.06N", "50N-over-49N", "0.08N-under-0.09N"])
+def test_coulomb_limit_compares_magnitudes_far_from_one_newton(spring_limit, h, limit, sliding):
+    """|F| against mu |F_n| with forces far from 1 N, where |F| and |F|^2 lie on different sides of
+    the limit (2500 > 60 although 50 < 60; 0.0064 < 0.06 although 0.08 > 0.06).  No damping (vt = 0):
+    the spring force is S_t h = 1000 h; sticking keeps it and the history, sliding caps it at the
+    limit and resets the history to limit / S_t."""
+    fx, fy, fz, hx, _, _ = call(h, 0.0, limit, spring_limit)
+    assert fy == 0.0 and fz == 0.0
+    if sliding:
+        assert fx == pytest.approx(-limit, rel=1e-12) and hx == pytest.approx(limit / 1000.0, rel=1e-12)
+    else:
+        assert fx == pytest.approx(-1000.0 * h, rel=1e-12) and hx == h

@@ -6,6 +6,7 @@ and the results must not depend on when the list is rebuilt."""
 import math
 
 import numpy as np
+import pytest
 
 from dem.neighbours import max_displacement_squared
 from dem.runner import build_simulation
@@ -78,3 +79,25 @@ def test_results_do_not_depend_on_the_rebuild_schedule_bitwise():
     assert a.most_pair_contacts > 20 and np.count_nonzero(a.intact == 0) > 0
     for name in ("x", "v", "w", "bond_state", "intact", "broken_at", "wall_peak"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+def test_rebuild_exactly_when_a_particle_passes_half_the_skin():
+    """Three spheres far apart on a line, the middle one (nearest the centre: the reference of the
+    common shift) and the first at rest, the last moving at u with u dt = skin / 101: its displacement
+    after k steps is k skin / 101, which passes skin / 2 during step 51 (50.5 steps), not before.  A
+    list valid to a full skin would wait until step 102."""
+    dt = 1.0e-7
+    u = SKIN / 101 / dt
+    particles = [{"position": [x, 0.0, 0.0], "radius": RADIUS, "material": "a",
+                  "velocity": [u if x > 0 else 0.0, 0.0, 0.0]} for x in (-0.1, 0.0, 0.1)]
+    sim = build_simulation(parse_scenario(base_scenario(particles=particles, neighbour_skin=SKIN, time_step=dt)))
+    assert sim.skin == SKIN and sim.shift_particle == 1
+    n0 = sim.n_rebuilds
+    sim.run_steps(50)
+    assert sim.n_rebuilds == n0 and sim.x[2, 0] - 0.1 == pytest.approx(50 * SKIN / 101, rel=1e-9)
+    sim.run_steps(1)
+    assert sim.n_rebuilds == n0 + 1
+    sim.run_steps(50)                       # 50 steps from the new reference: 50/101 of the skin
+    assert sim.n_rebuilds == n0 + 1
+    sim.run_steps(1)
+    assert sim.n_rebuilds == n0 + 2
