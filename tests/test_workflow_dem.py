@@ -132,3 +132,32 @@ def test_killed_run_resumes_to_the_same_results(quick, tmp_path):
     for name in ("optimum.csv", "validation.csv", "bbd_anova.csv"):
         assert (work / "results_quick" / "dem" / "tables" / name).read_text() == \
             (quick / "dem" / "tables" / name).read_text(), name
+
+
+def test_damaged_run_records_are_rerun(quick, tmp_path):
+    """An edited record, a truncated one and a changed force history (issue 14): the next command sets
+    each aside (results_quick/dem/stale_runs/), reruns it instead of aggregating it, and the study's
+    tables come out as before (one thread per job is bitwise reproducible)."""
+    import shutil
+    from potcal.provenance import check_run
+    work = tmp_path / "p"
+    shutil.copytree(quick.parent, work, symlinks=True)
+    runs = work / "results_quick" / "dem" / "runs"
+    edited, truncated, changed = sorted(p for p in runs.iterdir() if (p / "summary.json").exists())[:3]
+    rec = json.loads((edited / "summary.json").read_text())
+    rec["impact_force_N"] = 6.84
+    (edited / "summary.json").write_text(json.dumps(rec, indent=2))
+    (truncated / "summary.json").write_text((truncated / "summary.json").read_text()[:200])
+    with open(changed / "force_history.csv", "a") as fh:
+        fh.write("1,2,3\n")
+    res = snakemake(work, "--configfile", "config/quick.yaml", timeout=1200)
+    assert res.returncode == 0, (res.stdout + res.stderr)[-4000:]
+    for d, why in ((edited, "edited or damaged"), (truncated, "cannot be read"), (changed, "force_history.csv")):
+        assert f"run {d.name} is rerun: its" in res.stderr and why in res.stderr
+        assert check_run(d) is None
+    assert len(list((work / "results_quick" / "dem" / "stale_runs").iterdir())) == 3
+    for name in ("pb_effects.csv", "optimum.csv", "validation.csv", "bbd_anova.csv"):
+        assert (work / "results_quick" / "dem" / "tables" / name).read_text() == \
+            (quick / "dem" / "tables" / name).read_text(), name
+    again = snakemake(work, "--configfile", "config/quick.yaml", "-n")
+    assert "Nothing to be done" in again.stdout + again.stderr

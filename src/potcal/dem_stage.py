@@ -76,6 +76,7 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
     and ``added_mass_g``.  Every summary carries ``added_mass_kg`` (0 for a pot), written by the drop."""
     from dem import __version__ as engine_version
     from .model.drop import run_drop, write_drop
+    from .provenance import provenance, seal
 
     point, stage, seed = split_run_id(run_id)
     design = pd.read_csv(design_csv)
@@ -101,8 +102,9 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
     })
     if added_g:  # a seedling point; a pot run's summary is as before the added mass existed
         s.update({"specimen": str(row.get("specimen", "seedling")), "added_mass_g": added_g})
+    s["provenance"] = provenance(factor_entries, settings, target_drop_height_mm)
     write_drop(result, outdir)
-    return s
+    return seal(outdir)
 
 
 def gather(design_csv, summaries, responses_csv, observations_csv):

@@ -54,6 +54,17 @@ EDEM_ENABLED = bool(config["edem_reproduction"]["enabled"])
 EDEM_SEEDS = [int(x) for x in config["edem_reproduction"]["seeds"]]
 EDEM_PAPER_FILES = dict(EDEM_TABLE_FILES)  # the paper tables it reads: potcal/edem_reproduction.py
 
+# A DEM run record computed under another configuration or code, edited, or damaged is moved aside before
+# the plan is made, so it is rerun instead of aggregated (potcal/provenance.py); not in a dry run or a job.
+if MODE == "dem" and workflow.is_main_process and not workflow.dryrun:
+    from potcal import provenance  # noqa: E402
+    for _msg in provenance.set_aside(
+            provenance.stale_runs(f"{OUT}/runs", provenance.config_sha256(config["factors"], DEM,
+                                                                          config["target"]["drop_height_mm"]),
+                                  provenance.code_sha256()),
+            f"{OUT}/stale_runs"):
+        print(_msg, file=sys.stderr)
+
 wildcard_constraints:
     run_id=RUN_ID_PATTERN,
     stage="pb|sa|bbd|val|edem",
