@@ -1,7 +1,6 @@
 """Run records carry their provenance, and a record that cannot be reused is found (issue 14): edited,
 truncated, a file of the run changed or missing, computed under another configuration or other code."""
 import json
-import shutil
 
 import pytest
 
