@@ -43,6 +43,9 @@ if MODE == "dem":
         params:
             dem=config["dem"],
         threads: 1
+        resources:  # enforced (potcal/limits.py) and sent to a cluster; measured: 45 s, 300 MB at paper resolution
+            mem_mb=1000,
+            runtime=20,
         log:
             f"{LOGS}/packings/seed{{seed}}.log",
         script:
@@ -61,8 +64,9 @@ if MODE == "dem":
             dem=config["dem"],
             target_drop_height_mm=config["target"]["drop_height_mm"],
         threads: 1
-        resources:
+        resources:  # enforced (potcal/limits.py) and sent to a cluster; measured: <= 2 min, 300 MB per drop
             mem_mb=1000,
+            runtime=30,
         log:
             f"{LOGS}/runs/{{run_id}}.log",
         script:

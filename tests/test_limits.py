@@ -1,0 +1,59 @@
+"""A job past the runtime or memory its rule declares stops with a message naming it (issue 14)."""
+import time
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from potcal.limits import ResourceLimitExceeded, declared_limits, resident_mb
+from potcal.scripting import run
+
+
+def test_runtime_past_the_declared_limit_stops_with_the_name():
+    t0 = time.monotonic()
+    with pytest.raises(ResourceLimitExceeded, match=r"run_id=pb01-x-s1\): ran longer than the 0.01 min"):
+        with declared_limits("rule simulate_point (run_id=pb01-x-s1)", runtime_min=0.01, poll=0.05):
+            while time.monotonic() - t0 < 30:
+                sum(range(1000))
+    assert time.monotonic() - t0 < 5          # stopped soon after 0.6 s, not at the loop's end
+
+
+def test_memory_past_the_declared_limit_stops_with_the_name():
+    held = []
+    limit = resident_mb() + 200
+    with pytest.raises(ResourceLimitExceeded, match=r"used more than the .* MB of memory"):
+        with declared_limits("rule pack_pot (seed=2)", mem_mb=limit, poll=0.02):
+            for _ in range(100):                       # up to 1.6 GB, 16 MB at a time
+                held.append(np.ones(2 * 2 ** 20))
+                time.sleep(0.01)
+    assert len(held) < 100
+    del held
+
+
+def test_within_the_limits_nothing_happens():
+    with declared_limits("rule x", runtime_min=1.0, mem_mb=resident_mb() + 500, poll=0.01):
+        time.sleep(0.1)
+    with declared_limits("rule x"):                   # nothing declared: no watchdog
+        time.sleep(0.01)
+
+
+def test_a_real_ctrl_c_is_not_reported_as_a_limit():
+    import _thread
+    with pytest.raises(KeyboardInterrupt):
+        with declared_limits("rule x", runtime_min=1.0):
+            _thread.interrupt_main()
+            time.sleep(1)
+
+
+def test_the_script_wrapper_applies_the_rules_resources(capfd):
+    from snakemake.iocontainers import Namedlist
+    sm = SimpleNamespace(log=[], resources=Namedlist(fromdict={"runtime": 0.005, "mem_mb": 10 ** 6, "tmpdir": "/tmp"}),
+                         wildcards=Namedlist(fromdict={"run_id": "edem03-abcd1234-s1"}), rule="simulate_point")
+
+    def slow(_):
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 30:
+            sum(range(1000))
+    with pytest.raises(SystemExit):
+        run(slow, sm)
+    assert "rule simulate_point (run_id=edem03-abcd1234-s1): ran longer than the 0.005 min" in capfd.readouterr().err
