@@ -51,3 +51,21 @@ def test_help_with_defaults_leaves_none_and_stated_defaults_alone():
 def test_version(module, prog):
     out = subprocess.run([sys.executable, "-m", module, "--version"], capture_output=True, text=True)
     assert out.returncode == 0 and out.stdout.startswith(f"{prog} ")
+
+
+@pytest.mark.parametrize("argv", [
+    ["potcal", "pot", "-o", "{f}"],
+    ["potcal", "drop", "--pot", "nowhere", "--params", "nowhere.yaml", "--drop-height-mm", "350", "-o", "{f}"],
+    ["dem", "run", "examples/sphere_on_plate.yaml", "-o", "{f}"],
+])
+def test_an_output_folder_that_is_a_file_is_refused_first(tmp_path, argv):
+    """`-o` naming an existing file: refused with a message before any work (it used to fail after the
+    whole run with FileExistsError)."""
+    from support import ROOT
+    f = tmp_path / "afile"
+    f.write_text("keep me\n")
+    cmd = [sys.executable, "-m", argv[0], *[a.format(f=f) for a in argv[1:]]]
+    out = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert out.returncode != 0
+    assert f"{f} is a file; expected a folder" in out.stderr and "Traceback" not in out.stderr
+    assert f.read_text() == "keep me\n"

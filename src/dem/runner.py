@@ -144,6 +144,8 @@ def thornton_elastic_energy(youngs_star, radius, yield_pressure, overlap, max_ov
 def run_scenario(scenario, outdir=None, *, base_dir=None, threads=None, check_time_step=True):
     """Run a scenario (path, parsed dict or Scenario); write outputs to outdir if given."""
     outdir = Path(outdir) if outdir is not None else None
+    if outdir is not None and outdir.exists() and not outdir.is_dir():
+        raise ScenarioError(f"output folder {outdir} is a file; expected a folder (new or existing)")
     try:
         sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, base_dir)
         result = _run(sc, threads=threads, check_time_step=check_time_step)

@@ -12,8 +12,16 @@ from dem.errors import exit_code
 from . import __version__
 
 
+def _refuse_file_as_folder(path, option):
+    from pathlib import Path
+    from dem.errors import ScenarioError
+    if Path(path).exists() and not Path(path).is_dir():
+        raise ScenarioError(f"{option}: {path} is a file; expected a folder (new or existing)")
+
+
 def _cmd_pot(args):
     from .model.pot import build_pot
+    _refuse_file_as_folder(args.outdir, "-o/--outdir")
     info = build_pot(args.outdir, n_particles=args.n_particles,
                      radius=None if args.radius is None else args.radius * 1e-3, seed=args.seed,
                      mass=args.mass_g * 1e-3, use_bulk_density=args.bulk_density, threads=args.threads)

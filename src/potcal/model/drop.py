@@ -557,6 +557,8 @@ def add_drop_arguments(p):
 
 
 def run_drop_cli(args):
+    if Path(args.outdir).exists() and not Path(args.outdir).is_dir():
+        raise ScenarioError(f"-o/--outdir: {args.outdir} is a file; expected a folder (new or existing)")
     try:
         if not args.drop_height_mm > 0:
             raise ScenarioError(f"--drop-height-mm: must be positive, got {args.drop_height_mm:g}")
