@@ -1,6 +1,7 @@
 """Bad input in a measurement sheet gives one message naming the file, the line and the column."""
 
 import shutil
+from pathlib import Path
 
 import pytest
 
@@ -139,3 +140,88 @@ def test_sheet_writers_take_the_columns_from_one_home():
     for name, decimals in DECIMALS.items():
         names = {c.name for c in SHEETS[name].columns + SHEETS[name].optional}
         assert set(decimals) <= names, name
+
+
+def _sheet(tmp_path, name, text=None, raw=None):
+    p = tmp_path / f"{name}.csv"
+    if raw is not None:
+        p.write_bytes(raw)
+    else:
+        p.write_text(text)
+    return p
+
+
+SHIPPED = Path(__file__).resolve().parents[1] / "data" / "raw"
+
+
+@pytest.mark.parametrize("encode, got", [
+    (lambda t: t.encode("utf-16"), "UTF-16 text"),
+    (lambda t: t.replace("pot-steel", "pot-steél", 1).encode("latin-1"), "byte 0xe9, not UTF-8"),
+])
+def test_other_encodings_are_refused_by_name(tmp_path, encode, got):
+    """UTF-16 or Latin-1 sheets (what a spreadsheet may save): one message naming the file, not a
+    UnicodeDecodeError; a UTF-8 byte-order mark is fine."""
+    text = (SHIPPED / "bounce.csv").read_text()
+    with pytest.raises(InputError, match=got) as e:
+        read_sheet(_sheet(tmp_path, "bounce", raw=encode(text)), "bounce")
+    assert "bounce.csv" in str(e.value) and "UTF-8" in str(e.value)
+    assert len(read_sheet(_sheet(tmp_path, "bom", raw=text.encode("utf-8-sig")), "bounce")) == len(
+        read_sheet(SHIPPED / "bounce.csv", "bounce"))
+
+
+def test_a_folder_in_place_of_a_sheet(tmp_path):
+    (tmp_path / "bounce.csv").mkdir()
+    with pytest.raises(InputError, match="expected the bounce sheet to be a file, got 'a folder'"):
+        read_sheet(tmp_path / "bounce.csv", "bounce")
+
+
+def test_a_repeated_column_is_refused(tmp_path):
+    lines = (SHIPPED / "bounce.csv").read_text().splitlines()
+    text = "\n".join([lines[0] + ",rebound_height_mm"] + [ln + ",1.0" for ln in lines[1:]]) + "\n"
+    with pytest.raises(InputError, match=r"line 1, column 'rebound_height_mm': expected each column once"):
+        read_sheet(_sheet(tmp_path, "bounce", text), "bounce")
+
+
+@pytest.mark.parametrize("written, meant", [("shoot_mass", "shoot_mass_g"), ("ordr", "order"),
+                                            ("Pot_ID", "pot_id"), ("water_content", "water_content_pct")])
+def test_a_misspelt_column_is_refused_with_the_name_meant(tmp_path, written, meant):
+    lines = (SHIPPED / "impacts.csv").read_text().splitlines()
+    value = "0" if written == "shoot_mass" else "1"
+    header = lines[0].split(",")
+    if meant in header:                       # rename the shipped column
+        text = "\n".join([lines[0].replace(meant, written)] + lines[1:]) + "\n"
+    else:
+        text = "\n".join([lines[0] + "," + written] + [ln + "," + value for ln in lines[1:]]) + "\n"
+    with pytest.raises(InputError, match=f"column '{written}'.*did you mean '{meant}'"):
+        read_sheet(_sheet(tmp_path, "impacts", text), "impacts")
+
+
+def test_an_unrelated_extra_column_is_kept(tmp_path):
+    lines = (SHIPPED / "impacts.csv").read_text().splitlines()
+    text = "\n".join([lines[0] + ",operator_notes"] + [ln + ",ok" for ln in lines[1:]]) + "\n"
+    df = read_sheet(_sheet(tmp_path, "impacts", text), "impacts")
+    assert (df["operator_notes"] == "ok").all()
+
+
+def test_one_height_written_two_ways_is_refused(tmp_path):
+    """350 and 350.0000001 mm would be two drop heights of one trial each: refused, naming the cell."""
+    text = (SHIPPED / "impacts.csv").read_text()
+    first = next(i for i, ln in enumerate(text.splitlines()) if ",350," in ln)
+    lines = text.splitlines()
+    lines[first] = lines[first].replace(",350,", ",350.0000001,", 1)
+    with pytest.raises(InputError, match=rf"line {first + 1} .*column 'drop_height_mm': expected one value per drop "
+                                         r"height \(this one is within 0.01 mm of 350 mm\)"):
+        read_sheet(_sheet(tmp_path, "impacts", "\n".join(lines) + "\n"), "impacts")
+
+
+@pytest.mark.parametrize("sheet, pair", [("bounce", "pot-pot"), ("bounce", "pot-steel"), ("tilt", "pot-steel")])
+def test_a_missing_pair_is_refused_when_the_folder_is_read(tmp_path, sheet, pair):
+    """No pot-pot rebound trials used to pass the checks and fail nine jobs later (KeyError 'pot_pot')."""
+    import shutil
+    raw = tmp_path / "raw"
+    shutil.copytree(SHIPPED, raw)
+    p = raw / f"{sheet}.csv"
+    p.write_text("\n".join(ln for ln in p.read_text().splitlines() if f",{pair}," not in ln) + "\n")
+    with pytest.raises(InputError, match=rf"{sheet}.csv, column 'pair': expected trials of each pair .* got 'no {pair} row'"):
+        read_raw_dir(raw)
+    assert set(read_raw_dir(SHIPPED)) == {"pots", "bounce", "tilt", "impacts"}

@@ -6,6 +6,9 @@ converted to SI once, in :mod:`potcal.properties`.
 
 from __future__ import annotations
 
+import csv
+import difflib
+import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -198,15 +201,19 @@ def read_sheet(path, sheet: Sheet | str) -> pd.DataFrame:
     path = Path(path)
     if not path.exists():
         raise InputError(path, f"the {sheet.name} sheet ({sheet.filename}) to exist")
-    text = path.read_text()
+    if not path.is_file():
+        raise InputError(path, f"the {sheet.name} sheet to be a file", got="a folder" if path.is_dir() else "not a file")
+    text = _decode(path)
     if not text.strip():
         raise InputError(path, "a header row with the columns " + ", ".join(c.name for c in sheet.columns),
                          got="an empty file")
+    header = _header(path, text)
     try:
-        raw = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
+        raw = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False, skipinitialspace=True)
     except Exception as exc:  # malformed CSV (ragged rows, bad quoting)
         raise InputError(path, "a comma-separated table", got=str(exc).strip()) from None
-    raw.columns = [c.strip() for c in raw.columns]
+    raw.columns = header
+    _check_column_names(path, sheet, header)
     missing = [c.name for c in sheet.columns if c.name not in raw.columns]
     if missing:
         raise InputError(path, "the columns " + ", ".join(c.name for c in sheet.columns),
@@ -229,9 +236,64 @@ def read_sheet(path, sheet: Sheet | str) -> pd.DataFrame:
         i = int(dup.to_numpy().nonzero()[0][0])
         raise InputError(path, f"each {idcol} to appear once", line=int(out["_line"].iloc[i]), column=idcol,
                          got=out[idcol].iloc[i])
-    for check in sheet.checks:
+    for check in sheet.checks + (_check_heights_distinct,):
         check(out, path)
     return out
+
+
+def _decode(path) -> str:
+    """The file's text as UTF-8 (a byte-order mark allowed); UTF-16 or another 8-bit encoding is refused
+    with the byte where it fails, so no sheet is read with misplaced characters."""
+    data = path.read_bytes()
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise InputError(path, "a UTF-8 text file (save the sheet as 'CSV UTF-8')", got="UTF-16 text")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise InputError(path, "a UTF-8 text file (save the sheet as 'CSV UTF-8')", line=line,
+                         got=f"byte 0x{data[exc.start]:02x}, not UTF-8 (Latin-1 or another encoding?)") from None
+
+
+def _header(path, text) -> list[str]:
+    """The header's column names, as written (pandas would rename a repeated one 'name.1')."""
+    first = next(csv.reader(io.StringIO(text)), [])
+    names = [c.strip() for c in first]
+    seen = set()
+    for name in names:
+        if name in seen:
+            raise InputError(path, "each column once in the header", line=1, column=name, got="a repeated column")
+        seen.add(name)
+    return names
+
+
+def _check_column_names(path, sheet: Sheet, header):
+    """A column that is not the sheet's but close to one of its names is a misspelling, refused: otherwise
+    an optional column (``shoot_mass_g``) written ``shoot_mass`` would be ignored without a word.  Other
+    extra columns (notes) are kept and not used."""
+    known = [c.name for c in sheet.columns] + [c.name for c in sheet.optional]
+    for name in header:
+        if name in known:
+            continue
+        lower = {k.lower(): k for k in known}
+        near = [lower[m] for m in difflib.get_close_matches(name.lower(), list(lower), n=1, cutoff=0.8)]
+        if near:
+            raise InputError(path, f"the columns of {sheet.filename}: " + ", ".join(known), line=1, column=name,
+                             got=f"an unknown column (did you mean '{near[0]}'?)")
+
+
+def _check_heights_distinct(df, path):
+    """Drop heights that differ by less than 0.01 mm are one height written two ways (350 and 350.0000001
+    would be grouped as two heights): refused, naming the second."""
+    if "drop_height_mm" not in df.columns:
+        return
+    heights = sorted(set(float(h) for h in df["drop_height_mm"]))
+    for a, b in zip(heights, heights[1:]):
+        if b - a < 0.01:
+            i = int((df["drop_height_mm"] == b).to_numpy().nonzero()[0][0])
+            raise InputError(path, f"one value per drop height (this one is within 0.01 mm of {a:g} mm)",
+                             line=int(df["_line"].iloc[i]), column="drop_height_mm", got=repr(b),
+                             row_label=_label(df, i))
 
 
 def _parse_column(path, series, col: Column, labels, label_name):
@@ -273,7 +335,18 @@ def _parse_column(path, series, col: Column, labels, label_name):
     return pd.Series(values, index=series.index, dtype=object)
 
 
+# the material pairs the bulk properties need from each sheet (restitution and static friction of both)
+REQUIRED_PAIRS = {"bounce": ("pot-steel", "pot-pot"), "tilt": ("pot-pot", "pot-steel")}
+
+
 def read_raw_dir(raw_dir) -> dict[str, pd.DataFrame]:
-    """Read and validate all four sheets of a measurement folder."""
+    """Read and validate all four sheets of a measurement folder, and that bounce.csv and tilt.csv hold
+    trials of every pair the properties need (else the workflow would fail jobs later)."""
     raw_dir = Path(raw_dir)
-    return {name: read_sheet(raw_dir / s.filename, s) for name, s in SHEETS.items()}
+    sheets = {name: read_sheet(raw_dir / s.filename, s) for name, s in SHEETS.items()}
+    for name, pairs in REQUIRED_PAIRS.items():
+        absent = [p for p in pairs if not (sheets[name]["pair"] == p).any()]
+        if absent:
+            raise InputError(raw_dir / SHEETS[name].filename, "trials of each pair " + ", ".join(pairs),
+                             column="pair", got=f"no {absent[0]} row")
+    return sheets
