@@ -122,3 +122,24 @@ def test_bad_provenance_names_line_and_column(tmp_path):
         observations(read_raw_dir(tmp_path), tmp_path)
     msg = str(e.value)
     assert "provenance.csv" in msg and "line 2" in msg and "status" in msg and "guessed" in msg
+
+
+@pytest.mark.parametrize("row, column, got", [
+    ("impacts.csv,impact_forse_N,summary,x", "column", "impact_forse_N (did you mean 'impact_force_N'?)"),
+    ("impact.csv,impact_force_N,summary,x", "sheet", "impact.csv"),
+])
+def test_a_misspelt_provenance_entry_is_refused(tmp_path, row, column, got):
+    """A one-letter typo in provenance.csv used to leave the column 'measured' without a word, turning a
+    published summary into per-trial evidence (sensor_saturation's evidence 390.6 -> 25.8 nats)."""
+    import shutil
+
+    from potcal.discrepancy.observations import load_provenance
+    from support import RAW
+    for f in ("pots.csv", "bounce.csv", "tilt.csv", "impacts.csv"):
+        shutil.copy(RAW / f, tmp_path / f)
+    (tmp_path / "provenance.csv").write_text("sheet,column,status,note\nbounce.csv,rebound_height_mm,summary,x\n"
+                                             + row + "\n")
+    with pytest.raises(InputError, match=rf"provenance.csv, line 3, column '{column}'") as e:
+        load_provenance(tmp_path)
+    assert got in str(e.value)
+    assert load_provenance(RAW)[("impacts.csv", "impact_force_N")] == "summary"   # the shipped file reads

@@ -264,12 +264,13 @@ def test_runs_table_gets_added_mass_only_with_seedling_runs(tmp_path, optimum, r
 # ------------------------------------------------------------------ bad values in the sheet
 
 @pytest.mark.parametrize("specimen, value, expected", [
-    ("seedling", "-2.5", "expected a number >= 0 (in g)"),
-    ("seedling", "abc", "expected a number >= 0 (in g)"),
-    ("seedling", "", "expected a number >= 0 (in g)"),
+    ("seedling", "-2.5", "expected a number >= 0 and < 1000 (in g)"),
+    ("seedling", "abc", "expected a number >= 0 and < 1000 (in g)"),
+    ("seedling", "", "expected a number >= 0 and < 1000 (in g)"),
+    ("seedling", "1e12", "expected a number >= 0 and < 1000 (in g)"),      # ran as a 2.28 MN impact
     ("seedling", "0", "expected a shoot mass > 0 (in g) on a seedling row"),
     ("pot", "1.5", "expected 0 on a pot row"),
-    ("pot", "-1", "expected a number >= 0 (in g)"),
+    ("pot", "-1", "expected a number >= 0 and < 1000 (in g)"),
 ])
 def test_bad_shoot_mass_names_file_line_column(raw, specimen, value, expected):
     p = with_shoot_column(raw)

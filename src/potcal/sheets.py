@@ -164,8 +164,9 @@ IMPACTS = Sheet(
         Column("water_content_pct", "float", "water content of the pot (wet basis)", "%",
                min_inclusive=0.0, max_exclusive=100.0),
         Column("order", "int", "sequence in which the trials were run", min_inclusive=1),
-        Column("shoot_mass_g", "float", "above-ground mass of a whole seedling (0 on pot rows)", "g",
-               min_inclusive=0.0),
+        Column("shoot_mass_g", "float", "above-ground mass of a whole seedling (0 on pot rows; a plug "
+               "seedling's shoot weighs grams: 1 kg and above is taken for a unit error)", "g",
+               min_inclusive=0.0, max_exclusive=1000.0),
     ),
     checks=(_check_shoot_mass,),
 )

@@ -1,6 +1,7 @@
 """The evidence: per-trial forces and rebounds from the sheets, with their provenance (measured, summary, reconstructed)."""
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,11 +32,30 @@ def load_provenance(raw_dir):
         if col not in df.columns:
             raise InputError(path, "columns sheet, column, status, note", column=col, got="missing")
     out = {}
+    known = provenance_columns()
     for i, r in df.iterrows():
+        if r.sheet not in known:
+            raise InputError(path, "a sheet file name: " + ", ".join(known), line=i + 2, column="sheet", got=r.sheet)
+        if r.column not in known[r.sheet]:
+            near = difflib.get_close_matches(r.column, known[r.sheet], n=1, cutoff=0.6)
+            raise InputError(path, f"a column of {r.sheet}: " + ", ".join(known[r.sheet]), line=i + 2,
+                             column="column", got=r.column + (f" (did you mean '{near[0]}'?)" if near else ""))
         if r.status not in STATUSES:
             raise InputError(path, "one of " + ", ".join(STATUSES), line=i + 2, column="status", got=r.status)
         out[(r.sheet, r.column)] = r.status
     return out
+
+
+# quantities derived from a sheet's columns whose provenance can be stated too
+DERIVED_COLUMNS = {"impacts.csv": ("impact_force_N",)}
+
+
+def provenance_columns() -> dict:
+    """{sheet file: the column names provenance.csv may name}: each sheet's columns, optional columns and
+    derived quantities.  A name not among them (a typo) would otherwise leave that column 'measured'."""
+    from ..sheets import SHEETS
+    return {s.filename: tuple(c.name for c in s.columns + s.optional) + DERIVED_COLUMNS.get(s.filename, ())
+            for s in SHEETS.values()}
 
 
 def status(prov, sheet, column):
