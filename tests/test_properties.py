@@ -75,3 +75,17 @@ def test_force_is_pressure_times_area(derived):
 def test_seedling_vs_pot_definition():
     s = pd.DataFrame({"specimen": ["pot", "seedling"], "drop_height_mm": [350.0, 350.0], "mean": [6.0, 8.0]})
     assert seedling_vs_pot(s).relative_error_pct.iloc[0] == pytest.approx(25.0)  # divided by the seedling force
+
+
+def test_a_target_with_one_trial_is_refused():
+    """One trial at the target height has no scatter: its interval was NaN, read as 0, and an exact hit
+    counted as no match.  Refused, naming the sheet and the config key."""
+    import pytest
+    from potcal.errors import InputError
+    sheets = read_raw_dir(RAW)
+    imp = sheets["impacts"]
+    at = imp[(imp.specimen == "pot") & (imp.drop_height_mm == 350.0)]
+    sheets["impacts"] = imp.drop(index=at.index[1:])
+    with pytest.raises(InputError, match=r"impacts.csv: expected at least 2 trials of specimen 'pot' at 350 mm.*"
+                                         r"config key 'target'.*got '1 trial'"):
+        derive_all(sheets)

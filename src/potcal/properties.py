@@ -118,6 +118,11 @@ def derive_all(sheets: dict, *, target_specimen="pot", target_drop_height_mm=350
         raise InputError("impacts.csv", f"trials of specimen '{target_specimen}' at {target_drop_height_mm:g} mm "
                          "(the calibration target, config key 'target')", got="none")
     tgt = tgt.iloc[0]
+    if int(tgt.n) < 2:
+        from .errors import InputError
+        raise InputError("impacts.csv", f"at least 2 trials of specimen '{target_specimen}' at "
+                         f"{target_drop_height_mm:g} mm: the calibration target (config key 'target') needs "
+                         "the scatter of its trials for its confidence interval", got=f"{int(tgt.n)} trial")
     mean_geom = pots[["top_side_mm", "bottom_side_mm", "height_mm"]].mean()
     record = {
         "pot": {
