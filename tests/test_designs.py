@@ -97,3 +97,22 @@ def test_bbd_contains_the_papers_runs():
     paper = paper_table("table8_bbd_design_results.csv")[["X5", "X9", "X11"]].to_numpy(int)
     assert sorted(map(tuple, coded)) == sorted(map(tuple, paper))
     assert (d.X1 == 0.37).all()
+
+
+def test_no_significant_factor_is_one_message_naming_the_key(tmp_path):
+    """A screening that selects nothing used to end in a ValueError traceback in design_steepest; it is one
+    message naming screening.pin_factors."""
+    import json
+
+    import yaml
+    from potcal import stages
+    from potcal.errors import InputError
+    from support import ROOT
+    factors = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["factors"]
+    sel = tmp_path / "screening_selection.json"
+    sel.write_text(json.dumps({"selected": [], "rule": "Lenth p < 0.05, at most 3 factors by largest |effect|"}))
+    with pytest.raises(InputError, match=r"screening_selection.json, config key 'screening.pin_factors': expected at "
+                                         r"least one factor chosen by the screening \(Lenth p < 0.05"):
+        stages.design_steepest(factors, tmp_path / "unused.csv", sel, tmp_path / "unused.json",
+                               tmp_path / "unused.csv", {"rule": "full_range"}, tmp_path / "sa.csv")
+    assert not (tmp_path / "sa.csv").exists()

@@ -60,8 +60,14 @@ def design_pb(factor_entries, out_csv):
 
 def design_steepest(factor_entries, effects_csv, selection_json, props_json, pb_responses_csv, sa_cfg, out_csv):
     factors = designs.factors_from_config(factor_entries)
+    record = read_json(selection_json)
+    sel = record["selected"]
+    if not sel:
+        from .errors import InputError
+        raise InputError(selection_json, f"at least one factor chosen by the screening ({record['rule']}) for the "
+                         "steepest-ascent path: name them in screening.pin_factors, or raise screening.alpha",
+                         key="screening.pin_factors", got="no significant factor")
     eff = pd.read_csv(effects_csv)
-    sel = read_json(selection_json)["selected"]
     props = read_json(props_json)
     target = props["target"]["impact_force_N"]
     pb = pd.read_csv(pb_responses_csv)
