@@ -279,8 +279,8 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
     index = {n: k for k, n in enumerate(names)}
 
     def material_index(value, path, node, key):
-        if value not in index:
-            hint = difflib.get_close_matches(str(value), names, n=1)
+        if not isinstance(value, str) or value not in index:
+            hint = difflib.get_close_matches(str(value), [str(m) for m in names], n=1)
             extra = f" (did you mean '{hint[0]}'?)" if hint else f" (defined: {', '.join(names)})"
             ctx.fail(path, f"unknown material {shown(value)}{extra}", node, key)
         return index[value]

@@ -10,6 +10,7 @@ import csv
 import difflib
 import io
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -209,10 +210,17 @@ def read_sheet(path, sheet: Sheet | str) -> pd.DataFrame:
         raise InputError(path, "a header row with the columns " + ", ".join(c.name for c in sheet.columns),
                          got="an empty file")
     header = _header(path, text)
+    _check_row_lengths(path, text, len(header))
     try:
-        raw = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False, skipinitialspace=True)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", pd.errors.ParserWarning)   # a warning here means lost cells
+            raw = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False, skipinitialspace=True,
+                              index_col=False)
     except Exception as exc:  # malformed CSV (ragged rows, bad quoting)
         raise InputError(path, "a comma-separated table", got=str(exc).strip()) from None
+    if len(header) != len(raw.columns):
+        raise InputError(path, "a header row with the columns " + ", ".join(c.name for c in sheet.columns),
+                         line=1, got="a header that cannot be read as one row of names")
     raw.columns = header
     _check_column_names(path, sheet, header)
     missing = [c.name for c in sheet.columns if c.name not in raw.columns]
@@ -258,7 +266,10 @@ def _decode(path) -> str:
 
 def _header(path, text) -> list[str]:
     """The header's column names, as written (pandas would rename a repeated one 'name.1')."""
-    first = next(csv.reader(io.StringIO(text)), [])
+    try:
+        first = next((row for row in csv.reader(io.StringIO(text), skipinitialspace=True) if any(c.strip() for c in row)), [])
+    except csv.Error as exc:
+        raise InputError(path, "a comma-separated table", line=1, got=str(exc)) from None
     names = [c.strip() for c in first]
     seen = set()
     for name in names:
@@ -266,6 +277,23 @@ def _header(path, text) -> list[str]:
             raise InputError(path, "each column once in the header", line=1, column=name, got="a repeated column")
         seen.add(name)
     return names
+
+
+def _check_row_lengths(path, text, n_columns):
+    """Every non-blank line has as many cells as the header (pandas would take a longer row's first cell
+    for an index, or fill a shorter one with blanks)."""
+    reader = csv.reader(io.StringIO(text), skipinitialspace=True)
+    started = False
+    try:
+        for row in reader:
+            if not any(c.strip() for c in row):
+                continue
+            if started and len(row) != n_columns:
+                raise InputError(path, f"{n_columns} cells, one per column of the header", line=reader.line_num,
+                                 got=f"{len(row)} cells")
+            started = True
+    except csv.Error as exc:
+        raise InputError(path, "a comma-separated table", line=reader.line_num, got=str(exc)) from None
 
 
 def _check_column_names(path, sheet: Sheet, header):
