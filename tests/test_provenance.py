@@ -94,3 +94,10 @@ def test_provenance_names_versions_and_code():
     assert {"numpy", "numba", "snakemake", "statsmodels", "pyDOE3", "python"} <= set(p["versions"])
     assert all(p["versions"][k] for k in ("numpy", "numba", "statsmodels", "pyDOE3"))
     assert p["engine_version"]
+
+
+def test_outdate_dates_existing_files_back(tmp_path):
+    a = tmp_path / "pb.csv"
+    a.write_text("x\n")
+    pv.outdate([a, tmp_path / "missing.csv"])
+    assert a.stat().st_mtime == 0 and a.read_text() == "x\n"

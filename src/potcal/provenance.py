@@ -166,3 +166,11 @@ def set_aside(stale: dict, into) -> list[str]:
         shutil.move(str(d), str(target))
         msgs.append(f"run {Path(d).name} is rerun: {why} (the old one is kept in {target})")
     return msgs
+
+
+def outdate(paths) -> None:
+    """Date the existing ``paths`` back to 1970, so that Snakemake finds them older than their inputs and
+    redoes them (and, through them, the set-aside runs they gather)."""
+    for p in paths:
+        if os.path.exists(p):
+            os.utime(p, (0, 0))

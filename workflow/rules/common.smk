@@ -58,12 +58,17 @@ EDEM_PAPER_FILES = dict(EDEM_TABLE_FILES)  # the paper tables it reads: potcal/e
 # the plan is made, so it is rerun instead of aggregated (potcal/provenance.py); not in a dry run or a job.
 if MODE == "dem" and workflow.is_main_process and not workflow.dryrun:
     from potcal import provenance  # noqa: E402
-    for _msg in provenance.set_aside(
-            provenance.stale_runs(f"{OUT}/runs", provenance.config_sha256(config["factors"], DEM,
-                                                                          config["target"]["drop_height_mm"]),
-                                  provenance.code_sha256()),
-            f"{OUT}/stale_runs"):
+    _stale = provenance.stale_runs(f"{OUT}/runs", provenance.config_sha256(config["factors"], DEM,
+                                                                         config["target"]["drop_height_mm"]),
+                                   provenance.code_sha256())
+    for _msg in provenance.set_aside(_stale, f"{OUT}/stale_runs"):
         print(_msg, file=sys.stderr)
+    # Snakemake does not rebuild a missing intermediate file while what it feeds is up to date: the files
+    # that gather the set-aside runs are dated back to 1970, so that they, and the runs, are redone.
+    _stages = {stage_of(Path(d).name) for d in _stale}
+    provenance.outdate([f for st in _stages for f in (LAYOUT.responses(st), f"{OUT}/responses/{st}_runs.csv")]
+                       + ([f"{OUT}/runs.csv"] if _stale else [])
+                       + ([f"{LAYOUT.discrepancy}/emulator.json"] if "val" in _stages else []))
 
 wildcard_constraints:
     run_id=RUN_ID_PATTERN,
