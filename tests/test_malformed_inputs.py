@@ -10,7 +10,8 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from jsonschema import Draft202012Validator, ValidationError
+from snakemake.exceptions import WorkflowError
+from snakemake.utils import validate
 
 from dem.errors import ScenarioError
 from dem.scenario import parse_scenario
@@ -87,7 +88,8 @@ def test_sheet_reader_parses_or_names_the_place(tmp_path, name):
 
 
 # ----------------------------------------------------------------------------- configuration
-SCHEMA = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+SCHEMA_FILE = ROOT / "workflow" / "schemas" / "config.schema.yaml"
+SCHEMA = yaml.safe_load(SCHEMA_FILE.read_text())
 CONFIG = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
 JUNK = st.recursive(
     st.one_of(st.none(), st.booleans(), st.integers(-10 ** 9, 10 ** 9), st.floats(allow_nan=True),
@@ -124,10 +126,11 @@ def test_config_is_valid_or_refused_with_the_key(changes):
             continue
     try:
         coerce_command_line_strings(cfg, SCHEMA)
-        Draft202012Validator(SCHEMA).validate(cfg)
+        validate(cfg, str(SCHEMA_FILE), set_default=True)      # what the workflow does (common.smk)
         check_config(cfg)
-    except ValidationError:
-        return                            # the schema's message names the key (snakemake.utils.validate)
+    except WorkflowError as exc:
+        assert "instance[" in str(exc) or "On instance" in str(exc)   # the schema's message names the key
+        return
     except InputError as exc:
         assert exc.key is not None
         return
