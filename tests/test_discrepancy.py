@@ -238,3 +238,24 @@ def test_water_content_effect_is_the_stiffness_change_through_the_contact(tmp_pa
         expected = math.log(drop_response(m, h, k, n, beta)["peak_force"]
                             / drop_response(m, h, emulator.stiffness, n, beta)["peak_force"])
         assert with_water[i] - without[i] == pytest.approx(expected, rel=1e-6, abs=1e-12)
+
+
+@pytest.mark.parametrize("row, column, got", [
+    ("impacts.csv,impact_forse_N,summary,x", "column", "impact_forse_N (did you mean 'impact_force_N'?)"),
+    ("impact.csv,impact_force_N,summary,x", "sheet", "impact.csv"),
+])
+def test_a_misspelt_provenance_entry_is_refused(tmp_path, row, column, got):
+    """A one-letter typo in provenance.csv used to leave the column 'measured' without a word, turning a
+    published summary into per-trial evidence (sensor_saturation's evidence 390.6 -> 25.8 nats)."""
+    import shutil
+
+    from potcal.discrepancy.observations import load_provenance
+    from support import RAW
+    for f in ("pots.csv", "bounce.csv", "tilt.csv", "impacts.csv"):
+        shutil.copy(RAW / f, tmp_path / f)
+    (tmp_path / "provenance.csv").write_text("sheet,column,status,note\nbounce.csv,rebound_height_mm,summary,x\n"
+                                             + row + "\n")
+    with pytest.raises(InputError, match=rf"provenance.csv, line 3, column '{column}'") as e:
+        load_provenance(tmp_path)
+    assert got in str(e.value)
+    assert load_provenance(RAW)[("impacts.csv", "impact_force_N")] == "summary"   # the shipped file reads

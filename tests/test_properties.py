@@ -92,3 +92,17 @@ def test_target_confidence_half_width_is_student_t(derived):
     assert tgt["sd_N"] == pytest.approx(sd, rel=1e-12)
     assert tgt["ci_half_width_N"] == pytest.approx(t_975_4 * sd / np.sqrt(5), rel=1e-9)
     assert round(tgt["ci_half_width_N"] / (sd / np.sqrt(5)), 3) == 2.776
+
+
+def test_a_target_with_one_trial_is_refused():
+    """One trial at the target height has no scatter: its interval was NaN, read as 0, and an exact hit
+    counted as no match.  Refused, naming the sheet and the config key."""
+    import pytest
+    from potcal.errors import InputError
+    sheets = read_raw_dir(RAW)
+    imp = sheets["impacts"]
+    at = imp[(imp.specimen == "pot") & (imp.drop_height_mm == 350.0)]
+    sheets["impacts"] = imp.drop(index=at.index[1:])
+    with pytest.raises(InputError, match=r"impacts.csv: expected at least 2 trials of specimen 'pot' at 350 mm.*"
+                                         r"config key 'target'.*got '1 trial'"):
+        derive_all(sheets)
