@@ -16,3 +16,7 @@ rule all:
     default_target: True
     input:
         all_outputs(),
+
+
+# On a cluster (profiles/slurm) only the DEM runs are jobs; every other rule runs in the head process.
+workflow.localrules(*(r.name for r in workflow.rules if r.name not in {"pack_pot", "simulate_point"}))
