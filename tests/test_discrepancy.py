@@ -61,7 +61,8 @@ def test_every_catalogue_entry_has_magnitudes():
 
 
 @pytest.mark.parametrize("effect", list(MAGNITUDES))
-@pytest.mark.parametrize("which", ["near_limit", "clear"])
+# at the detection limit: slow (pytest -m slow); about twice it: the default run
+@pytest.mark.parametrize("which", [pytest.param("near_limit", marks=pytest.mark.slow), "clear"])
 def test_planted_cause_is_named(tmp_path, emulator, effect, which):
     """The planted cause is named, its fitted parameter is the planted one, and the gain and its
     interval are what the held-out predictions give."""
@@ -90,7 +91,9 @@ def test_planted_cause_is_named(tmp_path, emulator, effect, which):
     assert verdict["gain_ci"] == pytest.approx([lo, hi], abs=0.06 * width)
 
 
-@pytest.mark.parametrize("seed", [101, 102, 103, 104, 108])
+# 108: the best candidate's evidence lies between 0 and ln 100 (the naming thresholds matter); the other
+# three null sets run with -m slow
+@pytest.mark.parametrize("seed", [101, 108] + [pytest.param(s, marks=pytest.mark.slow) for s in (102, 103, 104)])
 def test_nothing_planted_gives_none(tmp_path, emulator, seed):
     """Nothing planted: `none`.  Seed 108's best candidate (sensor_drift) has positive evidence below
     ln 100 (0.26 nats) with a baseline that passes its goodness of fit: the decisive threshold, not the
@@ -118,6 +121,7 @@ def test_nothing_planted_gives_none(tmp_path, emulator, seed):
     assert 0.97 < verdict["baseline_heldout_rmse_N"] / truth["irreducible_rmse_N"] < 1.10
 
 
+@pytest.mark.slow
 def test_effect_outside_the_catalogue_is_unexplained(tmp_path, emulator):
     verdict, _, table, _, _ = run(tmp_path, emulator, "force_offset", -0.25)
     assert verdict["cause"] == "unexplained", table[["candidate", "evidence_nats", "gof_pass"]]

@@ -39,10 +39,32 @@ def test_within_the_limits_nothing_happens():
 
 def test_a_real_ctrl_c_is_not_reported_as_a_limit():
     import _thread
-    with pytest.raises(KeyboardInterrupt):
-        with declared_limits("rule x", runtime_min=1.0):
-            _thread.interrupt_main()
-            time.sleep(1)
+    import signal
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)    # as in a plain Python process
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with declared_limits("rule x", runtime_min=1.0):
+                _thread.interrupt_main()
+                time.sleep(1)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def test_the_limit_holds_whatever_a_library_did_to_sigint():
+    """The watchdog signals with its own SIGUSR1: a SIGINT handler set elsewhere (ignored here) does not
+    stop it (the first version interrupted through SIGINT and was silent in the full test run)."""
+    import signal
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    usr1 = signal.getsignal(signal.SIGUSR1)
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(ResourceLimitExceeded, match="ran longer than the 0.005 min"):
+            with declared_limits("rule x", runtime_min=0.005, poll=0.02):
+                while time.monotonic() - t0 < 30:
+                    sum(range(1000))
+        assert signal.getsignal(signal.SIGUSR1) == usr1          # the handler is put back
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_the_script_wrapper_applies_the_rules_resources(capfd):

@@ -36,6 +36,7 @@ def test_every_table_and_the_report_exist(quick):
     assert "published points" in (D / "report.html").read_text()
 
 
+@pytest.mark.slow
 def test_planted_dataset_through_the_workflow(tmp_path):
     """`--config raw_dir=DIR results_dir=OUT` on sheets written by `potcal synthesize`: the whole
     study runs on them and OUT/discrepancy/verdict.json names the planted cause (the stage is told the
@@ -131,6 +132,7 @@ def test_validation_covers_every_measured_height(quick):
     assert (val.observable == "restitution").any()
 
 
+@pytest.mark.slow
 def test_killed_run_resumes_to_the_same_results(quick, tmp_path):
     """SIGKILL in the middle of DEM runs, then the same command: the study finishes, identical to an
     uninterrupted run (one thread per job is bitwise reproducible)."""
@@ -182,7 +184,8 @@ def test_damaged_run_records_are_rerun(quick, tmp_path):
     res = snakemake(work, "--configfile", "config/quick.yaml", timeout=1200)
     assert res.returncode == 0, (res.stdout + res.stderr)[-4000:]
     for d, why in ((edited, "edited or damaged"), (truncated, "cannot be read"), (changed, "force_history.csv")):
-        assert f"run {d.name} is rerun: its" in res.stderr and why in res.stderr
+        said = [ln for ln in res.stderr.splitlines() if f"run {d.name} is rerun: " in ln]
+        assert len(said) == 1 and why in said[0], said
         assert check_run(d) is None
     assert len(list((work / "results_quick" / "dem" / "stale_runs").iterdir())) == 3
     for name in ("pb_effects.csv", "optimum.csv", "validation.csv", "bbd_anova.csv"):

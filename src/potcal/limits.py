@@ -3,15 +3,15 @@
 or running on unnoticed (issue 14).
 
 A watchdog thread reads the wall time and the process's resident memory (``/proc/self/statm``; the peak
-from ``getrusage`` where that is missing) every ``poll`` seconds and, past a limit, interrupts the main
-thread, which then raises :class:`ResourceLimitExceeded`.  The engine's kernels return to Python every
+from ``getrusage`` where that is missing) every ``poll`` seconds and, past a limit, signals the main
+thread (SIGUSR1), which then raises :class:`ResourceLimitExceeded`.  The engine's kernels return to Python every
 few steps, so the stop comes within a fraction of a second.
 """
 from __future__ import annotations
 
-import _thread
 import os
 import resource
+import signal
 import sys
 import threading
 import time
@@ -36,13 +36,22 @@ def resident_mb() -> float:
 @contextmanager
 def declared_limits(what: str, runtime_min=None, mem_mb=None, poll=0.25):
     """Run the block under ``runtime_min`` minutes of wall time and ``mem_mb`` MB of resident memory
-    (None: no limit); past one, raise :class:`ResourceLimitExceeded` naming ``what`` and the limit."""
-    if runtime_min is None and mem_mb is None:
+    (None: no limit); past one, raise :class:`ResourceLimitExceeded` naming ``what`` and the limit.
+
+    The watchdog signals the main thread with SIGUSR1, whose handler (installed for the block, the old
+    one restored after) raises the error; so a real Ctrl-C stays a KeyboardInterrupt, and whatever
+    handler a library set for SIGINT does not matter.  Off the main thread (no signal handlers there) the
+    block runs unwatched."""
+    if (runtime_min is None and mem_mb is None) or threading.current_thread() is not threading.main_thread():
         yield
         return
     start = time.monotonic()
     done = threading.Event()
     reason = []
+
+    def on_signal(signum, frame):
+        if reason and not done.is_set():
+            raise ResourceLimitExceeded(reason[0] + "; raise it in the rule or the profile")
 
     def watch():
         while not done.wait(poll):
@@ -52,16 +61,14 @@ def declared_limits(what: str, runtime_min=None, mem_mb=None, poll=0.25):
                 reason.append(f"{what}: used more than the {mem_mb:g} MB of memory its rule declares "
                               f"(resources: mem_mb; {resident_mb():.0f} MB resident)")
             if reason:
-                _thread.interrupt_main()
+                os.kill(os.getpid(), signal.SIGUSR1)
                 return
 
+    previous = signal.signal(signal.SIGUSR1, on_signal)
     t = threading.Thread(target=watch, name="declared-limits", daemon=True)
     t.start()
     try:
         yield
-    except KeyboardInterrupt:
-        if reason:
-            raise ResourceLimitExceeded(reason[0] + "; raise it in the rule or the profile") from None
-        raise
     finally:
         done.set()
+        signal.signal(signal.SIGUSR1, previous)
