@@ -34,7 +34,7 @@ def resident_mb() -> float:
 
 
 @contextmanager
-def declared_limits(what: str, runtime_min=None, mem_mb=None, poll=0.25):
+def declared_limits(what: str, runtime_min=None, mem_mb=None, poll=1.0):
     """Run the block under ``runtime_min`` minutes of wall time and ``mem_mb`` MB of resident memory
     (None: no limit); past one, raise :class:`ResourceLimitExceeded` naming ``what`` and the limit.
 
