@@ -112,18 +112,23 @@ def _paths(node, prefix=()):
 CONFIG_PATHS = list(_paths(CONFIG))
 
 
-@FAST
-@given(st.lists(st.tuples(st.sampled_from(CONFIG_PATHS), JUNK), min_size=1, max_size=3))
-def test_config_is_valid_or_refused_with_the_key(changes):
-    cfg = copy.deepcopy(CONFIG)
+def _apply(tree, changes):
+    """Set each (path, value) of ``changes`` in ``tree``, skipping a path an earlier change removed."""
     for path, value in changes:
-        node = cfg
+        node = tree
         try:
             for k in path[:-1]:
                 node = node[k]
             node[path[-1]] = value
         except (KeyError, IndexError, TypeError):
             continue
+
+
+@FAST
+@given(st.lists(st.tuples(st.sampled_from(CONFIG_PATHS), JUNK), min_size=1, max_size=3))
+def test_config_is_valid_or_refused_with_the_key(changes):
+    cfg = copy.deepcopy(CONFIG)
+    _apply(cfg, changes)
     try:
         coerce_command_line_strings(cfg, SCHEMA)
         validate(cfg, str(SCHEMA_FILE), set_default=True)      # what the workflow does (common.smk)
@@ -145,14 +150,7 @@ SCENARIO_PATHS = list(_paths(BASE_SCENARIO))
 @given(st.lists(st.tuples(st.sampled_from(SCENARIO_PATHS), JUNK), min_size=1, max_size=3))
 def test_scenario_parses_or_names_the_key(changes):
     data = copy.deepcopy(BASE_SCENARIO)
-    for path, value in changes:
-        node = data
-        try:
-            for k in path[:-1]:
-                node = node[k]
-            node[path[-1]] = value
-        except (KeyError, IndexError, TypeError):
-            continue
+    _apply(data, changes)
     try:
         sc = parse_scenario(data, source="fuzz.yaml", base_dir=str(ROOT / "examples"))
     except ScenarioError as exc:
