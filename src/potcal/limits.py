@@ -56,7 +56,8 @@ def declared_limits(what: str, runtime_min=None, mem_mb=None, poll=1.0):
     def watch():
         while not done.wait(poll):
             if runtime_min is not None and time.monotonic() - start > 60.0 * runtime_min:
-                reason.append(f"{what}: ran longer than the {runtime_min:g} min its rule declares (resources: runtime)")
+                reason.append(f"{what}: ran longer than the {runtime_min:g} min its rule declares "
+                              "(resources: runtime)")
             elif mem_mb is not None and resident_mb() > mem_mb:
                 reason.append(f"{what}: used more than the {mem_mb:g} MB of memory its rule declares "
                               f"(resources: mem_mb; {resident_mb():.0f} MB resident)")

@@ -204,7 +204,8 @@ def read_sheet(path, sheet: Sheet | str) -> pd.DataFrame:
     if not path.exists():
         raise InputError(path, f"the {sheet.name} sheet ({sheet.filename}) to exist")
     if not path.is_file():
-        raise InputError(path, f"the {sheet.name} sheet to be a file", got="a folder" if path.is_dir() else "not a file")
+        raise InputError(path, f"the {sheet.name} sheet to be a file",
+                         got="a folder" if path.is_dir() else "not a file")
     text = _decode(path)
     if not text.strip():
         raise InputError(path, "a header row with the columns " + ", ".join(c.name for c in sheet.columns),
@@ -267,7 +268,8 @@ def _decode(path) -> str:
 def _header(path, text) -> list[str]:
     """The header's column names, as written (pandas would rename a repeated one 'name.1')."""
     try:
-        first = next((row for row in csv.reader(io.StringIO(text), skipinitialspace=True) if any(c.strip() for c in row)), [])
+        rows = csv.reader(io.StringIO(text), skipinitialspace=True)
+        first = next((row for row in rows if any(c.strip() for c in row)), [])
     except csv.Error as exc:
         raise InputError(path, "a comma-separated table", line=1, got=str(exc)) from None
     names = [c.strip() for c in first]
