@@ -211,7 +211,6 @@ def read_sheet(path, sheet: Sheet | str) -> pd.DataFrame:
         raise InputError(path, "a header row with the columns " + ", ".join(c.name for c in sheet.columns),
                          got="an empty file")
     header = _header(path, text)
-    _check_row_lengths(path, text, len(header))
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", pd.errors.ParserWarning)   # a warning here means lost cells
@@ -266,36 +265,29 @@ def _decode(path) -> str:
 
 
 def _header(path, text) -> list[str]:
-    """The header's column names, as written (pandas would rename a repeated one 'name.1')."""
+    """The header's column names, as written (pandas would rename a repeated one 'name.1'), read in one
+    pass with the check that every non-blank line below has as many cells (pandas would take a longer
+    row's first cell for an index, or fill a shorter one with blanks)."""
+    reader = csv.reader(io.StringIO(text), skipinitialspace=True)
+    names = None
     try:
-        rows = csv.reader(io.StringIO(text), skipinitialspace=True)
-        first = next((row for row in rows if any(c.strip() for c in row)), [])
+        for row in reader:
+            if not any(c.strip() for c in row):
+                continue
+            if names is None:
+                names = [c.strip() for c in row]
+            elif len(row) != len(names):
+                raise InputError(path, f"{len(names)} cells, one per column of the header", line=reader.line_num,
+                                 got=f"{len(row)} cells")
     except csv.Error as exc:
-        raise InputError(path, "a comma-separated table", line=1, got=str(exc)) from None
-    names = [c.strip() for c in first]
+        raise InputError(path, "a comma-separated table", line=reader.line_num, got=str(exc)) from None
+    names = names or []
     seen = set()
     for name in names:
         if name in seen:
             raise InputError(path, "each column once in the header", line=1, column=name, got="a repeated column")
         seen.add(name)
     return names
-
-
-def _check_row_lengths(path, text, n_columns):
-    """Every non-blank line has as many cells as the header (pandas would take a longer row's first cell
-    for an index, or fill a shorter one with blanks)."""
-    reader = csv.reader(io.StringIO(text), skipinitialspace=True)
-    started = False
-    try:
-        for row in reader:
-            if not any(c.strip() for c in row):
-                continue
-            if started and len(row) != n_columns:
-                raise InputError(path, f"{n_columns} cells, one per column of the header", line=reader.line_num,
-                                 got=f"{len(row)} cells")
-            started = True
-    except csv.Error as exc:
-        raise InputError(path, "a comma-separated table", line=reader.line_num, got=str(exc)) from None
 
 
 def _check_column_names(path, sheet: Sheet, header):
