@@ -6,12 +6,17 @@ in LAMMPS' `bpm/rotational` (PyPI wheel: `python3 -m venv V && V/bin/pip install
 Every run is pinned to core 0 with one thread (taskset, OMP_NUM_THREADS=1); best of --repeat.
 
     .venv/bin/python benchmarks/dem/bench_peers.py [--repeat 3] [--lammps-venv V] [--install]
+                                                   [--ours-at COMMIT ...]
 
 --install runs apt-get for LIGGGHTS and creates the LAMMPS venv (in --lammps-venv, default
 benchmarks/dem/.peers-venv) when absent.  A peer that is not available is reported as such.  The
 peers' input scripts and data files are generated here from templates (the settings of
 ../shared/peers); nothing of the peers is copied into the project.  Prints one JSON line per run
 and a table with the ratios ours / peer; --json FILE also writes the table.
+
+--ours-at COMMIT (repeatable) also runs our engine as it was at COMMIT (a detached git worktree in a
+temporary folder, its own bench_cluster.py and src/, its own numba cache), interleaved with today's,
+so that a change's before and after are measured in the same run on the same load.
 """
 import argparse
 import json
@@ -126,13 +131,31 @@ def peer_throughput(cmd, workdir, env=None):
     return atoms * steps / seconds
 
 
-def ours_throughput(variant):
+def ours_throughput(variant, tree=None):
+    """Particle-steps per second of bench_cluster.py, today's or the one in worktree `tree`."""
     env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
-    out = subprocess.run(pinned([sys.executable, str(HERE / "bench_cluster.py"), "--variant", variant,
+    script = HERE / "bench_cluster.py"
+    if tree is not None:
+        script = tree / "benchmarks" / "dem" / "bench_cluster.py"
+        env["PYTHONPATH"] = str(tree / "src")
+        env["NUMBA_CACHE_DIR"] = str(tree / ".numba-cache")
+    out = subprocess.run(pinned([sys.executable, str(script), "--variant", variant,
                                  "--steps", str(N_STEPS)]), env=env, capture_output=True, text=True)
     if out.returncode != 0:
-        raise RuntimeError(f"bench_cluster.py --variant {variant} failed: {out.stderr[-600:]}")
+        raise RuntimeError(f"{script} --variant {variant} failed: {out.stderr[-600:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])["particle_steps_per_second"]
+
+
+def worktree_at(commit, work):
+    """A detached worktree of `commit` under `work`; returns its path and the short hash."""
+    root = Path(subprocess.run(["git", "-C", str(HERE), "rev-parse", "--show-toplevel"],
+                               check=True, capture_output=True, text=True).stdout.strip())
+    short = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", commit],
+                           check=True, capture_output=True, text=True).stdout.strip()
+    tree = work / f"tree-{short}"
+    subprocess.run(["git", "-C", str(root), "worktree", "add", "--detach", "-q", str(tree), commit],
+                   check=True)
+    return root, tree, short
 
 
 def find_liggghts(install):
@@ -157,8 +180,11 @@ def main():
     ap.add_argument("--lammps-venv", default=str(HERE / ".peers-venv"))
     ap.add_argument("--install", action="store_true")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--ours-at", action="append", default=[], metavar="COMMIT",
+                    help="also run our engine as it was at COMMIT (repeatable)")
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix="peers-"))
+    trees = [worktree_at(c, work) for c in args.ours_at]
     points = lattice()
     settled = points.copy()
     settled[:, 2] -= 0.5e-3
@@ -181,28 +207,42 @@ def main():
                    {"LD_LIBRARY_PATH": str(Path(args.lammps_venv) / "lib")}),
     }
     table = []
-    for variant, (peer, cmd, env) in runs.items():
-        ours, theirs = [], []
-        for r in range(args.repeat):   # interleaved, so that load changes hit both alike
-            ours.append(ours_throughput(variant))
-            if cmd:
-                theirs.append(peer_throughput(cmd, work, env))
-            print(json.dumps({"variant": variant, "repeat": r, "ours": ours[-1],
-                              "peer": theirs[-1] if cmd else None}), flush=True)
-        row = {"variant": variant, "ours_particle_steps_per_second": max(ours),
-               "peer": peer if cmd else f"{peer}: not available",
-               "peer_particle_steps_per_second": max(theirs) if cmd else None,
-               "ratio_ours_to_peer": round(max(ours) / max(theirs), 2) if cmd else None,
-               "repeats": args.repeat}
-        table.append(row)
-    print(f"\n{'variant':8} {'ours':>10} {'peer':>10} {'ours/peer':>9}  peer")
+    try:
+        for variant, (peer, cmd, env) in runs.items():
+            ours, theirs, before = [], [], {short: [] for _, _, short in trees}
+            for r in range(args.repeat):   # interleaved, so that load changes hit all alike
+                ours.append(ours_throughput(variant))
+                for _, tree, short in trees:
+                    before[short].append(ours_throughput(variant, tree))
+                if cmd:
+                    theirs.append(peer_throughput(cmd, work, env))
+                print(json.dumps({"variant": variant, "repeat": r, "ours": ours[-1],
+                                  **{f"ours_at_{k}": v[-1] for k, v in before.items()},
+                                  "peer": theirs[-1] if cmd else None}), flush=True)
+            row = {"variant": variant, "ours_particle_steps_per_second": max(ours),
+                   "peer": peer if cmd else f"{peer}: not available",
+                   "peer_particle_steps_per_second": max(theirs) if cmd else None,
+                   "ratio_ours_to_peer": round(max(ours) / max(theirs), 2) if cmd else None,
+                   "repeats": args.repeat}
+            for k, v in before.items():
+                row[f"ours_at_{k}_particle_steps_per_second"] = max(v)
+                row[f"ratio_ours_to_ours_at_{k}"] = round(max(ours) / max(v), 2)
+            table.append(row)
+    finally:
+        for root, tree, _ in trees:
+            subprocess.run(["git", "-C", str(root), "worktree", "remove", "--force", str(tree)],
+                           check=False)
+        shutil.rmtree(work, ignore_errors=True)
+    heads = "".join(f" {'at ' + short:>10} {'ratio':>6}" for _, _, short in trees)
+    print(f"\n{'variant':8} {'ours':>10}{heads} {'peer':>10} {'ours/peer':>9}  peer")
     for row in table:
         p = row["peer_particle_steps_per_second"]
-        print(f"{row['variant']:8} {row['ours_particle_steps_per_second']:10.3g} "
+        cols = "".join(f" {row[f'ours_at_{short}_particle_steps_per_second']:10.3g}"
+                       f" {row[f'ratio_ours_to_ours_at_{short}']:6.2f}" for _, _, short in trees)
+        print(f"{row['variant']:8} {row['ours_particle_steps_per_second']:10.3g}{cols} "
               f"{(f'{p:10.3g}' if p else 'n/a'):>10} {str(row['ratio_ours_to_peer'] or 'n/a'):>9}  {row['peer']}")
     if args.json:
         Path(args.json).write_text(json.dumps(table, indent=1) + "\n")
-    shutil.rmtree(work, ignore_errors=True)
 
 
 if __name__ == "__main__":
