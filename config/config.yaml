@@ -28,6 +28,9 @@ edem_reproduction:            # beyond the paper: our DEM at EDEM's 35 published
 validation:
   drop_heights_mm: []         # empty: every height in impacts.csv
 
+paraview:                     # ParaView frames (vtk/series.pvd) of the validation runs; no result changes
+  vtk_frame_interval_ms: null  # e.g. 0.25: a frame every 0.25 ms of simulated time
+
 discrepancy:                  # beyond the paper: what the calibrated model gets wrong, and why
   emulator: dem               # dem: fitted to this study's validation runs; or an emulator JSON path
   threshold_nats: 4.60517     # held-out evidence to name a cause: ln 100 (odds 100:1)

@@ -71,6 +71,28 @@ def test_runs_are_recorded_per_point_and_seed(quick):
     assert (quick / "dem" / "runs" / runs.run_id[0] / "plate_contacts.npz").exists()
 
 
+def test_dem_jobs_log_their_outcome_and_write_benchmarks(quick):
+    """Each drop's and packing's job log ends with what it found (force, steps, wall time), the same
+    numbers its summary holds, and each has Snakemake's benchmark TSV."""
+    import re
+
+    logs = quick / "logs"
+    runs = pd.read_csv(quick / "dem" / "runs.csv")
+    for run_id in runs.run_id[:3]:
+        s = json.loads((quick / "dem" / "runs" / run_id / "summary.json").read_text())
+        text = (logs / "runs" / f"{run_id}.log").read_text()
+        m = re.search(rf"{run_id}: impact force ([0-9.e+-]+) N .*?, (\d+) steps, ([0-9.]+) s wall", text)
+        assert m, text
+        assert float(m.group(1)) == pytest.approx(s["impact_force_N"], rel=1e-3)
+        assert int(m.group(2)) == s["steps"]
+        assert f"drop {run_id}: {s['steps']} steps" in text   # the progress's last line
+        bench = pd.read_csv(logs / "benchmarks" / "runs" / f"{run_id}.tsv", sep="\t")
+        assert {"s", "max_rss"} <= set(bench.columns) and bench["s"].iloc[0] > 0
+    seed_log = (logs / "packings" / "seed1.log").read_text()
+    assert re.search(r"packing seed 1: \d+ spheres of [0-9.]+ mm, solid fraction 0\.\d+", seed_log), seed_log
+    assert (logs / "benchmarks" / "packings" / "seed1.tsv").exists()
+
+
 def test_anova_adds_up_and_optimum_is_consistent(quick):
     """The ANOVA of the DEM's response surface against sums of squares computed here from the
     responses alone (plain numpy, not rsm.py): corrected total, the least-squares residual of the

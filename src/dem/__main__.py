@@ -14,7 +14,7 @@ from .errors import exit_code
 
 def _cmd_run(args):
     from .runner import run_scenario
-    result = run_scenario(args.scenario, args.outdir, threads=args.threads)
+    result = run_scenario(args.scenario, args.outdir, threads=args.threads, vtk=args.vtk)
     s = result.summary
     print(json.dumps({k: s[k] for k in ("steps", "time_step", "wall_seconds", "particle_steps_per_second",
                                         "bonds_formed", "bonds_broken")}))
@@ -30,6 +30,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", help="scenario YAML file")
     run.add_argument("-o", "--outdir", required=True, help="output folder")
     run.add_argument("--threads", type=int, default=None, help="override the scenario's threads (default: its own, 1)")
+    run.add_argument("--vtk", action="store_true",
+                     help="also write a binary VTK frame at every output interval: OUTDIR/vtk/series.pvd "
+                          "(particles, bonds, walls; physical time) for ParaView (default: off)")
     return parser
 
 

@@ -23,6 +23,8 @@ from .contact_laws import thornton_unloading_curve
 from .engine import STATUS_DONE, STATUS_NOT_FINITE, STATUS_TOO_FAST, Simulation
 from .errors import BlowUpError, ScenarioError, TimeStepError
 from .neighbours import build_pair_list
+from .progress import RunProgress
+from .vtk import frame_of, write_series
 from .scenario import Scenario, load_scenario
 from .stability import bond_time_step_limit, contact_time_step_limit
 
@@ -41,6 +43,7 @@ class RunResult:
     wall_contacts: dict | None = None
     outdir: Path | None = None
     extra: dict = field(default_factory=dict)
+    frames: list = field(default_factory=list)   # VTK frames (dem.vtk.Frame), one per output interval
 
 
 # ----------------------------------------------------------------------------- set-up
@@ -141,14 +144,15 @@ def thornton_elastic_energy(youngs_star, radius, yield_pressure, overlap, max_ov
 
 
 # ----------------------------------------------------------------------------- running
-def run_scenario(scenario, outdir=None, *, base_dir=None, threads=None, check_time_step=True):
-    """Run a scenario (path, parsed dict or Scenario); write outputs to outdir if given."""
+def run_scenario(scenario, outdir=None, *, base_dir=None, threads=None, check_time_step=True, vtk=False):
+    """Run a scenario (path, parsed dict or Scenario); write outputs to outdir if given.  ``vtk``: keep
+    a frame at every output interval and write them as OUTDIR/vtk/series.pvd (:mod:`dem.vtk`)."""
     outdir = Path(outdir) if outdir is not None else None
     if outdir is not None and outdir.exists() and not outdir.is_dir():
         raise ScenarioError(f"output folder {outdir} is a file; expected a folder (new or existing)")
     try:
         sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, base_dir)
-        result = _run(sc, threads=threads, check_time_step=check_time_step)
+        result = _run(sc, threads=threads, check_time_step=check_time_step, vtk=vtk)
     except (ScenarioError, BlowUpError) as exc:
         if outdir is not None:
             _write_failure(outdir, exc)
@@ -180,10 +184,12 @@ class Probe:
         raise NotImplementedError
 
 
-def run_loop(sim, probes, sc):
+def run_loop(sim, probes, sc, progress=None):
     """The time loop of every scenario: step to the next step a probe asks for, let the probes due
     there observe, and end when one of them says so.  A step that fails (non-finite state, a particle
-    moving more than its radius) ends the run with a BlowUpError naming the particle."""
+    moving more than its radius) ends the run with a BlowUpError naming the particle.  ``progress``
+    (a :class:`dem.progress.RunProgress`, or any callable of the simulation) is told the state after
+    each observation; it does not choose the steps, so it cannot change a result."""
     while True:
         target = min(p.next_step for p in probes)
         status, particle = sim.run_steps(target - sim.step)
@@ -193,6 +199,8 @@ def run_loop(sim, probes, sc):
         for p in probes:
             if p.next_step <= sim.step:
                 stop = p.observe(sim) or stop
+        if progress is not None:
+            progress(sim)
         if stop:
             return
         if min(p.next_step for p in probes) < sim.step:
@@ -228,7 +236,7 @@ class _History(Probe):
         return sim.step >= self.n_steps
 
 
-def _run(sc: Scenario, threads=None, check_time_step=True):
+def _run(sc: Scenario, threads=None, check_time_step=True, vtk=False):
     t_setup = time.perf_counter()
     threads_used = set_threads(threads if threads is not None else sc.threads)
     sim = build_simulation(sc, check_time_step=check_time_step)
@@ -243,8 +251,11 @@ def _run(sc: Scenario, threads=None, check_time_step=True):
     e_start = sum(sim.kinetic_energies()) + contact_elastic_energy(sim)
     rows = []
     contacts = [] if sc.record_wall_contacts else None
+    frames = []
 
     def sample():
+        if vtk:
+            frames.append(frame_of(sim))
         ke, re = sim.kinetic_energies()
         row = [sim.time]
         for q in range(n_walls):
@@ -265,7 +276,11 @@ def _run(sc: Scenario, threads=None, check_time_step=True):
 
     sample()
     t_loop = time.perf_counter()
-    run_loop(sim, [_History(sc, sim, every, n_steps, sample, energy_check, e_start)], sc)
+    progress = RunProgress(f"run {Path(str(sc.source)).name}", total_steps=n_steps)
+    try:
+        run_loop(sim, [_History(sc, sim, every, n_steps, sample, energy_check, e_start)], sc, progress)
+    finally:
+        progress.close()
     loop_seconds = time.perf_counter() - t_loop
 
     cols = ["t"]
@@ -307,7 +322,7 @@ def _run(sc: Scenario, threads=None, check_time_step=True):
         summary["contact_laws"] = laws
     wc = _pack_wall_contacts(contacts, sc.wall_names) if contacts is not None else None
     return RunResult(scenario=sc, history=history, final_particles=final, summary=summary,
-                     simulation=sim, wall_contacts=wc)
+                     simulation=sim, wall_contacts=wc, frames=frames)
 
 
 def contact_laws_beyond_hertz(sc: Scenario):
@@ -393,6 +408,8 @@ def write_outputs(result: RunResult, outdir):
             with open(p, "wb") as fh:
                 np.savez_compressed(fh, **result.wall_contacts)
         _atomic_write(outdir / "wall_contacts.npz", write_npz)
+    if result.frames:
+        write_series(outdir / "vtk", result.frames)
     _atomic_write(outdir / "summary.json",
                   lambda p: p.write_text(json.dumps(result.summary, indent=2) + "\n"))
 

@@ -10,6 +10,7 @@ mass), converted to kg where :func:`simulate_point` hands it to ``run_drop``.
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
@@ -54,6 +55,9 @@ def pack(seed: int, props_json, settings: dict, outdir):
     info = build_pot(outdir, n_particles=int(settings["n_particles"]),
                      radius=None if radius is None else float(radius) * 1e-3, seed=int(seed), mass=mass,
                      use_bulk_density=bool(settings.get("use_bulk_density", False)))
+    logging.getLogger(__name__).info(
+        "packing seed %s: %d spheres of %.4g mm, solid fraction %.4f, %.1f s wall", seed, info["n_particles"],
+        info["radius_mm"], info["packing_fraction"], info["packing_seconds"])
     return info
 
 
@@ -67,8 +71,10 @@ def added_mass_g(row) -> float:
     return m
 
 
-def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, target_drop_height_mm, outdir):
-    """One drop of one design point on one packing; the outputs of potcal.model.drop plus our run record.
+def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, target_drop_height_mm, outdir,
+                   vtk_frame_interval_ms=None):
+    """One drop of one design point on one packing; the outputs of potcal.model.drop plus our run record
+    (and, with ``vtk_frame_interval_ms``, its ParaView frames in OUTDIR/vtk/, ms -> s here, once).
 
     A design row with a non-zero ``added_mass_g`` (a seedling point of the validation design, see
     :func:`design_validation`) drops the pot with that mass added to its top layer
@@ -91,7 +97,9 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
     result = run_drop(pot_dir, params, h_mm * 1e-3, rayleigh_fraction=float(settings["rayleigh_fraction"]),
                       start_gap=float(settings["start_gap_mm"]) * 1e-3, threads=1,
                       scale_bond_radius=bool(settings.get("scale_bond_radius", False)),
-                      added_mass=added_g * 1e-3, **model_conventions(settings))
+                      added_mass=added_g * 1e-3, label=run_id,
+                      vtk_interval=None if vtk_frame_interval_ms is None else float(vtk_frame_interval_ms) * 1e-3,
+                      **model_conventions(settings))
     which = "peak_force_N" if settings["peak_force"] == "instantaneous" else "peak_force_stored_N"
     s = result.summary
     s.update({
@@ -104,6 +112,9 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
         s.update({"specimen": str(row.get("specimen", "seedling")), "added_mass_g": added_g})
     s["provenance"] = provenance(factor_entries, settings, target_drop_height_mm)
     write_drop(result, outdir)
+    logging.getLogger(__name__).info(
+        "%s: impact force %.4g N (%s), restitution %s, %d steps, %.1f s wall", run_id, s["impact_force_N"],
+        which, "n/a" if s["restitution"] is None else f"{s['restitution']:.3f}", s["steps"], s["wall_seconds"])
     return seal(outdir)
 
 

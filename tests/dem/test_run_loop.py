@@ -52,3 +52,30 @@ def test_a_failed_step_ends_the_run_with_a_message():
                                                    "velocity": [0.0, 0.0, 1.0e6]}]), check_time_step=False)
     with pytest.raises(BlowUpError, match="run unstable at step"):
         run_loop(sim, [Every(10, stop_at=100)], sc)
+
+
+def test_progress_sees_every_observation_and_logs_the_runs_last_line(caplog):
+    """The progress callback is told the state after each observation (the probes' steps, no others),
+    and RunProgress's log names the run, its steps and the outcome; on a stream that is no terminal
+    (pytest's) tqdm draws nothing."""
+    import logging
+
+    from dem.progress import RunProgress
+
+    sc, sim = simulation(base_scenario(gravity=[0.0, 0.0, -9.81], time_step=1e-4, output_interval=1e-3),
+                         check_time_step=False)
+    told = []
+    run_loop(sim, [Every(7, stop_at=35)], sc, progress=lambda s: told.append((s.step, s.time)))
+    assert told == [(k, pytest.approx(k * 1e-4, rel=1e-12)) for k in (7, 14, 21, 28, 35)]
+
+    sc, sim = simulation(base_scenario(gravity=[0.0, 0.0, -9.81], time_step=1e-4, output_interval=1e-3),
+                         check_time_step=False)
+    with caplog.at_level(logging.INFO, logger="dem.progress"):
+        progress = RunProgress("drop test", total_steps=None, log_every_s=0.0)
+        assert progress.bar is None or progress.bar.disable
+        run_loop(sim, [Every(20, stop_at=40)], sc, progress)
+        progress.close("peak force 1.5 N")
+    lines = [r.getMessage() for r in caplog.records if r.name == "dem.progress"]
+    assert lines[0].startswith("drop test: step 20, simulated 0.002 s")
+    assert lines[-1].startswith("drop test: 40 steps, simulated 0.004 s,") and lines[-1].endswith("; peak force 1.5 N")
+    assert len(lines) == 3          # two observations (steps 20, 40) and the last line

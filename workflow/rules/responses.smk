@@ -48,6 +48,8 @@ if MODE == "dem":
             runtime=20,
         log:
             f"{LOGS}/packings/seed{{seed}}.log",
+        benchmark:  # wall time, memory and I/O of the job (Snakemake's benchmark TSV)
+            f"{LOGS}/benchmarks/packings/seed{{seed}}.tsv"
         script:
             "../scripts/pack_pot.py"
 
@@ -63,11 +65,16 @@ if MODE == "dem":
             factors=config["factors"],
             dem=config["dem"],
             target_drop_height_mm=config["target"]["drop_height_mm"],
+            # ParaView frames for the validation runs only (a switch that changes no result)
+            vtk_frame_interval_ms=lambda wc: (config["paraview"]["vtk_frame_interval_ms"]
+                                              if stage_of(wc.run_id) == "val" else None),
         threads: 1
         resources:  # enforced (potcal/limits.py) and sent to a cluster; measured: <= 2 min, 300 MB per drop
             mem_mb=1000,
             runtime=30,
         log:
             f"{LOGS}/runs/{{run_id}}.log",
+        benchmark:  # wall time, memory and I/O of the job (Snakemake's benchmark TSV)
+            f"{LOGS}/benchmarks/runs/{{run_id}}.tsv"
         script:
             "../scripts/simulate_point.py"

@@ -135,6 +135,22 @@ properties:
         items: {type: number, exclusiveMinimum: 0}
         description: Drop heights [mm] to validate at; empty means every height in impacts.csv.
         default: []
+  paraview:
+    type: object
+    description: >-
+      ParaView output of the validation runs (every measured height, the verification at the optimum
+      among them): binary VTK frames of the spheres, bonds and plate with a .pvd series in physical time,
+      in each run's folder under vtk/ (src/dem/vtk.py). It changes no result.
+    default: {vtk_frame_interval_ms: null}
+    additionalProperties: false
+    properties:
+      vtk_frame_interval_ms:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        description: >-
+          A frame every this many ms of simulated time (the impact lasts about 5 ms; 0.25 gives about 30
+          frames of 0.6 MB at paper resolution); null writes none.
+        default: null
   discrepancy:
     type: object
     description: The discrepancy stage (DEM mode) - what the calibrated model gets wrong and which candidate mechanism explains it.

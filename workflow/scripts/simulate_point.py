@@ -7,7 +7,8 @@ from potcal.scripting import run
 def step(sm):
     dem_stage.simulate_point(sm.input.design, sm.wildcards.run_id, Path(sm.input.particles).parent,
                              sm.params.factors, sm.params.dem, sm.params.target_drop_height_mm,
-                             Path(sm.output.summary).parent)
+                             Path(sm.output.summary).parent,
+                             vtk_frame_interval_ms=sm.params.vtk_frame_interval_ms)
 
 
 run(step, snakemake)  # noqa: F821

@@ -29,6 +29,7 @@ from dem import __version__
 from dem.atomic import publish, write_text
 from dem.errors import BlowUpError, ScenarioError
 from dem.scenario import Scenario
+from dem.vtk import frame_of, write_series
 
 from . import params as params_table
 
@@ -183,7 +184,7 @@ class DropResult:
     summary: dict
     plate_contacts: dict
     final_particles: pd.DataFrame
-    frames: list = field(default_factory=list)   # optional VTK frames (t, x)
+    frames: list = field(default_factory=list)   # optional VTK frames (dem.vtk.Frame)
 
 
 def storage_step_after(step, dt, t_off, interval=STORAGE_INTERVAL):
@@ -202,7 +203,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
              rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, time_step=None, after_contact=0.03,
              separation_hold=2.0e-3, threads=1, scale_bond_radius=False, vtk_interval=None,
              history_interval=HISTORY_INTERVAL, max_time=None, added_mass=0.0,
-             bond_formation_distance=None, contact_while_bonded=True, rolling_torque_cap=True):
+             bond_formation_distance=None, contact_while_bonded=True, rolling_torque_cap=True,
+             label=None):
     """One drop.  pot: folder (particles.csv, pot.json) or (x, radius, info); params: file or dict
     in paper units; drop_height in m.  The run stops ``separation_hold`` after the pot has left the
     plate (no plate contact; the rebound then follows from the ballistic flight of the centre of
@@ -210,7 +212,9 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     whole seedling, carried by the spheres in the top 20 % of the fill (:func:`add_top_mass`).
     ``bond_formation_distance`` (m; None = 2 R_B), ``contact_while_bonded``, ``rolling_torque_cap``: see
     :func:`drop_scenario`;
-    with ``scale_bond_radius`` the formation distance scales with the bond radius."""
+    with ``scale_bond_radius`` the formation distance scales with the bond radius.  ``label`` names the
+    run in its progress bar and log lines (:class:`dem.progress.RunProgress`)."""
+    from dem.progress import RunProgress
     from dem.runner import (Probe, bond_elastic_energy, build_simulation, contact_elastic_energy, run_loop,
                             set_threads)
     from .pot import PAPER_RADIUS, read_pot
@@ -292,7 +296,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     sample(False)
     frames_every = max(1, int(round(vtk_interval / dt))) if vtk_interval else None
     if frames_every:
-        frames.append((sim.time, sim.x.copy()))
+        frames.append(frame_of(sim))
     hard_end = max_time if max_time is not None else (
         math.sqrt(2 * gap / GRAVITY) + 5.0 * gap / max(v0, 1e-3) + after_contact + 0.05)
 
@@ -319,7 +323,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
             if sim.step >= self.next_hist:
                 self.next_hist += every
             if self.next_vtk and sim.step >= self.next_vtk:
-                frames.append((sim.time, sim.x.copy()))
+                frames.append(frame_of(sim))
                 self.next_vtk += frames_every
             if n_on:
                 if self.first_contact is None:
@@ -340,7 +344,11 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
 
     recorder = Recorder()
     t_loop = time.perf_counter()
-    run_loop(sim, [recorder], sc)
+    progress = RunProgress(f"drop {label or f'{drop_height * 1e3:g} mm'}", total_steps=None)
+    try:
+        run_loop(sim, [recorder], sc, progress)
+    finally:
+        progress.close(f"peak force {float(sim.wall_peak[0]):.4g} N")
     first_contact, last_contact, separated_at = recorder.first_contact, recorder.last_contact, recorder.separated_at
     loop_seconds = time.perf_counter() - t_loop
 
@@ -475,15 +483,6 @@ def _pack_plate_contacts(recs, times, t_off):
 DROP_FILES = ("force_history.csv", "summary.json", "plate_contacts.npz", "final_particles.csv")
 
 
-def _vtk_text(x, radius):
-    n = len(x)
-    lines = ["# vtk DataFile Version 3.0", "pot drop", "ASCII", "DATASET POLYDATA", f"POINTS {n} double"]
-    lines += [f"{p[0]:.9g} {p[1]:.9g} {p[2]:.9g}" for p in x]
-    lines += [f"POINT_DATA {n}", "SCALARS radius double 1", "LOOKUP_TABLE default"]
-    lines += [f"{radius:.9g}"] * n
-    return "\n".join(lines) + "\n"
-
-
 def write_drop(result: DropResult, outdir):
     """Write the outputs into outdir atomically: all files are written into a temporary folder next
     to it and moved in; a previous run_failed.txt is removed."""
@@ -499,11 +498,7 @@ def write_drop(result: DropResult, outdir):
         with open(tmp / "plate_contacts.npz", "wb") as fh:
             np.savez_compressed(fh, **result.plate_contacts)
         if result.frames:
-            vtk = tmp / "vtk"
-            vtk.mkdir()
-            r = float(result.final_particles["radius"].iloc[0])
-            for k, (_, x) in enumerate(result.frames):
-                (vtk / f"pot_{k:05d}.vtk").write_text(_vtk_text(x, r))
+            write_series(tmp / "vtk", result.frames)
         (tmp / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
         for name in ("run_failed.txt",):
             if (outdir / name).exists():
@@ -550,7 +545,9 @@ def add_drop_arguments(p):
     p.add_argument("--rolling-torque-cap", action=argparse.BooleanOptionalAction, default=True,
                    help="cap each contact's rolling-friction torque at I |w| / dt (default: on; off: EDEM's "
                         "constant torque as documented)")
-    p.add_argument("--vtk-ms", type=float, default=None, help="write a VTK frame every this many ms (default: none)")
+    p.add_argument("--vtk-ms", type=float, default=None,
+                   help="write a binary VTK frame every this many ms: OUTDIR/vtk/series.pvd (particles, "
+                        "bonds, the plate; physical time) for ParaView (default: none)")
     p.add_argument("--added-mass-g", type=float, default=0.0,
                    help="mass (g) of a seedling's stem and leaves, carried by the spheres in the top "
                         "20 %% of the fill (default 0: the pot alone)")

@@ -169,6 +169,7 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
     to the rim (as a nursery tray is filled, scraped level and pressed), then settled with the lid
     removed.  Returns (positions (N,3), info dict)."""
     from dem.errors import BlowUpError
+    from dem.progress import RunProgress
     from dem.runner import Probe, build_simulation, run_loop, set_threads
     from dem.scenario import Scenario
 
@@ -273,8 +274,9 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
             return False
 
     press = Press()
+    progress = RunProgress(f"packing seed {seed}", total_steps=None)
     try:
-        run_loop(sim, [press], sc)
+        run_loop(sim, [press], sc, progress)
     except BlowUpError as exc:
         if press.phase in ("press", "hold", "lock"):
             raise ScenarioError(
@@ -282,6 +284,8 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
                 f"pressing them to the rim made the deposit unstable (t = {sim.time:.4g} s; use fewer "
                 f"or smaller spheres): {exc}") from None
         raise RuntimeError(f"pot packing became unstable: {exc}") from None
+    finally:
+        progress.close(f"phase {press.phase}, {press.cycles} press(es)")
     settled, cycles, confined = press.settled, press.cycles, press.confined
     x = sim.x.copy()
     ok, rep = check_packing(x, radius, frustum)
