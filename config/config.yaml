@@ -9,7 +9,7 @@ responses: dem               # dem: run our DEM drop test per design point and s
 # The DEM model (responses: dem): the paper's resolution and its 1 % time-step policy.
 dem:
   seeds: [1, 2, 3]
-  n_particles: 2587
+  n_particles: null            # null: fill the measured pot (pots.csv) at the paper's solid fraction (2587 here)
   particle_radius_mm: 1.3
   use_bulk_density: false
   rayleigh_fraction: 0.01     # benchmarks/dem/results/timestep.json: the only step within 1 % of the 1 % result
@@ -20,6 +20,7 @@ dem:
   bond_formation_distance_mm: null  # null: bonds below 2 R_B (the count follows X11); a number: one fixed distance
   contact_while_bonded: true        # false: an intact bond alone carries its pair (no Hertz between them)
   rolling_friction_torque: capped   # or `uncapped`: EDEM's constant torque without our I|w|/dt cap
+  plate: {density_kg_m3: 7850, shear_modulus_MPa: 70000, poisson_ratio: 0.3}   # the paper's steel plate
 
 edem_reproduction:            # beyond the paper: our DEM at EDEM's 35 published points (Tables 4, 6, 8)
   enabled: true

@@ -18,7 +18,7 @@ def paper_table(name, **kw):
 def copy_project(dest: Path) -> Path:
     """A copy of what a user's clone holds that the workflow needs (not results or .snakemake)."""
     dest.mkdir(parents=True, exist_ok=True)
-    for item in ("Snakefile", "config", "workflow", "data", "profiles"):
+    for item in ("Snakefile", "config", "workflow", "data", "profiles", "examples"):
         src = ROOT / item
         if src.is_dir():
             shutil.copytree(src, dest / item)

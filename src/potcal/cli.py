@@ -22,9 +22,13 @@ def _refuse_file_as_folder(path, option):
 def _cmd_pot(args):
     from .model.pot import build_pot
     _refuse_file_as_folder(args.outdir, "-o/--outdir")
+    from .model.pot import Frustum
+    frustum = Frustum(top_side=args.top_side_mm * 1e-3, bottom_side=args.bottom_side_mm * 1e-3,
+                      height=args.height_mm * 1e-3)
     info = build_pot(args.outdir, n_particles=args.n_particles,
                      radius=None if args.radius is None else args.radius * 1e-3, seed=args.seed,
-                     mass=args.mass_g * 1e-3, use_bulk_density=args.bulk_density, threads=args.threads)
+                     mass=args.mass_g * 1e-3, use_bulk_density=args.bulk_density, threads=args.threads,
+                     frustum=frustum)
     print(json.dumps({k: info[k] for k in ("n_particles", "radius_mm", "seed", "packing_fraction",
                                            "fill_height_mm", "particle_density_kg_m3", "packing_seconds")}))
 
@@ -61,15 +65,21 @@ def build_parser() -> argparse.ArgumentParser:
                                      formatter_class=fmt)
     parser.add_argument("--version", action="version", version=f"potcal {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    pot = sub.add_parser("pot", help="pack the paper's pot (gravity deposition into the frustum)", formatter_class=fmt,
+    pot = sub.add_parser("pot", help="pack a pot (gravity deposition into the frustum; the paper's by default)",
+                         formatter_class=fmt,
                          description="Pack the pot: spheres deposited into the frustum under gravity, pressed and "
                                      "tapped until the deposit fits below the rim (docs/dem.md).")
     pot.add_argument("-o", "--outdir", required=True, help="output folder (particles.csv, pot.json)")
     pot.add_argument("--seed", type=int, default=0, help="packing seed (one replicate pot per seed)")
-    pot.add_argument("--n-particles", type=int, default=2587, help="spheres in the pot (the paper's 2587)")
+    pot.add_argument("--n-particles", type=int, default=None,
+                     help="spheres in the pot (default: as many as fill the frustum at the paper's solid "
+                          "fraction of 0.567: 2587 of 1.3 mm in the paper's pot)")
     pot.add_argument("--radius", type=float, default=None,
-                     help="sphere radius in mm (default: 1.3 mm for 2587 spheres, scaled to fill the pot "
-                          "at the same solid fraction for other counts)")
+                     help="sphere radius in mm (default: 1.3 mm; with --n-particles, the radius that fills "
+                          "the pot with them, 1.3 mm for 2587 in the paper's pot)")
+    pot.add_argument("--top-side-mm", type=float, default=40.0, help="side of the pot's square top, mm")
+    pot.add_argument("--bottom-side-mm", type=float, default=20.0, help="side of the pot's square bottom, mm")
+    pot.add_argument("--height-mm", type=float, default=45.0, help="height of the pot, mm")
     pot.add_argument("--mass-g", type=float, default=15.0, help="measured pot mass in g")
     pot.add_argument("--bulk-density", action="store_true",
                      help="use the bulk density (mass / pot volume) as particle density")

@@ -43,18 +43,33 @@ def model_conventions(settings: dict) -> dict:
     fd = settings.get("bond_formation_distance_mm")
     return {"bond_formation_distance": None if fd is None else float(fd) * 1e-3,
             "contact_while_bonded": bool(settings.get("contact_while_bonded", True)),
-            "rolling_torque_cap": settings.get("rolling_friction_torque", "capped") == "capped"}
+            "rolling_torque_cap": settings.get("rolling_friction_torque", "capped") == "capped",
+            "plate_material": plate_material(settings)}
+
+
+def plate_material(settings: dict):
+    """The plate's material in SI from config ``dem.plate`` (MPa -> Pa here, once); None: the paper's steel."""
+    plate = settings.get("plate")
+    if plate is None:
+        return None
+    return {"density": float(plate["density_kg_m3"]), "shear_modulus": float(plate["shear_modulus_MPa"]) * 1e6,
+            "poisson": float(plate["poisson_ratio"])}
 
 
 def pack(seed: int, props_json, settings: dict, outdir):
-    from .model.pot import build_pot
+    """One replicate pot in the measured pot's shape and mass (properties.json, from pots.csv); the
+    sphere count and radius from config ``dem`` (a null count: the pot filled at the paper's solid
+    fraction; mm -> m here, once)."""
+    from .model.pot import build_pot, frustum_from_properties
 
     props = read_json(props_json)
     mass = props["pot"]["mass_kg"]
     radius = settings.get("particle_radius_mm")
-    info = build_pot(outdir, n_particles=int(settings["n_particles"]),
+    n = settings.get("n_particles")
+    info = build_pot(outdir, n_particles=None if n is None else int(n),
                      radius=None if radius is None else float(radius) * 1e-3, seed=int(seed), mass=mass,
-                     use_bulk_density=bool(settings.get("use_bulk_density", False)))
+                     use_bulk_density=bool(settings.get("use_bulk_density", False)),
+                     frustum=frustum_from_properties(props["pot"]))
     logging.getLogger(__name__).info(
         "packing seed %s: %d spheres of %.4g mm, solid fraction %.4f, %.1f s wall", seed, info["n_particles"],
         info["radius_mm"], info["packing_fraction"], info["packing_seconds"])

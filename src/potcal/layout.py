@@ -56,7 +56,8 @@ def stage_of(run_id: str) -> str:
 
 def packing_tag(dem: dict) -> str:
     """The packings' folder name: the pot's resolution (a quick pot is kept apart from the paper's)."""
-    tag = f"n{int(dem['n_particles'])}"
+    n = dem.get("n_particles")
+    tag = f"n{int(n)}" if n is not None else "nfill"   # nfill: the count follows from the pot's geometry
     if dem.get("particle_radius_mm"):
         tag += f"-r{dem['particle_radius_mm']:g}mm"
     return tag + ("-bulk" if dem.get("use_bulk_density") else "")

@@ -31,9 +31,10 @@ properties:
   dem:
     type: object
     description: The DEM model of the pot and its drop test (responses = dem).
-    default: {seeds: [1, 2, 3], n_particles: 2587, particle_radius_mm: 1.3, use_bulk_density: false,
+    default: {seeds: [1, 2, 3], n_particles: null, particle_radius_mm: 1.3, use_bulk_density: false,
               rayleigh_fraction: 0.01, scale_bond_radius: false, start_gap_mm: 0.5, peak_force: instantaneous,
-              bond_formation_distance_mm: null, contact_while_bonded: true, rolling_friction_torque: capped}
+              bond_formation_distance_mm: null, contact_while_bonded: true, rolling_friction_torque: capped,
+              plate: {density_kg_m3: 7850, shear_modulus_MPa: 70000, poisson_ratio: 0.3}}
     additionalProperties: false
     properties:
       seeds:
@@ -44,14 +45,18 @@ properties:
         description: Packing seeds; each is one replicate pot, reused by every design point.
         default: [1, 2, 3]
       n_particles:
-        type: integer
+        type: [integer, "null"]
         minimum: 10
-        description: Spheres in the pot (the paper's 2587).
-        default: 2587
+        description: >-
+          Spheres in the pot; null fills the measured pot's frustum (pots.csv) with spheres of
+          particle_radius_mm at the paper's solid fraction of 0.567 (2587 in the paper's 40/20/45 mm pot).
+        default: null
       particle_radius_mm:
         type: [number, "null"]
         exclusiveMinimum: 0
-        description: Sphere radius [mm] (the paper's 1.3); null picks one that fills the pot with n_particles.
+        description: >-
+          Sphere radius [mm] (the paper's 1.3); null picks one that fills the pot with n_particles (at a
+          solid fraction of 0.50), or 1.3 mm when n_particles is null too.
         default: 1.3
       use_bulk_density:
         type: boolean
@@ -107,6 +112,31 @@ properties:
           I |w| / dt per contact, so that one contact cannot reverse the spin within a step; uncapped: as
           EDEM documents it (no cap is documented; the torque then reverses a slow spin every step).
         default: capped
+      plate:
+        type: object
+        description: >-
+          The plate the pot is dropped on (a plane): the paper's steel by default (density 7850 kg/m^3,
+          Poisson's ratio 0.3, shear modulus 7.0e10 Pa, 5 mm thick); another plate for another test rig.
+        default: {density_kg_m3: 7850, shear_modulus_MPa: 70000, poisson_ratio: 0.3}
+        additionalProperties: false
+        required: [density_kg_m3, shear_modulus_MPa, poisson_ratio]
+        properties:
+          density_kg_m3:
+            type: number
+            exclusiveMinimum: 0
+            description: Plate density [kg/m^3].
+            default: 7850
+          shear_modulus_MPa:
+            type: number
+            exclusiveMinimum: 0
+            description: Plate shear modulus [MPa] (the paper's 7.0e10 Pa).
+            default: 70000
+          poisson_ratio:
+            type: number
+            exclusiveMinimum: -1
+            exclusiveMaximum: 0.5
+            description: Plate Poisson's ratio.
+            default: 0.3
   edem_reproduction:
     type: object
     description: "Beyond the paper (DEM mode): our DEM at the paper's 35 published design points (Tables 4, 6, 8) beside EDEM's responses, with the RMS log ratio on Table 4 and, held out, on Tables 6 and 8 (results/dem/tables/edem_reproduction.csv and .json, a 1:1 figure, a report section)."

@@ -88,7 +88,7 @@ def load_params(spec) -> tuple[dict, dict]:
 def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_GAP,
                   rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, duration=0.05, threads=1,
                   time_step=None, bond_formation_distance=None, contact_while_bonded=True,
-                  rolling_torque_cap=True):
+                  rolling_torque_cap=True, plate_material=None):
     """The drop's :class:`~dem.scenario.Scenario` (SI): the pot x (bottom at z = 0) placed start_gap above
     the plate at z = 0, falling at the analytic velocity; returns (scenario, v0, gap).
 
@@ -97,7 +97,8 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
     judges it by a contact radius it says must exceed the physical one); ``contact_while_bonded``:
     whether spheres joined by an intact bond also push through Hertz-Mindlin (True, our default);
     ``rolling_torque_cap``: the rolling-friction torque capped at I |w| / dt per contact (True, our
-    default) or EDEM's constant torque as documented (False)."""
+    default) or EDEM's constant torque as documented (False).  ``plate_material``: the plate's
+    density, shear_modulus (SI) and poisson (default :data:`STEEL`, the paper's steel)."""
     if not drop_height > 0:
         raise ScenarioError(f"drop height must be positive, got {drop_height * 1e3:g} mm")
     gap = min(float(start_gap), float(drop_height))
@@ -117,7 +118,7 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
         "output_interval": 1.0,
         "threads": threads,
         "materials": {"pot": {"density": density, "shear_modulus": si["shear_modulus"], "poisson": si["poisson"]},
-                      "steel": dict(STEEL)},
+                      "steel": dict(STEEL if plate_material is None else plate_material)},
         "interactions": [
             {"materials": ["pot", "pot"], "restitution": si["restitution_pp"],
              "static_friction": si["static_friction_pp"], "rolling_friction": si["rolling_friction_pp"]},
@@ -204,14 +205,14 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
              separation_hold=2.0e-3, threads=1, scale_bond_radius=False, vtk_interval=None,
              history_interval=HISTORY_INTERVAL, max_time=None, added_mass=0.0,
              bond_formation_distance=None, contact_while_bonded=True, rolling_torque_cap=True,
-             label=None):
+             label=None, plate_material=None):
     """One drop.  pot: folder (particles.csv, pot.json) or (x, radius, info); params: file or dict
     in paper units; drop_height in m.  The run stops ``separation_hold`` after the pot has left the
     plate (no plate contact; the rebound then follows from the ballistic flight of the centre of
     mass) or ``after_contact`` after the first contact.  ``added_mass`` (kg): the stem and leaves of a
     whole seedling, carried by the spheres in the top 20 % of the fill (:func:`add_top_mass`).
-    ``bond_formation_distance`` (m; None = 2 R_B), ``contact_while_bonded``, ``rolling_torque_cap``: see
-    :func:`drop_scenario`;
+    ``bond_formation_distance`` (m; None = 2 R_B), ``contact_while_bonded``, ``rolling_torque_cap``,
+    ``plate_material``: see :func:`drop_scenario`;
     with ``scale_bond_radius`` the formation distance scales with the bond radius.  ``label`` names the
     run in its progress bar and log lines (:class:`dem.progress.RunProgress`)."""
     from dem.progress import RunProgress
@@ -237,7 +238,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
                                 duration=est, threads=threads, time_step=time_step,
                                 bond_formation_distance=bond_formation_distance,
                                 contact_while_bonded=contact_while_bonded,
-                                rolling_torque_cap=rolling_torque_cap)
+                                rolling_torque_cap=rolling_torque_cap, plate_material=plate_material)
     threads_used = set_threads(threads)
     pot_mass = float(np.sum(sc.mass))
     sc.mass, sc.inertia, top = add_top_mass(sc.position, sc.radius, sc.mass, sc.inertia, added_mass)

@@ -390,13 +390,40 @@ def read_pot(potdir):
     return data[:, :3].copy(), float(data[0, 3]), info
 
 
-def default_radius(n_particles, solid_fraction=0.50):
-    """1.3 mm for the paper's 2587 spheres; for other counts the radius that fills the pot at a
-    solid fraction of 0.50 (coarse spheres pack looser against the walls than the paper's 0.567)."""
+def sphere_volume(radius):
+    return 4.0 / 3.0 * math.pi * radius ** 3
+
+
+# the paper's pot: 2587 spheres of 1.3 mm in the 40/20/45 mm frustum (42 cm^3), a solid fraction of 0.567
+PAPER_SOLID_FRACTION = PAPER_N_PARTICLES * sphere_volume(PAPER_RADIUS) / Frustum().volume
+
+
+def particle_count(radius, frustum=None, solid_fraction=PAPER_SOLID_FRACTION):
+    """Spheres of ``radius`` (m) that fill ``frustum`` at ``solid_fraction`` (default the paper's 0.567):
+    2587 of 1.3 mm in the paper's pot, more in a larger one."""
+    frustum = frustum or Frustum()
+    return max(1, int(round(solid_fraction * frustum.volume / sphere_volume(float(radius)))))
+
+
+def default_radius(n_particles, solid_fraction=0.50, frustum=None):
+    """1.3 mm for the paper's 2587 spheres in the paper's pot; for other counts (or another pot) the
+    radius that fills the pot at a solid fraction of 0.50 (coarse spheres pack looser against the walls
+    than the paper's 0.567)."""
     n = int(n_particles)
-    if n == PAPER_N_PARTICLES:
+    frustum = frustum or Frustum()
+    if n == PAPER_N_PARTICLES and frustum == Frustum():
         return PAPER_RADIUS
-    return (solid_fraction * Frustum().volume * 3.0 / (4.0 * math.pi * n)) ** (1.0 / 3.0)
+    return (solid_fraction * frustum.volume * 3.0 / (4.0 * math.pi * n)) ** (1.0 / 3.0)
+
+
+def frustum_from_properties(pot: dict) -> Frustum:
+    """The pot's frustum from properties.json's ``pot`` entry (its mean geometry from pots.csv, in m)."""
+    try:
+        return Frustum(top_side=float(pot["top_side_m"]), bottom_side=float(pot["bottom_side_m"]),
+                       height=float(pot["height_m"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ScenarioError(f"pot: properties.json's pot entry lacks its geometry "
+                            f"(top_side_m, bottom_side_m, height_m): {exc}") from None
 
 
 def write_bond_table(path, rows, plot=None, paper_bonds=PAPER_BONDS):
@@ -424,13 +451,20 @@ def write_bond_table(path, rows, plot=None, paper_bonds=PAPER_BONDS):
 
 
 def build_pot(outdir, n_particles=PAPER_N_PARTICLES, radius=None, seed=0, mass=POT_MASS,
-              use_bulk_density=False, bond_table=True, threads=1):
+              use_bulk_density=False, bond_table=True, threads=1, frustum=None):
     """Pack, validate and write DIR/particles.csv, DIR/pot.json (and DIR/bond_counts.csv);
-    returns the info dict.  Nothing is written if packing fails."""
+    returns the info dict.  Nothing is written if packing fails.  ``frustum``: the pot's shape (default
+    the paper's 40/20/45 mm).  ``n_particles`` None: as many spheres of ``radius`` (default 1.3 mm) as
+    fill the frustum at the paper's solid fraction (:func:`particle_count`); ``radius`` None: the
+    radius that fills it with ``n_particles`` (:func:`default_radius`)."""
+    frustum = frustum or Frustum()
+    if n_particles is None:
+        radius = PAPER_RADIUS if radius is None else float(radius)
+        n_particles = particle_count(radius, frustum)
     if int(n_particles) < 1:
         raise ScenarioError(f"pot: --n-particles must be at least 1, got {n_particles}")
-    radius = default_radius(n_particles) if radius is None else float(radius)
-    frustum = Frustum()
+    n_particles = int(n_particles)
+    radius = default_radius(n_particles, frustum=frustum) if radius is None else float(radius)
     density = particle_density(n_particles, radius, mass, frustum, use_bulk_density)
     x, info = pack_pot(n_particles, radius, seed, frustum=frustum, threads=threads)
     info["mass_kg"] = float(mass)
