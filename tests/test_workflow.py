@@ -84,6 +84,29 @@ def test_report_renders_every_figure(replay):
     assert not [o for o in outputs if o["output_type"] == "error" or o.get("name") == "stderr"]
 
 
+def test_report_reads_at_a_glance(replay):
+    """A summary and contents first (every link to a section that exists), alt text on every figure,
+    the comparison showing only the cells that disagree, no DEM sections (nor placeholders) in replay
+    mode, and no round-off residue printed as a number."""
+    html = (replay / "results" / "paper" / "report.html").read_text()
+    cmp_ = pd.read_csv(replay / "results" / "paper" / "tables" / "paper_comparison.csv")
+    n_ok = int(cmp_.agrees_at_printed_precision.sum())
+    top = html[:html.find('id="properties"')]
+    assert "Verdict:" in top and f"{n_ok} of {len(cmp_)}" in top and "Contents:" in top
+    links = re.findall(r'<a href="#([a-z]+)">', top)
+    assert links == ["properties", "screening", "steepest", "bbd", "optimum", "comparison"]
+    for a in links:
+        assert f'id="{a}"' in html
+    imgs = re.findall(r"<img[^>]*>", html)
+    assert imgs and all(re.search(r'alt="[^"]{20,}"', i) for i in imgs)
+    section6 = html[html.find('id="comparison"'):]
+    rows = re.findall(r"<tr[ >]", section6)
+    assert len(rows) == 1 + (len(cmp_) - n_ok)                   # a header and the disagreeing cells only
+    assert "Replay mode: the responses" not in html and "5b." not in html.replace("5b–5c", "")
+    text = re.sub(r"<[^>]+>", " ", re.sub(r'src="data:[^"]*"', "", html))
+    assert not re.search(r"\b\d\.\d+e-1[3-9]\b", text)            # e.g. 8.882e-15 for a zero
+
+
 def test_rerun_is_a_no_op_and_resumes(replay):
     res = snakemake(replay, "--config", "responses=paper")
     assert res.returncode == 0 and "Nothing to be done" in (res.stdout + res.stderr)
@@ -156,3 +179,31 @@ def test_config_low_above_high_names_the_key(tmp_path):
     res = snakemake(work, "-n")
     assert res.returncode != 0
     assert "config key 'factors[10].low': expected low < high for X11" in res.stdout + res.stderr
+
+
+def ensure_chromium():
+    """Debian's chromium and chromium-driver, installed with apt-get where missing (root only)."""
+    import os
+    import shutil
+    import subprocess
+
+    if shutil.which("chromium") and shutil.which("chromedriver"):
+        return
+    if os.geteuid() != 0 or shutil.which("apt-get") is None:
+        pytest.skip("needs chromium and chromium-driver (apt-get install -y chromium chromium-driver, as root)")
+    res = subprocess.run(["apt-get", "install", "-y", "-q", "chromium", "chromium-driver"], capture_output=True,
+                         text=True)
+    if res.returncode != 0:
+        pytest.skip(f"apt-get install chromium chromium-driver failed: {res.stderr[-500:]}")
+
+
+@pytest.mark.slow
+def test_report_in_a_headless_browser(replay):
+    """Chromium opens the replay report: every figure loads and has alt text, every contents link lands,
+    no table runs past an A4 page in print, and no console error (no script fetched from a CDN)."""
+    from potcal.report_check import check
+
+    ensure_chromium()
+    res = check(replay / "results" / "paper" / "report.html")
+    assert res["screen"]["figures"] == 6 and res["screen"]["tables"] > 10
+    assert res["problems"] == [], res

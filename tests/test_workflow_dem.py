@@ -34,6 +34,13 @@ def test_every_table_and_the_report_exist(quick):
     for rel in ("tables/edem_reproduction.csv", "tables/edem_reproduction.json", "figures/edem_reproduction.png"):
         assert (D / rel).exists(), rel
     assert "published points" in (D / "report.html").read_text()
+    html = (D / "report.html").read_text()
+    top = html[:html.find('id="properties"')]
+    assert "Verdict:" in top and "Verification at 350 mm" in top and '<a href="#discrepancy">' in top
+    # one seed: the centre points repeat exactly, so the lack-of-fit test is flagged as meaningless
+    anova = pd.read_csv(D / "tables" / "bbd_anova.csv").set_index("source")
+    assert anova.loc["Pure Error", "sum_of_squares"] == 0.0
+    assert "Degenerate statistics" in html
 
 
 @pytest.mark.slow
@@ -215,3 +222,16 @@ def test_damaged_run_records_are_rerun(quick, tmp_path):
             (quick / "dem" / "tables" / name).read_text(), name
     again = snakemake(work, "--configfile", "config/quick.yaml", "-n")
     assert "Nothing to be done" in again.stdout + again.stderr
+
+
+@pytest.mark.slow
+def test_dem_report_in_a_headless_browser(quick):
+    """The DEM report (every section present) in Chromium: figures load with alt text, links land, tables
+    fit an A4 page in print, no console errors."""
+    from potcal.report_check import check
+    from test_workflow import ensure_chromium
+
+    ensure_chromium()
+    res = check(quick / "dem" / "report.html")
+    assert res["screen"]["figures"] >= 12
+    assert res["problems"] == [], res

@@ -8,9 +8,17 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 from pathlib import Path
 
 from .io import atomic_path
+
+
+def without_remote_scripts(html: str) -> str:
+    """The HTML without the scripts nbconvert's template loads from a CDN (require.js, MathJax): the report
+    uses neither, and offline (a cluster node, a train) they only fail and leave console errors."""
+    html = re.sub(r'<script[^>]*\bsrc="https?://[^"]*"[^>]*>\s*</script>', "", html)
+    return re.sub(r'<script type="text/x-mathjax-config">.*?</script>', "", html, flags=re.S)
 
 
 def render(notebook, executed, html, parameters: dict, cwd=None):
@@ -25,6 +33,7 @@ def render(notebook, executed, html, parameters: dict, cwd=None):
     nb = nbformat.read(str(executed), as_version=4)
     exporter = HTMLExporter(exclude_input=True, exclude_input_prompt=True, exclude_output_prompt=True)
     body, _ = exporter.from_notebook_node(nb)
+    body = without_remote_scripts(body)
     with atomic_path(html) as tmp:
         Path(tmp).write_text(body)
 
