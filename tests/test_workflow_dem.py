@@ -83,7 +83,7 @@ def test_dem_jobs_log_their_outcome_and_write_benchmarks(quick):
     numbers its summary holds, and each has Snakemake's benchmark TSV."""
     import re
 
-    logs = quick / "logs"
+    logs = quick / "logs" / "dem"
     runs = pd.read_csv(quick / "dem" / "runs.csv")
     for run_id in runs.run_id[:3]:
         s = json.loads((quick / "dem" / "runs" / run_id / "summary.json").read_text())
