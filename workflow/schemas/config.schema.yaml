@@ -178,8 +178,8 @@ properties:
         type: [number, "null"]
         exclusiveMinimum: 0
         description: >-
-          A frame every this many ms of simulated time (the impact lasts about 5 ms; 0.25 gives about 30
-          frames of 0.6 MB at paper resolution); null writes none.
+          A frame every this many ms of simulated time; null writes none. At paper resolution a frame is
+          3.2 MB and a 350 mm drop at 0.25 ms writes 22 of them (70 MB per run).
         default: null
   discrepancy:
     type: object

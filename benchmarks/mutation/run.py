@@ -1,0 +1,114 @@
+"""Mutation testing (issue 17): mutmut puts one small bug at a time into a module and runs the tests meant
+for that module; a mutant that no test fails "survived".  Prints per module the mutants, killed, survived,
+not covered by those tests, and the score killed / all, and writes benchmarks/mutation/results/<module>.json
+with the survivors (mutmut's names; `mutmut show NAME` in the work folder prints the diff).
+
+    .venv/bin/pip install -c requirements.lock -e '.[test,mutation]'
+    .venv/bin/python benchmarks/mutation/run.py [screening rsm designs optimise properties discrepancy]
+                                                [--max-children 2] [--keep DIR]
+
+Each module runs in its own copy of the repository (git ls-files, in a temporary folder, or --keep DIR),
+so the working tree is never mutated.  The engine's numba kernels (src/dem, e.g. bonds.py) are not
+mutated: mutmut's trampolines replace functions by Python wrappers, which numba cannot compile.
+Slow: screening.py (215 mutants) takes about 5 min on one core.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+RESULTS = Path(__file__).resolve().parent / "results"
+
+# module -> (files mutated, tests meant for them)
+MODULES = {
+    "screening": (["src/potcal/screening.py"], ["tests/test_statistics.py"]),
+    "rsm": (["src/potcal/rsm.py"], ["tests/test_statistics.py"]),
+    "designs": (["src/potcal/designs.py"], ["tests/test_designs.py", "tests/test_statistics.py"]),
+    "optimise": (["src/potcal/optimise.py"], ["tests/test_statistics.py"]),
+    "properties": (["src/potcal/properties.py"], ["tests/test_properties.py", "tests/test_seedling_mass.py"]),
+    "discrepancy": (["src/potcal/discrepancy/*"], ["tests/test_discrepancy.py"]),
+}
+STATES = ("killed", "survived", "no tests", "timeout", "suspicious", "skipped", "segfault", "not checked")
+
+
+def copy_tree(dest: Path):
+    files = subprocess.run(["git", "-C", str(ROOT), "ls-files", "-co", "--exclude-standard"], check=True,
+                           capture_output=True, text=True).stdout.split("\n")
+    for f in filter(None, files):
+        src = ROOT / f
+        if src.is_file():
+            (dest / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / f)
+
+
+def configure(work: Path, mutate, tests):
+    """[tool.mutmut] of the copy: mutate only `mutate`, run only `tests`."""
+    py = work / "pyproject.toml"
+    text = py.read_text()
+    text += ("\n[tool.mutmut]\nsource_paths = [\"src/\"]\n"
+             f"only_mutate = {json.dumps(mutate)}\n"
+             "also_copy = [\"data/\", \"config/\", \"workflow/\", \"examples/\", \"Snakefile\"]\n"
+             f"pytest_add_cli_args_test_selection = {json.dumps(tests)}\n"
+             "pytest_add_cli_args = [\"-p\", \"no:cacheprovider\", \"-q\", \"-x\"]\n")
+    py.write_text(text)
+
+
+def run_module(name, work: Path, max_children: int) -> dict:
+    mutate, tests = MODULES[name]
+    copy_tree(work)
+    configure(work, mutate, tests)
+    mutmut = [sys.executable, "-m", "mutmut"]
+    env = {k: v for k, v in __import__("os").environ.items() if k != "PYTHONPATH"}
+    run = subprocess.run(mutmut + ["run", "--max-children", str(max_children)], cwd=work, env=env,
+                         capture_output=True, text=True)
+    if run.returncode != 0:
+        raise RuntimeError(f"mutmut run ({name}) failed: {(run.stdout + run.stderr)[-2000:]}")
+    res = subprocess.run(mutmut + ["results", "--all", "true"], cwd=work, env=env, capture_output=True, text=True)
+    rows = [re.match(r"\s*(\S+): (.+)$", line) for line in res.stdout.splitlines()]
+    status = {m.group(1): m.group(2).strip() for m in rows if m}
+    counts = {s: sum(1 for v in status.values() if v == s) for s in STATES}
+    total = len(status)
+    return {"module": name, "mutated": mutate, "tests": tests, "mutants": total, **counts,
+            "score": counts["killed"] / total if total else None,
+            "score_of_covered": (counts["killed"] / (total - counts["no tests"])) if total > counts["no tests"] else None,
+            "survivors": sorted(k for k, v in status.items() if v == "survived"),
+            "not_covered": sorted(k for k, v in status.items() if v == "no tests")}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("modules", nargs="*", default=list(MODULES), help=f"of {', '.join(MODULES)}")
+    ap.add_argument("--max-children", type=int, default=2, help="mutants tested at once")
+    ap.add_argument("--keep", default=None, help="work in DIR/<module> and keep it (for `mutmut show`)")
+    args = ap.parse_args(argv)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    table = []
+    for name in args.modules:
+        if name not in MODULES:
+            ap.error(f"unknown module {name!r}; expected one of {', '.join(MODULES)}")
+        work = Path(args.keep) / name if args.keep else Path(tempfile.mkdtemp(prefix=f"mutmut-{name}-"))
+        work.mkdir(parents=True, exist_ok=True)
+        try:
+            row = run_module(name, work, args.max_children)
+        finally:
+            if not args.keep:
+                shutil.rmtree(work, ignore_errors=True)
+        (RESULTS / f"{name}.json").write_text(json.dumps(row, indent=1) + "\n")
+        table.append(row)
+        print(json.dumps({k: row[k] for k in ("module", "mutants", "killed", "survived", "no tests", "timeout",
+                                              "score")}), flush=True)
+    print(f"\n{'module':12} {'mutants':>7} {'killed':>6} {'survived':>8} {'no tests':>8} {'score':>6}")
+    for r in table:
+        print(f"{r['module']:12} {r['mutants']:7d} {r['killed']:6d} {r['survived']:8d} {r['no tests']:8d} "
+              f"{100 * r['score']:5.1f}%")
+
+
+if __name__ == "__main__":
+    main()
