@@ -268,3 +268,58 @@ def test_unreachable_target_is_said(bbd_fit):
     assert not summary["target_reachable"] and summary["reachable_max_N"] < 30
     sol = optimise.central_solution(fit, 30.0)
     assert not sol["reached"]
+
+
+# ------------------------------------------------------------------ screening's remaining paths (mutation testing)
+
+
+def test_half_normal_scores_are_the_closed_form_quantiles():
+    """Sorted |c| beside Phi^-1(0.5 + 0.5 (i - 0.5) / m), here for m = 4: the quantiles of 0.5625, 0.6875,
+    0.8125, 0.9375 (Daniel's half-normal plot)."""
+    from scipy.special import ndtri
+    hn = screening.half_normal_scores([-3.0, 0.5, 2.0, -1.0])
+    assert hn.abs_effect.tolist() == [0.5, 1.0, 2.0, 3.0]
+    expected = [ndtri(p) for p in (0.5625, 0.6875, 0.8125, 0.9375)]
+    assert hn.half_normal_quantile.to_numpy() == pytest.approx(expected, rel=1e-12)
+    assert list(hn.columns) == ["abs_effect", "half_normal_quantile"]
+
+
+def _effects(values, p_values):
+    df = pd.DataFrame({"factor": [f"X{k + 1}" for k in range(len(values))], "effect": values, "lenth_p": p_values})
+    df.attrs["lenth_pse"] = 0.7
+    return df
+
+
+def test_selection_caps_by_largest_effect_and_keeps_the_design_order():
+    e = _effects([1.0, -5.0, 0.1, 3.0, -2.0], [0.01, 0.001, 0.9, 0.02, 0.04])
+    s = screening.select_significant(e, alpha=0.05, max_factors=3)
+    assert s["significant_by_lenth"] == ["X1", "X2", "X4", "X5"]        # the design's order
+    assert s["selected"] == ["X2", "X4", "X5"] and s["dropped_by_cap"] == ["X1"]   # |1.0| is the smallest
+    assert s["lenth_pse"] == 0.7 and s["alpha"] == 0.05 and s["max_factors"] == 3 and s["pinned"] is False
+    assert s["rule"] == "Lenth p < 0.05, at most 3 factors by largest |effect|" and "note" not in s
+    # p exactly at alpha is not significant (p < alpha), and no cap keeps every significant factor
+    e2 = _effects([1.0, 2.0], [0.05, 0.049])
+    s2 = screening.select_significant(e2, alpha=0.05, max_factors=None)
+    assert s2["selected"] == ["X2"] and s2["dropped_by_cap"] == []
+
+
+def test_selection_pinned_overrides_and_an_empty_selection_is_noted():
+    e = _effects([1.0, -5.0, 0.1], [0.01, 0.001, 0.9])
+    s = screening.select_significant(e, alpha=0.05, max_factors=3, pinned=["X3", "X1"])
+    assert s["selected"] == ["X3", "X1"] and s["pinned"] is True
+    assert s["rule"].endswith(" (overridden by config)")
+    assert s["significant_by_lenth"] == ["X1", "X2"]                      # still recorded
+    with pytest.raises(ValueError, match=r"pinned factors \['X9'\] are not among the screened factors"):
+        screening.select_significant(e, alpha=0.05, max_factors=3, pinned=["X1", "X9"])
+    none = screening.select_significant(_effects([0.1, 0.2], [0.5, 0.6]), alpha=0.05, max_factors=3)
+    assert none["selected"] == [] and "nothing to fit" in none["note"]
+    # without a stored PSE the record computes it from the effects (Lenth: 1.5 median|c| here, no trimming)
+    e3 = _effects([1.0, 2.0, 3.0], [0.5, 0.5, 0.5])
+    e3.attrs.clear()
+    assert screening.select_significant(e3, alpha=0.05, max_factors=3)["lenth_pse"] == pytest.approx(
+        screening.lenth_pseudo_se([1.0, 2.0, 3.0]), rel=1e-12)
+
+
+def test_main_effects_refuses_a_level_other_than_plus_minus_one():
+    with pytest.raises(ValueError, match="factor X1: a two-level design holds only -1 and \\+1"):
+        screening.main_effects(pd.DataFrame({"X1": [-1, 0, 1, 1]}), [1.0, 2.0, 3.0, 4.0])
