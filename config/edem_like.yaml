@@ -1,7 +1,8 @@
 # The conventions identified on the paper's Table 4 alone (issue 13; benchmarks/edem_settings_scan.py,
 # benchmarks/results/edem_settings_table4.csv): the settings under which our DEM comes closest to EDEM's
-# published responses. Not yet the default (the study's default keeps today's conventions until a full
-# run on these has been measured):
+# published responses. Not the default: the whole study on them (measured 2026-12-15, README "Beside EDEM")
+# reaches the target at 350 mm (+0.10 %) but misses the other heights by -23 % to +36 % (the save-grid
+# reading samples a sub-0.1 ms spike), rebounds with e = 0.90 (measured 0.21) and takes 61 min on 2 cores:
 #   snakemake --cores 2 --configfile config/edem_like.yaml
 # Extends config/config.yaml (Snakemake merges the two); results go to results_edem_like/.
 results_dir: results_edem_like
