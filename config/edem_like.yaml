@@ -2,7 +2,7 @@
 # benchmarks/results/edem_settings_table4.csv): the settings under which our DEM comes closest to EDEM's
 # published responses. Not the default: the whole study on them (measured 2026-12-15, README "Beside EDEM")
 # reaches the target at 350 mm (+0.10 %) but misses the other heights by -23 % to +36 % (the save-grid
-# reading samples a sub-0.1 ms spike), rebounds with e = 0.90 (measured 0.21) and takes 61 min on 2 cores:
+# reading catches the 0.1 ms first-touch spike at some heights only), rebounds with e = 0.90 (measured 0.21) and takes 61 min on 2 cores:
 #   snakemake --cores 2 --configfile config/edem_like.yaml
 # Extends config/config.yaml (Snakemake merges the two); results go to results_edem_like/.
 results_dir: results_edem_like
