@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -410,6 +411,8 @@ def write_outputs(result: RunResult, outdir):
         _atomic_write(outdir / "wall_contacts.npz", write_npz)
     if result.frames:
         write_series(outdir / "vtk", result.frames)
+    elif (outdir / "vtk").exists():    # a former run's frames are not this run's
+        shutil.rmtree(outdir / "vtk")
     _atomic_write(outdir / "summary.json",
                   lambda p: p.write_text(json.dumps(result.summary, indent=2) + "\n"))
 

@@ -93,3 +93,11 @@ def test_drop_writes_a_series_in_physical_time(tmp_path_factory):
     lines = {c.type: c.data for c in m.cells}.get("line", np.zeros((0, 2)))
     assert 0 < len(lines) <= res.summary["bonds_formed"]       # the bonds intact at that frame
     assert not list(out.glob(".tmp-*"))                                  # nothing half-written left
+
+
+def test_a_run_without_frames_leaves_no_former_frames(tmp_path):
+    out = tmp_path / "out"
+    run_scenario(bonded_chain(), out, vtk=True)
+    assert (out / "vtk" / "series.pvd").exists()
+    run_scenario(bonded_chain(), out)
+    assert not (out / "vtk").exists()

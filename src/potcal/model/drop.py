@@ -504,9 +504,9 @@ def write_drop(result: DropResult, outdir):
         for name in ("run_failed.txt",):
             if (outdir / name).exists():
                 (outdir / name).unlink()
+        if (outdir / "vtk").exists():   # a former run's frames are not this run's
+            shutil.rmtree(outdir / "vtk")
         if result.frames:
-            if (outdir / "vtk").exists():
-                shutil.rmtree(outdir / "vtk")
             os.replace(tmp / "vtk", outdir / "vtk")
         # summary.json last: its presence marks a complete run
         for name in DROP_FILES[:1] + DROP_FILES[2:] + ("summary.json",):
