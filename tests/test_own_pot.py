@@ -58,7 +58,7 @@ def test_own_pot_end_to_end_at_the_quick_resolution(tmp_path):
     pot = json.loads(next((out / "dem" / "packings").glob("*/seed1/pot.json")).read_text())
     assert pot["frustum"]["top_side_mm"] == 50.0 and pot["frustum"]["height_mm"] == 56.0
     pb = pd.read_csv(out / "dem" / "designs" / "pb_design.csv")
-    assert sorted(set(pb["X9"])) == [0.4, 1.6]                       # the example's range, not the paper's
+    assert sorted(set(pb["X9"].round(9))) == [0.4, 1.6]              # the example's range, not the paper's
     val = pd.read_csv(out / "dem" / "tables" / "validation.csv")
     assert len(val) > 0
     assert (out / "dem" / "report.html").exists()
