@@ -6,6 +6,8 @@ import sys
 from pathlib import Path
 
 import pandas as pd
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "data" / "raw" / "paper"
 RAW = ROOT / "data" / "raw"
@@ -35,3 +37,16 @@ def snakemake(workdir: Path, *args, timeout=900, umask=None):
            "--snakefile", str(snakefile), *args]
     preexec = None if umask is None else (lambda: os.umask(umask))
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, preexec_fn=preexec)
+
+
+def ensure_chromium():
+    """Debian's chromium and chromium-driver, installed with apt-get where missing (root only)."""
+    if shutil.which("chromium") and shutil.which("chromedriver"):
+        return
+    if os.geteuid() != 0 or shutil.which("apt-get") is None:
+        pytest.skip("needs chromium and chromium-driver (apt-get install -y chromium chromium-driver, as root)")
+    res = subprocess.run(["apt-get", "install", "-y", "-q", "chromium", "chromium-driver"], capture_output=True,
+                         text=True)
+    if res.returncode != 0:
+        pytest.skip(f"apt-get install chromium chromium-driver failed: {res.stderr[-500:]}")
+

@@ -141,7 +141,7 @@ def stub_drop(monkeypatch):
         calls.append(kw)
         m = kw.get("added_mass", 0.0)
         return Result({"peak_force_N": 5.0 + 100 * m, "peak_force_stored_N": 4.9 + 100 * m, "restitution": 0.2,
-                       "added_mass_kg": float(m), "pot_mass_kg": 0.015})
+                       "added_mass_kg": float(m), "pot_mass_kg": 0.015, "steps": 1000, "wall_seconds": 0.1})
 
     def write_drop(result, outdir):
         outdir.mkdir(parents=True, exist_ok=True)

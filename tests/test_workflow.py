@@ -7,7 +7,7 @@ import re
 import pandas as pd
 import pytest
 
-from support import copy_project, paper_table, snakemake
+from support import copy_project, ensure_chromium, paper_table, snakemake
 
 
 UMASK = 0o027
@@ -179,22 +179,6 @@ def test_config_low_above_high_names_the_key(tmp_path):
     res = snakemake(work, "-n")
     assert res.returncode != 0
     assert "config key 'factors[10].low': expected low < high for X11" in res.stdout + res.stderr
-
-
-def ensure_chromium():
-    """Debian's chromium and chromium-driver, installed with apt-get where missing (root only)."""
-    import os
-    import shutil
-    import subprocess
-
-    if shutil.which("chromium") and shutil.which("chromedriver"):
-        return
-    if os.geteuid() != 0 or shutil.which("apt-get") is None:
-        pytest.skip("needs chromium and chromium-driver (apt-get install -y chromium chromium-driver, as root)")
-    res = subprocess.run(["apt-get", "install", "-y", "-q", "chromium", "chromium-driver"], capture_output=True,
-                         text=True)
-    if res.returncode != 0:
-        pytest.skip(f"apt-get install chromium chromium-driver failed: {res.stderr[-500:]}")
 
 
 @pytest.mark.slow

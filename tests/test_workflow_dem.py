@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from support import ROOT, copy_project, snakemake
+from support import ROOT, copy_project, ensure_chromium, snakemake
 
 
 NO_EDEM = ROOT / "tests" / "configs" / "no_edem.yaml"   # reruns that check something else skip the EDEM stage
@@ -229,7 +229,6 @@ def test_dem_report_in_a_headless_browser(quick):
     """The DEM report (every section present) in Chromium: figures load with alt text, links land, tables
     fit an A4 page in print, no console errors."""
     from potcal.report_check import check
-    from test_workflow import ensure_chromium
 
     ensure_chromium()
     res = check(quick / "dem" / "report.html")

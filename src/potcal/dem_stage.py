@@ -127,11 +127,10 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
         s.update({"specimen": str(row.get("specimen", "seedling")), "added_mass_g": added_g})
     s["provenance"] = provenance(factor_entries, settings, target_drop_height_mm)
     write_drop(result, outdir)
-    e, steps, wall = s.get("restitution"), s.get("steps"), s.get("wall_seconds")
+    e = s["restitution"]   # None where the pot did not leave the plate
     logging.getLogger(__name__).info(
-        "%s: impact force %.4g N (%s), restitution %s, %s steps, %s s wall", run_id, s["impact_force_N"], which,
-        "n/a" if e is None else f"{e:.3f}", "?" if steps is None else int(steps),
-        "?" if wall is None else f"{wall:.1f}")
+        "%s: impact force %.4g N (%s), restitution %s, %d steps, %.1f s wall", run_id, s["impact_force_N"], which,
+        "n/a" if e is None else f"{e:.3f}", s["steps"], s["wall_seconds"])
     return seal(outdir)
 
 
