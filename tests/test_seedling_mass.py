@@ -140,7 +140,8 @@ def stub_drop(monkeypatch):
     def run_drop(pot, params, drop_height, **kw):
         calls.append(kw)
         m = kw.get("added_mass", 0.0)
-        return Result({"peak_force_N": 5.0 + 100 * m, "peak_force_stored_N": 4.9 + 100 * m, "restitution": 0.2,
+        return Result({"peak_force_N": 5.0 + 100 * m, "peak_force_stored_N": 4.9 + 100 * m,
+                       "peak_force_stored_phase_mean_N": 4.7 + 100 * m, "restitution": 0.2,
                        "added_mass_kg": float(m), "pot_mass_kg": 0.015, "steps": 1000, "wall_seconds": 0.1})
 
     def write_drop(result, outdir):
@@ -170,6 +171,17 @@ def test_seedling_point_drops_with_its_shoot_mass_in_kg(tmp_path, optimum, stub_
     _, plain = design(tmp_path, optimum, name="plain.csv")
     s = dem_stage.simulate_point(plain, pot_run, tmp_path, FACTORS, SETTINGS, 350.0, tmp_path / "c")
     assert stub_drop[2]["added_mass"] == 0.0 and s["added_mass_kg"] == 0.0 and "specimen" not in s
+
+
+@pytest.mark.parametrize("reading, key, force", [("instantaneous", "peak_force_N", 5.0),
+                                                 ("stored", "peak_force_stored_N", 4.9),
+                                                 ("stored_phase_mean", "peak_force_stored_phase_mean_N", 4.7)])
+def test_the_peak_force_setting_picks_the_run_s_impact_force(tmp_path, optimum, stub_drop, reading, key, force):
+    """config dem.peak_force names which of the drop's peaks is the run's impact force, and the summary says which."""
+    _, out = design(tmp_path, optimum)
+    s = dem_stage.simulate_point(out, f"{POT_IDS[3]}-s1", tmp_path, FACTORS, dict(SETTINGS, peak_force=reading),
+                                 350.0, tmp_path / "a")
+    assert s["impact_force_N"] == force and s["impact_force_definition"] == key
 
 
 # ------------------------------------------------------------------ the validation table

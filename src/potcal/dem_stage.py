@@ -20,6 +20,9 @@ from .errors import InputError
 from .io import read_json, write_csv
 from .layout import point_id, split_run_id
 
+# config dem.peak_force -> the drop summary's key that is the run's impact force
+PEAK_FORCE_KEYS = {"instantaneous": "peak_force_N", "stored": "peak_force_stored_N",
+                   "stored_phase_mean": "peak_force_stored_phase_mean_N"}
 
 
 def dem_parameter_name(entry: dict) -> str:
@@ -115,7 +118,7 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
                       added_mass=added_g * 1e-3, label=run_id,
                       vtk_interval=None if vtk_frame_interval_ms is None else float(vtk_frame_interval_ms) * 1e-3,
                       **model_conventions(settings))
-    which = "peak_force_N" if settings["peak_force"] == "instantaneous" else "peak_force_stored_N"
+    which = PEAK_FORCE_KEYS[settings["peak_force"]]
     s = result.summary
     s.update({
         "run_id": run_id, "point_id": point, "stage": stage, "seed": seed, "mode": "dem",

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from potcal.model.drop import GRAVITY, PAPER_OPTIMUM, STEEL, STORAGE_INTERVAL, run_drop, storage_step_after, validate_params
+from potcal.model.drop import (GRAVITY, PAPER_OPTIMUM, STEEL, STORAGE_INTERVAL, run_drop, storage_step_after,
+                               stored_peak_over_phases, stored_peaks_by_phase, validate_params)
 
 RADIUS = 1.3e-3                  # m, the paper's sphere
 DENSITY = 357.0                  # kg/m^3, Table 1's bulk density
@@ -85,6 +86,63 @@ def test_stored_peak_is_the_sampled_hertz_pulse(phase):
     tau = st["t_fall"].to_numpy() - t_contact
     np.testing.assert_allclose(st["plate_force"].to_numpy(), np.where((tau > 0) & (tau < duration), force(tau), 0.0),
                                atol=2e-3 * f_max + math.pi * f_max / duration * 1e-3 * dt)
+    # phase 0 of the grid over phases is the drop's own grid (its grid steps are rows of the history), and
+    # the summary's phase statistics bracket it
+    by_phase = stored_peaks_by_phase(hist["t_fall"].to_numpy(), hist["plate_force"].to_numpy())
+    assert by_phase[0] == s["peak_force_stored_N"]
+    assert s["peak_force_stored_phase_min_N"] <= s["peak_force_stored_N"] <= s["peak_force_stored_phase_max_N"]
+    assert s["peak_force_stored_phase_mean_N"] == pytest.approx(float(np.mean(by_phase)), rel=1e-12)
+    # every phase's stored peak is Hertz's pulse sampled on that phase's grid (so the mean over phases,
+    # unlike one phase, does not depend on where the fall height puts the grid)
+    phases = np.arange(by_phase.size) * STORAGE_INTERVAL / by_phase.size
+    expected_by_phase = []
+    for ph in phases:
+        kk = np.arange(math.ceil((t_contact - ph) / STORAGE_INTERVAL),
+                       math.floor((t_contact + duration - ph) / STORAGE_INTERVAL) + 1)
+        tau_k = ph + kk * STORAGE_INTERVAL - t_contact
+        tau_k = tau_k[(tau_k > 0) & (tau_k < duration)]
+        expected_by_phase.append(float(np.max(force(tau_k))) if tau_k.size else 0.0)
+    # a history row is at most half a row (1e-6 s here) from each grid point
+    row_tol = math.pi * f_max / duration * 0.5e-6 + 2e-3 * f_max
+    np.testing.assert_allclose(by_phase, expected_by_phase, atol=row_tol)
+
+
+def PHASE_MEAN_FRACTION(duration, interval=STORAGE_INTERVAL):
+    """The stored peak of a half-sine pulse of this duration, as a fraction of its peak, averaged over a
+    uniformly distributed phase of the grid (closed forms; see stored_peak_over_phases)."""
+    if duration >= interval:
+        return 2 * duration / (math.pi * interval) * math.sin(math.pi * interval / (2 * duration))
+    return 2 * duration / (math.pi * interval)
+
+
+@pytest.mark.parametrize("duration", [3.0e-5, 7.0e-5, 1.5e-4, 3.0e-4, 1.1e-2])
+def test_stored_peak_over_phases_of_a_half_sine(duration):
+    """A half-sine pulse (peak 1) sampled every 1e-7 s, starting off the grid: the stored peak's mean over
+    the grid's phases is the closed form (2T/(pi D)) sin(pi D/(2T)) for T >= D (the grid point nearest the
+    apex is uniformly within D/2 of it) and 2T/(pi D) for T < D (at most one grid point in the pulse, at a
+    uniform place in it, or none); the min is cos(pi D/(2T)) for T >= D and 0 for T < D; the max 1."""
+    t0 = 0.2673219
+    t = t0 - 2e-4 + np.arange(int((duration + 4e-4) / 1e-7)) * 1e-7
+    f = np.where((t > t0) & (t < t0 + duration), np.sin(np.pi * (t - t0) / duration), 0.0)
+    mean, lo, hi = stored_peak_over_phases(t, f, n_phases=256)
+    assert mean == pytest.approx(PHASE_MEAN_FRACTION(duration), rel=2e-3)
+    assert hi == pytest.approx(1.0, abs=1e-5 + (np.pi * STORAGE_INTERVAL / 256 / duration) ** 2)
+    assert lo == pytest.approx(math.cos(math.pi * STORAGE_INTERVAL / (2 * duration)) if duration >= STORAGE_INTERVAL
+                               else 0.0, abs=2e-3)
+    # one ulp on the start moves no phase's reading by more than the sampling allows
+    f1 = np.where((t > np.nextafter(t0, 1)) & (t < t0 + duration),
+                  np.sin(np.pi * (t - np.nextafter(t0, 1)) / duration), 0.0)
+    assert stored_peak_over_phases(t, f1, n_phases=256)[0] == pytest.approx(mean, abs=1e-9)
+
+
+def test_stored_peaks_by_phase_refuses_bad_input():
+    with pytest.raises(ValueError, match="one length"):
+        stored_peaks_by_phase(np.arange(3.0), np.arange(4.0))
+    with pytest.raises(ValueError, match="interval > 0"):
+        stored_peaks_by_phase(np.arange(3.0), np.arange(3.0), interval=0.0)
+    # a history shorter than the interval, off every grid point of some phases: those store nothing
+    peaks = stored_peaks_by_phase(np.array([0.00011, 0.00012]), np.array([1.0, 2.0]), n_phases=10)
+    assert peaks[0] == 0.0 and peaks.max() == 2.0
 
 
 def test_the_grid_can_miss_most_of_a_short_impact():

@@ -81,10 +81,13 @@ properties:
         default: 0.5
       peak_force:
         type: string
-        enum: [instantaneous, stored]
+        enum: [instantaneous, stored, stored_phase_mean]
         description: >-
-          Which peak is the simulated impact force: the instantaneous peak of the plate force, or the
-          peak of the force saved every 1e-4 s (the paper's EDEM storage interval).
+          Which peak is the simulated impact force: the instantaneous peak of the plate force; the
+          peak of the force saved every 1e-4 s (the paper's EDEM storage interval), on the grid that
+          starts at the release; or that stored peak averaged over 64 phases of the grid (what the
+          grid stores in expectation: the paper does not tie its save grid to the impact, and one
+          phase catches a spike shorter than the interval at some heights only).
         default: instantaneous
       bond_formation_distance_mm:
         type: [number, "null"]

@@ -200,6 +200,55 @@ def storage_step_after(step, dt, t_off, interval=STORAGE_INTERVAL):
     return s
 
 
+STORAGE_PHASES = 64            # phases of the save grid over which the stored peak is averaged
+
+
+def stored_peaks_by_phase(t, force, interval=STORAGE_INTERVAL, n_phases=STORAGE_PHASES):
+    """The peak a save grid of ``interval`` would store, at each of ``n_phases`` evenly spaced phases of
+    the grid (phase m: grid points m * interval / n_phases + k * interval, k integer; phase 0 is the
+    drop's own grid, multiples of the interval from the release): an array of n_phases peaks.
+
+    ``t`` (s, increasing) and ``force`` are a finely sampled force history; each grid point takes the
+    nearest sample, as EDEM writes the force of the step nearest its save time (a drop's history holds
+    its grid steps, so phase 0 is ``peak_force_stored_N`` exactly).  A phase whose grid has no point
+    inside the history stores nothing (0).
+    """
+    t = np.asarray(t, dtype=float)
+    force = np.asarray(force, dtype=float)
+    if t.ndim != 1 or t.shape != force.shape or t.size == 0:
+        raise ValueError(f"stored_peaks_by_phase: t and force must be 1-D of one length, got {t.shape} "
+                         f"and {force.shape}")
+    if not (interval > 0 and int(n_phases) >= 1):
+        raise ValueError(f"stored_peaks_by_phase: interval > 0 and n_phases >= 1 expected, got {interval!r}, "
+                         f"{n_phases!r}")
+    peaks = np.zeros(int(n_phases))
+    for m in range(int(n_phases)):
+        phase = m * interval / n_phases
+        k = np.arange(math.ceil((t[0] - phase) / interval), math.floor((t[-1] - phase) / interval) + 1)
+        if k.size == 0:
+            continue
+        grid = phase + k * interval
+        right = np.minimum(np.searchsorted(t, grid), t.size - 1)
+        left = np.maximum(right - 1, 0)
+        nearest = np.where(np.abs(t[left] - grid) <= np.abs(t[right] - grid), left, right)
+        peaks[m] = float(np.max(force[nearest]))
+    return peaks
+
+
+def stored_peak_over_phases(t, force, interval=STORAGE_INTERVAL, n_phases=STORAGE_PHASES):
+    """(mean, min, max) over the grid's phases of the stored peak (:func:`stored_peaks_by_phase`).
+
+    Where the grid falls on an impact is set by the release time and the fall height, which the paper
+    does not tie to its save grid, so the stored peak of one run is one draw; the mean over phases is
+    what the grid stores in expectation, and it does not jump with the height as one phase does (a
+    spike shorter than the interval, such as the bottom layer's 0.1 ms first touch, is caught at some
+    phases only).  For a half-sine pulse of duration T >= interval the mean is
+    (2 T / (pi interval)) sin(pi interval / (2 T)) of its peak and the min cos(pi interval / (2 T)).
+    """
+    peaks = stored_peaks_by_phase(t, force, interval, n_phases)
+    return float(np.mean(peaks)), float(np.min(peaks)), float(np.max(peaks))
+
+
 def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
              rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, time_step=None, after_contact=0.03,
              separation_hold=2.0e-3, threads=1, scale_bond_radius=False, vtk_interval=None,
@@ -373,6 +422,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     stored_rows = hist[hist["stored"] == 1]
     peak_inst = float(sim.wall_peak[0])
     peak_stored = float(stored_rows["plate_force"].max()) if len(stored_rows) else 0.0
+    phase_mean, phase_min, phase_max = stored_peak_over_phases(hist["t_fall"].to_numpy(),
+                                                               hist["plate_force"].to_numpy())
     i_peak = int(np.argmax(hist["plate_force"].to_numpy()))
     duration = (last_contact - first_contact) if (first_contact is not None and separated) else None
     f = hist["plate_force"].to_numpy()
@@ -403,7 +454,11 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
         "total_mass_kg": m_tot,
         "peak_force_N": peak_inst,
         "peak_force_stored_N": peak_stored,
+        "peak_force_stored_phase_mean_N": phase_mean,
+        "peak_force_stored_phase_min_N": phase_min,
+        "peak_force_stored_phase_max_N": phase_max,
         "storage_interval_s": STORAGE_INTERVAL,
+        "storage_phases": STORAGE_PHASES,
         "peak_time_s": float(sim.wall_peak_step[0] * dt),
         "peak_time_fall_s": float(sim.wall_peak_step[0] * dt + t_off),
         "peak_force_sampled_N": float(f[i_peak]),
