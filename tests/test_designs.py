@@ -137,3 +137,76 @@ def test_no_significant_factor_is_one_message_naming_the_key(tmp_path):
         stages.design_steepest(factors, tmp_path / "unused.csv", sel, tmp_path / "unused.json",
                                tmp_path / "unused.csv", {"rule": "full_range"}, tmp_path / "sa.csv")
     assert not (tmp_path / "sa.csv").exists()
+
+
+# ------------------------------------------------------------------ the paths' remaining branches (mutation testing)
+
+TWO = [designs.Factor("A", "a", "-", 0.0, 2.0), designs.Factor("B", "b", "mm", 10.0, 20.0),
+       designs.Factor("C", "c", "-", -1.0, 1.0)]
+
+
+def test_effects_path_by_hand():
+    """Ascent from the centre: coded step k * 0.4 * b / max|b| per factor, physical = centre + coded * half
+    range; the factor not selected stays at its fixed value; columns in order, run ids from the values."""
+    path = designs.steepest_path(TWO, ["A", "B"], {"A": 2.0, "B": -1.0}, {"C": 0.25}, rule="effects", n_steps=3,
+                                 target_above_centre=True)
+    assert list(path.columns) == ["run_id", "run", "step", "A_coded", "B_coded", "A", "B", "C"]
+    assert path.run.tolist() == [1, 2, 3] and path.step.tolist() == [1, 2, 3]
+    assert path.A_coded.tolist() == pytest.approx([0.0, 0.4, 0.8], abs=1e-15)
+    assert path.B_coded.tolist() == pytest.approx([0.0, -0.2, -0.4], abs=1e-15)
+    assert path.A.tolist() == pytest.approx([1.0, 1.4, 1.8], abs=1e-15)
+    assert path.B.tolist() == pytest.approx([15.0, 14.0, 13.0], abs=1e-12)
+    assert path.C.tolist() == [0.25, 0.25, 0.25]
+    assert path.run_id.tolist() == [designs.point_id("sa", i + 1, {"A": a, "B": b, "C": 0.25})
+                                    for i, (a, b) in enumerate(zip(path.A, path.B))]
+    assert all(r.startswith("sa") for r in path.run_id)
+    # descent; from a given start; a step of 0.5
+    down = designs.steepest_path(TWO, ["A", "B"], {"A": 2.0, "B": -1.0}, {}, rule="effects", n_steps=2,
+                                 target_above_centre=False, start_coded=0.1, step_coded=0.5)
+    assert down.A_coded.tolist() == pytest.approx([0.1, -0.4]) and down.B_coded.tolist() == pytest.approx([0.1, 0.35])
+    # bounds clip the physical values, and the coded columns follow the clipped values; decimals round
+    clipped = designs.steepest_path(TWO, ["A", "B"], {"A": 2.0, "B": -1.0}, {}, rule="effects", n_steps=4,
+                                    target_above_centre=True, step_coded=0.6, bounds={"A": [0.0, 2.2]}, decimals=1)
+    assert clipped.A.tolist() == pytest.approx([1.0, 1.6, 2.2, 2.2])
+    assert clipped.A_coded.tolist() == pytest.approx([0.0, 0.6, 1.2, 1.2])
+    assert clipped.B.tolist() == pytest.approx([15.0, 13.5, 12.0, 10.5])   # 15 - 1.5 k exactly at one decimal
+    rounded = designs.steepest_path(TWO, ["B"], {"B": 3.0}, {}, rule="effects", n_steps=2, target_above_centre=True,
+                                    step_coded=0.123, decimals=0)
+    assert rounded.B.tolist() == [15.0, 16.0] and rounded.B_coded.tolist() == pytest.approx([0.0, 0.2])
+
+
+def test_full_range_path_directions_and_refusals():
+    eff = {"A": 2.0, "B": -1.0}
+    up = designs.steepest_path(TWO, ["A", "B"], eff, {}, rule="full_range", n_steps=3,
+                               direction={"A": "up", "B": "down"})
+    assert up.A.tolist() == [0.0, 1.0, 2.0] and up.B.tolist() == [20.0, 15.0, 10.0]
+    # "effect": the way that moves the response to the target; default "up"
+    toward = designs.steepest_path(TWO, ["A", "B"], eff, {}, rule="full_range", n_steps=3,
+                                   direction={"A": "effect", "B": "effect"}, target_above_centre=False)
+    assert toward.A.tolist() == [2.0, 1.0, 0.0] and toward.B.tolist() == [10.0, 15.0, 20.0]
+    assert designs.steepest_path(TWO, ["B"], eff, {}, rule="full_range", n_steps=2).B.tolist() == [10.0, 20.0]
+    with pytest.raises(ValueError, match="direction 'effect' needs to know whether the target lies above"):
+        designs.steepest_path(TWO, ["A"], eff, {}, rule="full_range", n_steps=3, direction={"A": "effect"})
+    with pytest.raises(ValueError, match="rule 'effects' needs to know whether the target lies above"):
+        designs.steepest_path(TWO, ["A"], eff, {}, rule="effects", n_steps=3)
+    with pytest.raises(ValueError, match="unknown steepest-ascent rule 'other'"):
+        designs.steepest_path(TWO, ["A"], eff, {}, rule="other", n_steps=3)
+    with pytest.raises(ValueError, match="no factor selected for the steepest-ascent path"):
+        designs.steepest_path(TWO, ["Z"], eff, {}, rule="full_range", n_steps=3)
+
+
+def test_interval_from_path_by_hand():
+    """The closest step and its neighbours (the levels ordered low < high whichever way the path runs), the
+    relative errors against the target, and the path's two ends."""
+    path = pd.DataFrame({"step": [1, 2, 3, 4, 5], "A": [0.5, 0.4, 0.3, 0.2, 0.1], "B": [1.0, 2.0, 3.0, 4.0, 5.0]})
+    res = designs.interval_from_path(path, pd.Series([10.0, 9.0, 7.9, 6.0, 5.0]), ["A", "B"], 8.0)
+    assert (res["best_step"], res["low_step"], res["high_step"], res["at_path_end"]) == (3, 2, 4, False)
+    assert res["levels"] == {"A": {"low": 0.2, "centre": 0.3, "high": 0.4}, "B": {"low": 2.0, "centre": 3.0, "high": 4.0}}
+    assert res["relative_error_pct"] == pytest.approx([25.0, 12.5, 1.25, 25.0, 37.5])
+    first = designs.interval_from_path(path, pd.Series([8.1, 9.0, 9.5, 9.9, 10.0]), ["A"], 8.0)
+    assert (first["best_step"], first["low_step"], first["high_step"], first["at_path_end"]) == (1, 1, 3, True)
+    assert first["levels"]["A"] == {"low": 0.3, "centre": 0.5, "high": 0.5}
+    last = designs.interval_from_path(path, pd.Series([10.0, 9.9, 9.5, 9.0, 8.1]), ["A"], 8.0)
+    assert (last["best_step"], last["low_step"], last["high_step"], last["at_path_end"]) == (5, 3, 5, True)
+    two = designs.interval_from_path(path.iloc[:2], pd.Series([9.0, 8.0]), ["B"], 8.0)
+    assert (two["low_step"], two["high_step"], two["at_path_end"]) == (1, 2, True)

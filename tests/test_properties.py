@@ -18,7 +18,9 @@ def test_frustum_volume_limits():
     assert frustum_volume_mm3(40, 20, 45) == pytest.approx(42000.0)
 
 
-@pytest.fixture(scope="module")
+# function scope, not module: mutation testing (benchmarks/mutation) credits the code a fixture runs to the
+# tests that ran it, and a module-scoped fixture runs once, in the first test only
+@pytest.fixture
 def derived():
     return derive_all(read_raw_dir(RAW))
 
@@ -106,3 +108,87 @@ def test_a_target_with_one_trial_is_refused():
     with pytest.raises(InputError, match=r"impacts.csv: expected at least 2 trials of specimen 'pot' at 350 mm.*"
                                          r"config key 'target'.*got '1 trial'"):
         derive_all(sheets)
+
+
+# ------------------------------------------------------------------ the record, by hand (mutation testing)
+
+
+def _by_hand_stats(v):
+    from scipy import stats
+    v = np.asarray(v, float)
+    n = v.size
+    sd = np.sqrt(np.sum((v - v.mean()) ** 2) / (n - 1))
+    sem = sd / np.sqrt(n)
+    return {"n": n, "mean": v.mean(), "sd": sd, "min": v.min(), "max": v.max(), "sem": sem,
+            "ci_half_width": stats.t.ppf(0.975, n - 1) * sem}
+
+
+def test_properties_record_by_hand(derived):
+    """Every field of properties.json from the raw sheets, computed here without the module's helpers."""
+    tables, rec = derived
+    pots = pd.read_csv(RAW / "pots.csv")
+    bounce = pd.read_csv(RAW / "bounce.csv")
+    tilt = pd.read_csv(RAW / "tilt.csv")
+    impacts = pd.read_csv(RAW / "impacts.csv")
+    a, b, h = pots.top_side_mm, pots.bottom_side_mm, pots.height_mm
+    vol_cm3 = h / 3 * (a * a + a * b + b * b) / 1000
+    p = rec["pot"]
+    assert p["n_pots"] == len(pots)
+    assert (p["top_side_mm"], p["bottom_side_mm"], p["height_mm"]) == pytest.approx((a.mean(), b.mean(), h.mean()),
+                                                                                    rel=1e-12)
+    assert (p["top_side_m"], p["bottom_side_m"], p["height_m"]) == pytest.approx(
+        (a.mean() / 1000, b.mean() / 1000, h.mean() / 1000), rel=1e-12)
+    assert p["volume_cm3"] == pytest.approx(vol_cm3.mean(), rel=1e-12)
+    assert p["wet_mass_g"] == pytest.approx(pots.wet_mass_g.mean(), rel=1e-12)
+    assert p["mass_kg"] == pytest.approx(pots.wet_mass_g.mean() / 1000, rel=1e-12)
+    assert p["density_kg_m3"] == pytest.approx((pots.wet_mass_g / 1000 / (vol_cm3 * 1e-6)).mean(), rel=1e-12)
+    w = (pots.wet_mass_g - pots.dry_mass_g) / pots.wet_mass_g * 100
+    assert p["water_content_pct"] == pytest.approx({"mean": w.mean(), "min": w.min(), "max": w.max()}, rel=1e-12)
+    for key, df, col, values in (("restitution", bounce, "pair", np.sqrt(bounce.rebound_height_mm / bounce.drop_height_mm)),
+                                 ("static_friction", tilt, "pair", np.tan(np.radians(tilt.angle_deg)))):
+        assert sorted(rec[key]) == sorted(pr.replace("-", "_") for pr in df[col].unique())
+        for pair in df[col].unique():
+            got = rec[key][pair.replace("-", "_")]
+            want = _by_hand_stats(values[df[col] == pair])
+            assert got == pytest.approx(want, rel=1e-12), (key, pair)
+            assert isinstance(got["n"], int) and all(isinstance(got[k], float) for k in got if k != "n")
+    force = impacts.mean_pressure_kPa * impacts.contact_area_mm2 / 1000
+    rows = rec["impact_force_N"]
+    groups = sorted({(s, float(hh)) for s, hh in zip(impacts.specimen, impacts.drop_height_mm)})
+    assert [(r["specimen"], r["drop_height_mm"]) for r in rows] == groups
+    for r in rows:
+        sel = (impacts.specimen == r["specimen"]) & (impacts.drop_height_mm == r["drop_height_mm"])
+        want = _by_hand_stats(force[sel])
+        assert {k: r[k] for k in ("n", "mean", "sd", "sem", "ci_half_width")} == pytest.approx(
+            {k: want[k] for k in ("n", "mean", "sd", "sem", "ci_half_width")}, rel=1e-12)
+    t = rec["target"]
+    want = _by_hand_stats(force[(impacts.specimen == "pot") & (impacts.drop_height_mm == 350)])
+    assert t.pop("specimen") == "pot"
+    assert t == pytest.approx({"drop_height_mm": 350.0, "impact_force_N": want["mean"],
+                               "sd_N": want["sd"], "n": want["n"], "ci_half_width_N": want["ci_half_width"],
+                               "confidence": 0.95}, rel=1e-12)
+    # the tables: per-trial values and the summaries' groups
+    assert tables["restitution"].restitution.to_numpy() == pytest.approx(
+        np.sqrt(bounce.rebound_height_mm / bounce.drop_height_mm).to_numpy(), rel=1e-15)
+    assert tables["impact_forces"].impact_force_N.to_numpy() == pytest.approx(force.to_numpy(), rel=1e-15)
+    rs = tables["restitution_summary"]
+    assert list(rs.columns[:2]) == ["pair", "drop_height_mm"] and len(rs) == len(bounce.groupby(["pair", "drop_height_mm"]))
+    assert set(tables) == {"pots", "restitution", "restitution_summary", "static_friction", "static_friction_summary",
+                           "impact_forces", "impact_force_summary", "seedling_vs_pot"}
+
+
+def test_summarise_one_trial_and_a_confidence_level():
+    """A group of one has no scatter (NaN sd, sem, half-width); the half-width follows the confidence asked."""
+    from scipy import stats
+    from potcal.properties import summarise
+    df = pd.DataFrame({"g": ["b", "a", "a", "a"], "v": [5.0, 1.0, 2.0, 4.0]})
+    s = summarise(df, "g", "v", confidence=0.9)
+    assert s.g.tolist() == ["a", "b"]              # sorted groups
+    a, b = s.iloc[0], s.iloc[1]
+    sd = np.std([1.0, 2.0, 4.0], ddof=1)
+    assert (a["n"], a["mean"], a["min"], a["max"]) == (3, 7.0 / 3, 1.0, 4.0)
+    assert a["sd"] == pytest.approx(sd, rel=1e-12) and a["sem"] == pytest.approx(sd / np.sqrt(3), rel=1e-12)
+    assert a.ci_half_width == pytest.approx(stats.t.ppf(0.95, 2) * sd / np.sqrt(3), rel=1e-12)
+    assert b["n"] == 1 and b["mean"] == 5.0 and np.isnan(b["sd"]) and np.isnan(b["sem"]) and np.isnan(b["ci_half_width"])
+    two = summarise(pd.DataFrame({"g": ["x", "x"], "h": [1, 1], "v": [1.0, 3.0]}), ["g", "h"], "v")
+    assert list(two.columns[:2]) == ["g", "h"] and two.sd[0] == pytest.approx(np.sqrt(2.0), rel=1e-12)

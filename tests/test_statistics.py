@@ -23,7 +23,9 @@ def within_printed(ours, printed_text, slack_units=0.5):
 # ------------------------------------------------------------------ screening (Tables 4 -> 5)
 
 
-@pytest.fixture(scope="module")
+# function scope, not module: mutation testing (benchmarks/mutation) credits the code a fixture runs to the
+# tests that ran it, and a module-scoped fixture runs once, in the first test only
+@pytest.fixture
 def table5_ours():
     t4 = paper_table("table4_pb_design_results.csv")
     return screening.main_effects(t4[FACTORS], t4.impact_force_N).set_index("factor")
@@ -122,7 +124,9 @@ def test_lenth_finds_a_planted_effect_and_nothing_in_noise():
 # ------------------------------------------------------------------ response surface (Table 8 -> 9, Eq. 7)
 
 
-@pytest.fixture(scope="module")
+# function scope, not module: mutation testing (benchmarks/mutation) credits the code a fixture runs to the
+# tests that ran it, and a module-scoped fixture runs once, in the first test only
+@pytest.fixture
 def bbd_fit():
     t8 = paper_table("table8_bbd_design_results.csv")
     return rsm.fit_quadratic(t8[["X5", "X9", "X11"]], t8.impact_force_N, ["X5", "X9", "X11"]), t8
@@ -323,3 +327,227 @@ def test_selection_pinned_overrides_and_an_empty_selection_is_noted():
 def test_main_effects_refuses_a_level_other_than_plus_minus_one():
     with pytest.raises(ValueError, match="factor X1: a two-level design holds only -1 and \\+1"):
         screening.main_effects(pd.DataFrame({"X1": [-1, 0, 1, 1]}), [1.0, 2.0, 3.0, 4.0])
+
+
+# ------------------------------------------------------------------ optimisation's remaining paths (mutation testing)
+
+
+class PlaneFit:
+    """A response surface y = b + a.x (coded), whose level sets and nearest points have closed forms."""
+
+    def __init__(self, a, b, factors=None):
+        self.a, self.b = np.asarray(a, float), float(b)
+        self.factors = factors or [f"X{k + 1}" for k in range(len(a))]
+
+    def predict(self, coded):
+        return self.b + np.atleast_2d(np.asarray(coded, float)) @ self.a
+
+
+def test_grid_is_the_coded_cube_point_by_point():
+    g = optimise.grid(2, 5)
+    assert g.shape == (25, 2)
+    axis = [-1.0, -0.5, 0.0, 0.5, 1.0]
+    assert g.tolist() == [[u, v] for u in axis for v in axis]
+    assert optimise.grid(3).shape == (41 ** 3, 3)
+
+
+def test_level_set_counts_the_band_by_hand():
+    """y = 1 + 2 x1 - x2 on a 5 x 5 grid; the band |y - 1| <= 1 holds the points with |2 x1 - x2| <= 1,
+    counted here directly; the boundary points (|y - target| equal to the half-width) belong to it."""
+    fit = PlaneFit([2.0, -1.0], 1.0)
+    df, s = optimise.level_set(fit, 1.0, 1.0, points_per_axis=5)
+    axis = np.linspace(-1, 1, 5)
+    inside = [(u, v) for u in axis for v in axis if abs(2 * u - v) <= 1.0]
+    assert sorted(map(tuple, df[["X1_coded", "X2_coded"]].to_numpy())) == sorted(inside)
+    assert df.predicted_force_N.to_numpy() == pytest.approx(1 + 2 * df.X1_coded - df.X2_coded, abs=1e-15)
+    assert list(df.columns) == ["X1_coded", "X2_coded", "predicted_force_N"]
+    assert s["fraction_of_design_region"] == len(inside) / 25
+    assert (s["target_N"], s["half_width_N"], s["grid_points_per_axis"]) == (1.0, 1.0, 5)
+    assert (s["reachable_min_N"], s["reachable_max_N"]) == (-2.0, 4.0)
+    assert s["target_reachable"]
+    assert s["extent_coded"] == {"X1": [-1.0, 1.0], "X2": [-1.0, 1.0]}
+    # a narrower band: x1 = x2 / 2 only, so x1 spans [-0.5, 0.5]
+    df, s = optimise.level_set(fit, 1.0, 0.0, points_per_axis=5)
+    assert s["extent_coded"]["X1"] == [-0.5, 0.5] and len(df) == 3
+    # the target at the edge of the range is reachable; beyond it is not, and the band is empty
+    assert optimise.level_set(fit, 4.0, 0.0, 5)[1]["target_reachable"]
+    assert optimise.level_set(fit, -2.0, 0.0, 5)[1]["target_reachable"]
+    df, s = optimise.level_set(fit, 4.5, 0.1, 5)
+    assert not s["target_reachable"] and df.empty and s["extent_coded"] == {"X1": None, "X2": None}
+
+
+def test_central_solution_is_the_foot_of_the_perpendicular():
+    """On y = b + a.x the contour point nearest the centre is x* = (t - b) a / |a|^2; unreachable, the
+    nearest prediction is at the corner sign(a) (above the range) with prediction b + |a|_1."""
+    a = np.array([1.5, -0.5, 0.25])
+    fit = PlaneFit(a, 2.0)
+    sol = optimise.central_solution(fit, 2.6)
+    assert sol["reached"] and sol["predicted"] == pytest.approx(2.6, abs=1e-6)
+    np.testing.assert_allclose(sol["coded"], 0.6 * a / (a @ a), atol=1e-6)
+    # from given starts only (one start, off the contour)
+    sol = optimise.central_solution(fit, 2.6, starts=np.array([[0.9, 0.9, -0.9]]))
+    np.testing.assert_allclose(sol["coded"], 0.6 * a / (a @ a), atol=1e-6)
+    # a target whose contour cuts the cube off its centre line: the nearest contour point inside the cube
+    # is x_i = clip(lam a_i, -1, 1) (the KKT conditions), here x1 = 1 at its bound and
+    # 1.5 + (0.25 + 0.0625) lam = 4.1 - 2: lam = 1.92, x2 = -0.96, x3 = 0.48
+    sol = optimise.central_solution(fit, 4.1)
+    assert sol["reached"]
+    np.testing.assert_allclose(sol["coded"], [1.0, -0.96, 0.48], atol=1e-6)
+    above = optimise.central_solution(fit, 9.0)
+    assert not above["reached"]
+    np.testing.assert_allclose(above["coded"], [1.0, -1.0, 1.0], atol=1e-6)
+    assert above["predicted"] == pytest.approx(2.0 + 2.25, abs=1e-9)
+    below = optimise.central_solution(fit, -9.0)
+    np.testing.assert_allclose(below["coded"], [-1.0, 1.0, -1.0], atol=1e-6)
+    assert not below["reached"]
+
+
+def test_solution_rows_by_hand():
+    """Each row's physical values, deviation, and the edge / outside / match flags at their tolerances."""
+    fit = PlaneFit([1.0, 0.0], 5.0)
+    fs = [designs.Factor("X1", "a", "-", 0.0, 2.0), designs.Factor("X2", "b", "-", 10.0, 20.0)]
+    t = optimise.solutions_table(fit, fs, 5.5, 0.25, {
+        "band edge": {"X1": 1.25, "X2": 15.0},          # coded 0.25, 0: prediction 5.25, |dev| = half-width
+        "near edge": {"X1": 1.9995, "X2": 15.0},        # coded 0.9995: within EDGE_TOL of +1
+        "not near": {"X1": 1.996, "X2": 15.0},          # coded 0.996
+        "just out": {"X1": 2.0005, "X2": 15.0},         # coded 1.0005: beyond 1, within 1 + EDGE_TOL
+        "out": {"X1": 1.0, "X2": 20.03},                # X2 coded 1.006
+    }).set_index("solution")
+    ours = t.iloc[0]
+    assert t.index[0] == "ours: target contour point nearest the design centre"
+    assert ours.X1_coded == pytest.approx(0.5, abs=1e-6) and ours.X1 == pytest.approx(1.5, abs=1e-6)
+    assert ours.X2 == pytest.approx(15.0, abs=1e-5) and ours.match and not ours.at_range_edge
+    r = t.loc["band edge"]
+    assert (r.X1, r.X2, r.X1_coded, r.X2_coded) == (1.25, 15.0, 0.25, 0.0)
+    assert r.predicted_force_N == 5.25 and r.target_N == 5.5 and r.deviation_N == -0.25
+    assert r.relative_deviation_pct == pytest.approx(-0.25 / 5.5 * 100, rel=1e-12)
+    assert r.within_uncertainty and r.match
+    assert t.loc["near edge", "at_range_edge"] and not t.loc["near edge", "match"]
+    assert not t.loc["not near", "at_range_edge"] and t.loc["not near", "match"] == t.loc["not near", "within_uncertainty"]
+    assert t.loc["just out", "at_range_edge"] and not t.loc["just out", "outside_design_region"]
+    assert t.loc["out", "outside_design_region"] and t.loc["out", "at_range_edge"]
+    # an unreachable target: the label says so and the row is no match, though within the band
+    t = optimise.solutions_table(fit, fs, 6.1, 0.2, {})
+    assert t.solution[0] == "ours: prediction nearest the target (the target is outside the reachable range)"
+    assert t.predicted_force_N[0] == pytest.approx(6.0, abs=1e-6) and t.within_uncertainty[0]
+    assert not t.match[0]
+
+
+# ------------------------------------------------------------------ the response surface's remaining paths (mutation testing)
+
+
+def test_fit_record_by_hand(bbd_fit):
+    """Every number of the fit's record against least squares written out here (Table 8, 17 runs, 10 terms)."""
+    fit, t8 = bbd_fit
+    a, b, c = (t8[k].to_numpy(float) for k in ("X5", "X9", "X11"))
+    X = np.column_stack([np.ones(len(a)), a, b, c, a * b, a * c, b * c, a * a, b * b, c * c])
+    y = t8.impact_force_N.to_numpy()
+    beta, *_ = np.linalg.lstsq(X, y, rcond=None)
+    resid = y - X @ beta
+    mse = np.sum(resid ** 2) / 7
+    assert fit.coefficients.to_numpy() == pytest.approx(beta, rel=1e-9, abs=1e-12)
+    assert list(fit.coefficients.index) == ["Intercept", "X5", "X9", "X11", "X5:X9", "X5:X11", "X9:X11",
+                                            "X5^2", "X9^2", "X11^2"]
+    assert (fit.fit["n_observations"], fit.fit["n_terms"]) == (17, 10)
+    assert fit.fit["mse"] == pytest.approx(mse, rel=1e-9)
+    assert fit.fit["std_dev"] == pytest.approx(np.sqrt(mse), rel=1e-9)
+    assert fit.fit["mean"] == pytest.approx(y.mean(), rel=1e-12)
+    h = np.einsum("ij,jk,ik->i", X, np.linalg.inv(X.T @ X), X)
+    assert fit.fit["press"] == pytest.approx(np.sum((resid / (1 - h)) ** 2), rel=1e-9)
+    assert fit.fit["cv_pct"] == pytest.approx(np.sqrt(mse) / y.mean() * 100, rel=1e-9)
+    assert fit.fit["adj_r2"] == pytest.approx(1 - mse / (np.sum((y - y.mean()) ** 2) / 16), rel=1e-9)
+    np.testing.assert_allclose(fit.fitted, X @ beta, rtol=1e-9)
+    assert fit.observed.tolist() == y.tolist()
+    np.testing.assert_allclose(fit.cov_unscaled, np.linalg.inv(X.T @ X), rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(fit.predict(np.column_stack([a, b, c])), X @ beta, rtol=1e-9)
+    # the mean squares: sum of squares over df, none for the total; F of a term over the residual's
+    an = fit.anova.set_index("source")
+    assert np.isnan(an.loc["Cor Total", "mean_square"]) and an.loc["Cor Total", "df"] == 16
+    assert an.loc["Residual", "mean_square"] == pytest.approx(mse, rel=1e-9) and np.isnan(an.loc["Residual", "F_value"])
+    assert an.loc["X9", "F_value"] == pytest.approx(an.loc["X9", "sum_of_squares"] / mse, rel=1e-9)
+    assert an.loc["Model", "df"] == 9 and an.loc["Lack of Fit", "df"] == 3 and an.loc["Pure Error", "df"] == 4
+    assert an["df"].dtype.kind == "i"
+
+
+def test_fit_needs_more_runs_than_terms():
+    coded = pd.DataFrame({"A": [-1.0, 0.0, 1.0]})
+    with pytest.raises(ValueError, match=r"a full quadratic in 1 factors has 3 terms and needs more than 3 runs; got 3"):
+        rsm.fit_quadratic(coded, [1.0, 2.0, 4.0], ["A"])
+
+
+def test_fit_without_replicates_or_with_an_exactly_fitted_point():
+    """y = 1 + x + x^2 plus a known residual on A = -1, -1, 0, 0, 1 (3 terms): the single point at +1 is
+    fitted exactly (leverage 1), so PRESS and predicted R^2 are undefined; the replicates give 2 df of pure
+    error, leaving none for lack of fit (no test).  Without replicates there is no pure error at all."""
+    coded = pd.DataFrame({"A": [-1.0, -1.0, 0.0, 0.0, 1.0]})
+    y = np.array([1.0 + 0.1, 1.0 - 0.1, 1.0 + 0.2, 1.0 - 0.2, 3.0])
+    fit = rsm.fit_quadratic(coded, y, ["A"])
+    assert np.isnan(fit.fit["press"]) and np.isnan(fit.fit["pred_r2"]) and np.isnan(fit.fit["lack_of_fit_p"])
+    an = fit.anova.set_index("source")
+    assert an.loc["Pure Error", "sum_of_squares"] == pytest.approx(0.02 + 0.08, rel=1e-9)
+    assert an.loc["Pure Error", "df"] == 2 and an.loc["Lack of Fit", "df"] == 0
+    assert np.isnan(an.loc["Lack of Fit", "mean_square"]) and np.isnan(an.loc["Lack of Fit", "F_value"])
+    assert fit.coefficients.to_numpy() == pytest.approx([1.0, 1.0, 1.0], abs=1e-12)
+    # rows equal to 9 decimals are one design point (replicates); no replicates: no pure error
+    near = pd.DataFrame({"A": [-1.0, -1.0 + 1e-12, 0.0, 0.0 - 1e-12, 1.0, 0.5]})
+    an = rsm.fit_quadratic(near, [1.1, 0.9, 1.2, 0.8, 3.0, 1.75], ["A"]).anova.set_index("source")
+    assert an.loc["Pure Error", "df"] == 2
+    single = pd.DataFrame({"A": [-1.0, -0.5, 0.0, 0.5, 1.0]})
+    fit = rsm.fit_quadratic(single, [1.0, 0.9, 1.1, 1.8, 3.0], ["A"])
+    an = fit.anova.set_index("source")
+    assert an.loc["Pure Error", "df"] == 0 and an.loc["Pure Error", "sum_of_squares"] == 0.0
+    assert np.isnan(fit.fit["lack_of_fit_p"]) and np.isfinite(fit.fit["press"])
+    # replicates with no scatter: pure error 0, so no lack-of-fit test either
+    flat = pd.DataFrame({"A": [-1.0, -1.0, 0.0, 0.5, 1.0]})
+    assert np.isnan(rsm.fit_quadratic(flat, [1.0, 1.0, 1.1, 1.8, 3.0], ["A"]).fit["lack_of_fit_p"])
+
+
+def test_quadratic_features_and_terms_in_one_order():
+    x = np.array([[2.0, 3.0, 5.0]])
+    assert rsm.quadratic_terms(["a", "b", "c"]) == ["a", "b", "c", "a:b", "a:c", "b:c", "a^2", "b^2", "c^2"]
+    assert rsm.quadratic_features(x).tolist() == [[1.0, 2.0, 3.0, 5.0, 6.0, 10.0, 15.0, 4.0, 9.0, 25.0]]
+    mm = rsm.model_matrix(pd.DataFrame(x, columns=["a", "b", "c"]), ["a", "b", "c"])
+    assert list(mm.columns) == ["Intercept"] + rsm.quadratic_terms(["a", "b", "c"])
+    assert mm.to_numpy().tolist() == rsm.quadratic_features(x).tolist()
+
+
+class ParabolaFit:
+    """y = b + c2 x^2 + c1 x in one coded factor: two contour points, or an interior extremum."""
+
+    def __init__(self, c2, c1, b=0.0):
+        self.c2, self.c1, self.b, self.factors = c2, c1, b, ["X1"]
+
+    def predict(self, coded):
+        x = np.atleast_2d(np.asarray(coded, float))[:, 0]
+        return self.b + self.c2 * x * x + self.c1 * x
+
+
+def test_central_solution_takes_the_nearest_of_several_contour_points():
+    """y = x^2 + 0.1 x = 0.3 at x = 0.5 and x = -0.6: the one nearer the centre wins whichever start finds
+    it first; above the range the better corner (x = +1, y = 1.1, not -1, y = 0.9) is the nearest prediction."""
+    fit = ParabolaFit(1.0, 0.1)
+    for starts in (None, np.array([[-0.9], [0.9]]), np.array([[0.9], [-0.9]])):
+        sol = optimise.central_solution(fit, 0.3, starts=starts)
+        assert sol["reached"] and sol["coded"][0] == pytest.approx(0.5, abs=1e-6), starts
+    above = optimise.central_solution(fit, 5.0)
+    assert not above["reached"] and above["coded"][0] == pytest.approx(1.0) and above["predicted"] == pytest.approx(1.1)
+
+
+def test_target_at_the_end_of_the_range_is_reached():
+    """The range's ends are reachable (the corner where the plane takes its largest and smallest value)."""
+    a = np.array([1.5, -0.5, 0.25])
+    fit = PlaneFit(a, 2.0)
+    for target, corner in ((4.25, [1.0, -1.0, 1.0]), (-0.25, [-1.0, 1.0, -1.0])):
+        sol = optimise.central_solution(fit, target)
+        assert sol["reached"], target
+        np.testing.assert_allclose(sol["coded"], corner, atol=1e-5)
+
+
+def test_an_unreachable_target_is_no_match_even_inside_its_band():
+    """y = -x^2 peaks at 0 in the middle of the range: a target of 0.1 is not reached, though the nearest
+    prediction (0, at the centre, not at an edge) lies within a band of 0.2; it is still no match."""
+    fs = [designs.Factor("X1", "a", "-", 0.0, 2.0)]
+    t = optimise.solutions_table(ParabolaFit(-1.0, 0.0), fs, 0.1, 0.2, {})
+    assert t.X1_coded[0] == pytest.approx(0.0, abs=1e-4) and t.within_uncertainty[0] and not t.at_range_edge[0]
+    assert not t.match[0]
+    assert optimise.level_set(ParabolaFit(-1.0, 0.0), 0.1, 0.2)[1]["grid_points_per_axis"] == 41

@@ -1,15 +1,19 @@
 """Mutation testing (issue 17): mutmut puts one small bug at a time into a module and runs the tests meant
 for that module; a mutant that no test fails "survived".  Prints per module the mutants, killed, survived,
 not covered by those tests, and the score killed / all, and writes benchmarks/mutation/results/<module>.json
-with the survivors (mutmut's names; `mutmut show NAME` in the work folder prints the diff).
+with the survivors (mutmut's names and their changed lines).  Survivors judged equivalent (no test can tell
+them from the original) or harmless are listed with the reason in benchmarks/mutation/equivalent.json, matched
+by function and changed lines; the score without them is killed / (mutants - equivalent).
 
     .venv/bin/pip install -c requirements.lock -e '.[test,mutation]'
-    .venv/bin/python benchmarks/mutation/run.py [screening rsm designs optimise properties discrepancy]
-                                                [--max-children 2] [--keep DIR]
+    .venv/bin/python benchmarks/mutation/run.py [screening rsm designs optimise properties discrepancy
+                                                 selection sheets bonds]
+                                                [--max-children 2] [--keep DIR [--rescore]]
 
 Each module runs in its own copy of the repository (git ls-files, in a temporary folder, or --keep DIR),
-so the working tree is never mutated.  The engine's numba kernels (src/dem, e.g. bonds.py) are not
-mutated: mutmut's trampolines replace functions by Python wrappers, which numba cannot compile.
+so the working tree is never mutated.  mutmut's trampolines replace functions by Python wrappers, which
+numba cannot compile, so a numba module (bonds) is mutated with numba's compiler off (NUMBA_DISABLE_JIT=1):
+its tests then run the kernels as plain Python.
 Slow: screening.py (215 mutants) takes about 5 min on one core.
 """
 from __future__ import annotations
@@ -34,7 +38,14 @@ MODULES = {
     "optimise": (["src/potcal/optimise.py"], ["tests/test_statistics.py"]),
     "properties": (["src/potcal/properties.py"], ["tests/test_properties.py", "tests/test_seedling_mass.py"]),
     "discrepancy": (["src/potcal/discrepancy/*"], ["tests/test_discrepancy.py"]),
+    "selection": (["src/potcal/discrepancy/selection.py"], ["tests/test_discrepancy.py"]),
+    "sheets": (["src/potcal/sheets.py"], ["tests/test_sheets.py", "tests/test_malformed_inputs.py"]),
+    # a numba module: mutated and tested as plain Python (NUMBA_DISABLE_JIT=1, see PLAIN_PYTHON)
+    "bonds": (["src/dem/bonds.py"], ["tests/dem/test_bonds.py", "tests/dem/test_bond_block.py"]),
 }
+# modules whose tests run with numba's compiler off, so that mutmut's trampolines (Python wrappers) can
+# stand in for the kernels: slower, but the same arithmetic
+PLAIN_PYTHON = {"bonds"}
 STATES = ("killed", "survived", "no tests", "timeout", "suspicious", "skipped", "segfault", "not checked")
 
 
@@ -60,26 +71,61 @@ def configure(work: Path, mutate, tests):
     py.write_text(text)
 
 
-def run_module(name, work: Path, max_children: int) -> dict:
+def run_module(name, work: Path, max_children: int, rescore: bool = False) -> dict:
+    """Mutate and test one module in ``work``; with ``rescore``, only read the results of an earlier run kept
+    there (after editing equivalent.json)."""
     mutate, tests = MODULES[name]
-    copy_tree(work)
-    configure(work, mutate, tests)
     mutmut = [sys.executable, "-m", "mutmut"]
     env = {k: v for k, v in __import__("os").environ.items() if k != "PYTHONPATH"}
-    run = subprocess.run(mutmut + ["run", "--max-children", str(max_children)], cwd=work, env=env,
-                         capture_output=True, text=True)
-    if run.returncode != 0:
-        raise RuntimeError(f"mutmut run ({name}) failed: {(run.stdout + run.stderr)[-2000:]}")
+    if name in PLAIN_PYTHON:
+        env["NUMBA_DISABLE_JIT"] = "1"
+    if not rescore:
+        copy_tree(work)
+        configure(work, mutate, tests)
+        run = subprocess.run(mutmut + ["run", "--max-children", str(max_children)], cwd=work, env=env,
+                             capture_output=True, text=True)
+        if run.returncode != 0:
+            raise RuntimeError(f"mutmut run ({name}) failed: {(run.stdout + run.stderr)[-2000:]}")
     res = subprocess.run(mutmut + ["results", "--all", "true"], cwd=work, env=env, capture_output=True, text=True)
     rows = [re.match(r"\s*(\S+): (.+)$", line) for line in res.stdout.splitlines()]
     status = {m.group(1): m.group(2).strip() for m in rows if m}
     counts = {s: sum(1 for v in status.values() if v == s) for s in STATES}
     total = len(status)
+    survivors = [describe(mutmut, work, env, k) for k in sorted(k for k, v in status.items() if v == "survived")]
+    triage = load_triage().get(name, [])
+    for sv in survivors:
+        sv["equivalent"] = next((t["reason"] for t in triage if matches(t, sv)), None)
+    equivalent = sum(1 for sv in survivors if sv["equivalent"])
     return {"module": name, "mutated": mutate, "tests": tests, "mutants": total, **counts,
+            "equivalent": equivalent,
             "score": counts["killed"] / total if total else None,
             "score_of_covered": (counts["killed"] / (total - counts["no tests"])) if total > counts["no tests"] else None,
-            "survivors": sorted(k for k, v in status.items() if v == "survived"),
+            # killed / (mutants - survivors triaged as equivalent in equivalent.json): the usual mutation score
+            "score_without_equivalent": counts["killed"] / (total - equivalent) if total > equivalent else None,
+            "survivors": survivors,
             "not_covered": sorted(k for k, v in status.items() if v == "no tests")}
+
+
+def describe(mutmut, work, env, mutant):
+    """A survivor by its function and its changed lines (``mutmut show``), which equivalent.json matches:
+    mutant numbers shift when a function changes, the lines do not."""
+    out = subprocess.run(mutmut + ["show", mutant], cwd=work, env=env, capture_output=True, text=True).stdout
+    lines = [ln for ln in out.splitlines() if not ln.startswith(("---", "+++"))]
+    function = re.sub(r"__mutmut_\d+$", "", mutant.split(".")[-1]).removeprefix("x_").removeprefix("_")
+    return {"name": mutant, "function": function,
+            "removed": " ".join(ln[1:].strip() for ln in lines if ln.startswith("-")),
+            "added": " ".join(ln[1:].strip() for ln in lines if ln.startswith("+"))}
+
+
+def load_triage():
+    """benchmarks/mutation/equivalent.json: per module, survivors judged equivalent (or harmless), each as
+    {function, removed, added, reason}; removed/added are the changed lines as ``describe`` joins them."""
+    path = Path(__file__).resolve().parent / "equivalent.json"
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def matches(entry, survivor):
+    return all(entry[k] == survivor[k] for k in ("function", "removed", "added"))
 
 
 def main(argv=None):
@@ -87,7 +133,12 @@ def main(argv=None):
     ap.add_argument("modules", nargs="*", default=list(MODULES), help=f"of {', '.join(MODULES)}")
     ap.add_argument("--max-children", type=int, default=2, help="mutants tested at once")
     ap.add_argument("--keep", default=None, help="work in DIR/<module> and keep it (for `mutmut show`)")
+    ap.add_argument("--rescore", action="store_true",
+                    help="with --keep: do not run mutmut again, score the run kept in DIR/<module> (after "
+                         "editing equivalent.json)")
     args = ap.parse_args(argv)
+    if args.rescore and not args.keep:
+        ap.error("--rescore needs --keep DIR (the folder of the run to score)")
     RESULTS.mkdir(parents=True, exist_ok=True)
     table = []
     for name in args.modules:
@@ -96,18 +147,19 @@ def main(argv=None):
         work = Path(args.keep) / name if args.keep else Path(tempfile.mkdtemp(prefix=f"mutmut-{name}-"))
         work.mkdir(parents=True, exist_ok=True)
         try:
-            row = run_module(name, work, args.max_children)
+            row = run_module(name, work, args.max_children, rescore=args.rescore)
         finally:
             if not args.keep:
                 shutil.rmtree(work, ignore_errors=True)
         (RESULTS / f"{name}.json").write_text(json.dumps(row, indent=1) + "\n")
         table.append(row)
-        print(json.dumps({k: row[k] for k in ("module", "mutants", "killed", "survived", "no tests", "timeout",
-                                              "score")}), flush=True)
-    print(f"\n{'module':12} {'mutants':>7} {'killed':>6} {'survived':>8} {'no tests':>8} {'score':>6}")
+        print(json.dumps({k: row[k] for k in ("module", "mutants", "killed", "survived", "equivalent", "no tests",
+                                              "timeout", "score", "score_without_equivalent")}), flush=True)
+    print(f"\n{'module':12} {'mutants':>7} {'killed':>6} {'survived':>8} {'of them equivalent':>18} {'no tests':>8} "
+          f"{'score':>6} {'without equivalent':>18}")
     for r in table:
-        print(f"{r['module']:12} {r['mutants']:7d} {r['killed']:6d} {r['survived']:8d} {r['no tests']:8d} "
-              f"{100 * r['score']:5.1f}%")
+        print(f"{r['module']:12} {r['mutants']:7d} {r['killed']:6d} {r['survived']:8d} {r['equivalent']:18d} "
+              f"{r['no tests']:8d} {100 * r['score']:5.1f}% {100 * r['score_without_equivalent']:17.1f}%")
 
 
 if __name__ == "__main__":
