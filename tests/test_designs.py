@@ -184,14 +184,21 @@ def test_full_range_path_directions_and_refusals():
     toward = designs.steepest_path(TWO, ["A", "B"], eff, {}, rule="full_range", n_steps=3,
                                    direction={"A": "effect", "B": "effect"}, target_above_centre=False)
     assert toward.A.tolist() == [2.0, 1.0, 0.0] and toward.B.tolist() == [10.0, 15.0, 20.0]
+    small = designs.steepest_path(TWO, ["A"], {"A": 0.5}, {}, rule="full_range", n_steps=2,
+                                  direction={"A": "effect"}, target_above_centre=True)
+    assert small.A.tolist() == [0.0, 2.0]          # a small positive effect is still upwards
+    # a lower bound clips a descent
+    low = designs.steepest_path(TWO, ["A"], {"A": 1.0}, {}, rule="effects", n_steps=3, target_above_centre=False,
+                                step_coded=0.8, bounds={"A": [0.2, 2.0]})
+    assert low.A.tolist() == pytest.approx([1.0, 0.2, 0.2])
     assert designs.steepest_path(TWO, ["B"], eff, {}, rule="full_range", n_steps=2).B.tolist() == [10.0, 20.0]
-    with pytest.raises(ValueError, match="direction 'effect' needs to know whether the target lies above"):
+    with pytest.raises(ValueError, match=r"^direction 'effect' needs to know whether the target lies above the centre$"):
         designs.steepest_path(TWO, ["A"], eff, {}, rule="full_range", n_steps=3, direction={"A": "effect"})
-    with pytest.raises(ValueError, match="rule 'effects' needs to know whether the target lies above"):
+    with pytest.raises(ValueError, match=r"^rule 'effects' needs to know whether the target lies above the centre$"):
         designs.steepest_path(TWO, ["A"], eff, {}, rule="effects", n_steps=3)
-    with pytest.raises(ValueError, match="unknown steepest-ascent rule 'other'"):
+    with pytest.raises(ValueError, match=r"^unknown steepest-ascent rule 'other'$"):
         designs.steepest_path(TWO, ["A"], eff, {}, rule="other", n_steps=3)
-    with pytest.raises(ValueError, match="no factor selected for the steepest-ascent path"):
+    with pytest.raises(ValueError, match=r"^no factor selected for the steepest-ascent path$"):
         designs.steepest_path(TWO, ["Z"], eff, {}, rule="full_range", n_steps=3)
 
 
@@ -210,3 +217,28 @@ def test_interval_from_path_by_hand():
     assert (last["best_step"], last["low_step"], last["high_step"], last["at_path_end"]) == (5, 3, 5, True)
     two = designs.interval_from_path(path.iloc[:2], pd.Series([9.0, 8.0]), ["B"], 8.0)
     assert (two["low_step"], two["high_step"], two["at_path_end"]) == (1, 2, True)
+    two = designs.interval_from_path(path.iloc[:2], pd.Series([8.0, 9.0]), ["B"], 8.0)
+    assert (two["best_step"], two["low_step"], two["high_step"], two["at_path_end"]) == (1, 1, 2, True)
+    three = designs.interval_from_path(path.iloc[:3], pd.Series([9.0, 8.0, 9.0]), ["B"], 8.0)
+    assert (three["best_step"], three["low_step"], three["high_step"], three["at_path_end"]) == (2, 1, 3, False)
+
+
+def test_design_tables_by_hand():
+    """Run numbers from 1, run ids by stage, the fixed factors' columns, the default five centre points, and
+    the Plackett-Burman matrix beyond 11 factors (pyDOE3's, 16 runs, +-1 integers)."""
+    pb = designs.plackett_burman(FACTORS)
+    assert pb.run.tolist() == list(range(1, 13)) and list(pb.columns[:2]) == ["run_id", "run"]
+    assert [r[:4] for r in pb.run_id] == [f"pb{i:02d}" for i in range(1, 13)]
+    bbd = designs.box_behnken(TWO, {"D": 7.5})
+    assert len(bbd) == 12 + 5 and bbd.run.tolist() == list(range(1, 18)) and (bbd.D == 7.5).all()
+    assert [r[:5] for r in bbd.run_id] == [f"bbd{i:02d}" for i in range(1, 18)] and list(bbd.columns[:2]) == ["run_id", "run"]
+    with pytest.raises(ValueError, match=r"^a response-surface design needs at least one factor$"):
+        designs.box_behnken([], {})
+    m = designs.plackett_burman_matrix(12)
+    assert m.shape == (16, 12) and m.dtype.kind == "i" and set(np.unique(m)) == {-1, 1}
+    m11 = designs.plackett_burman_matrix(11)
+    assert m11.shape == (12, 11) and m11.dtype.kind == "i" and (m11[-1] == -1).all()
+    f = designs.factors_from_config([{"symbol": "X1", "name": "shear modulus", "low": 1, "high": 2}])[0]
+    assert (f.symbol, f.name, f.unit, f.low, f.high) == ("X1", "shear modulus", "-", 1.0, 2.0)
+    f = designs.factors_from_config([{"symbol": "X2", "name": "n", "unit": "mm", "low": 1, "high": 2}])[0]
+    assert f.unit == "mm"

@@ -171,6 +171,7 @@ def test_properties_record_by_hand(derived):
     assert tables["restitution"].restitution.to_numpy() == pytest.approx(
         np.sqrt(bounce.rebound_height_mm / bounce.drop_height_mm).to_numpy(), rel=1e-15)
     assert tables["impact_forces"].impact_force_N.to_numpy() == pytest.approx(force.to_numpy(), rel=1e-15)
+    assert "_line" not in tables["impact_forces"].columns   # the reader's line numbers stay out of the table
     rs = tables["restitution_summary"]
     assert list(rs.columns[:2]) == ["pair", "drop_height_mm"] and len(rs) == len(bounce.groupby(["pair", "drop_height_mm"]))
     assert set(tables) == {"pots", "restitution", "restitution_summary", "static_friction", "static_friction_summary",
@@ -192,3 +193,62 @@ def test_summarise_one_trial_and_a_confidence_level():
     assert b["n"] == 1 and b["mean"] == 5.0 and np.isnan(b["sd"]) and np.isnan(b["sem"]) and np.isnan(b["ci_half_width"])
     two = summarise(pd.DataFrame({"g": ["x", "x"], "h": [1, 1], "v": [1.0, 3.0]}), ["g", "h"], "v")
     assert list(two.columns[:2]) == ["g", "h"] and two.sd[0] == pytest.approx(np.sqrt(2.0), rel=1e-12)
+
+
+def test_target_checks_and_the_confidence_asked(tmp_path):
+    """Two trials at the target are enough; a target with no trials is refused in full words; the confidence
+    level reaches every summary; a sheet's own row labels do not leak into the tables."""
+    from scipy import stats
+    from potcal.errors import InputError
+    sheets = read_raw_dir(RAW)
+    imp = sheets["impacts"]
+    at = imp[(imp.specimen == "pot") & (imp.drop_height_mm == 350.0)]
+    two = dict(sheets, impacts=imp.drop(index=at.index[2:]))
+    _, rec = derive_all(two)
+    assert rec["target"]["n"] == 2 and np.isfinite(rec["target"]["ci_half_width_N"])
+    with pytest.raises(InputError) as e:
+        derive_all(sheets, target_drop_height_mm=123.0)
+    assert str(e.value) == ("impacts.csv: expected trials of specimen 'pot' at 123 mm (the calibration target, "
+                            "config key 'target'), got 'none'")
+    with pytest.raises(InputError) as e:
+        derive_all(dict(sheets, impacts=imp.drop(index=at.index[1:])))
+    assert str(e.value) == ("impacts.csv: expected at least 2 trials of specimen 'pot' at 350 mm: the calibration "
+                            "target (config key 'target') needs the scatter of its trials for its confidence "
+                            "interval, got '1 trial'")
+    tables, rec = derive_all(sheets, confidence=0.9)
+    n = rec["target"]["n"]
+    assert rec["target"]["ci_half_width_N"] == pytest.approx(stats.t.ppf(0.95, n - 1) * rec["target"]["sd_N"]
+                                                              / np.sqrt(n), rel=1e-12)
+    for key in ("restitution", "static_friction"):
+        r = next(iter(rec[key].values()))
+        assert r["ci_half_width"] == pytest.approx(stats.t.ppf(0.95, r["n"] - 1) * r["sem"], rel=1e-12)
+    for name in ("restitution_summary", "static_friction_summary", "impact_force_summary"):
+        r = tables[name].iloc[0]
+        assert r["ci_half_width"] == pytest.approx(stats.t.ppf(0.95, r["n"] - 1) * r["sem"], rel=1e-12), name
+    shifted = {k: v.set_axis(v.index + 100) for k, v in sheets.items()}
+    tables, _ = derive_all(shifted)
+    for name in ("pots", "restitution", "static_friction", "impact_forces"):
+        assert tables[name].index.tolist() == list(range(len(tables[name]))), name
+        assert "index" not in tables[name].columns, name
+
+
+def test_seedling_shoot_mass_and_an_empty_comparison():
+    from potcal.properties import seedling_shoot_mass, summarise
+    imp = pd.DataFrame({"specimen": ["seedling", "seedling", "seedling", "pot", "seedling", "seedling", "seedling"],
+                        "drop_height_mm": [150.0, 150.0, 150.0, 50.0, 50.0, 250.0, 250.0],
+                        "shoot_mass_g": [4.0, 5.0, 7.0, 0.0, 3.0, 2.0, 4.0]})
+    out = seedling_shoot_mass(imp)
+    assert [r["drop_height_mm"] for r in out] == [50.0, 150.0, 250.0]   # sorted by height, seedlings only
+    assert out[2]["sd"] == pytest.approx(np.sqrt(2.0), rel=1e-12)       # two trials have a scatter
+    assert out[1]["n"] == 3 and out[1]["mean"] == pytest.approx(16 / 3)
+    assert out[1]["sd"] == pytest.approx(np.std([4.0, 5.0, 7.0], ddof=1), rel=1e-12)
+    assert out[0]["n"] == 1 and np.isnan(out[0]["sd"]) and set(out[0]) == {"drop_height_mm", "n", "mean", "sd"}
+    two = summarise(pd.DataFrame({"g": ["a", "a"], "v": [1.0, 2.0]}), "g", "v").iloc[0]
+    assert two["sem"] == pytest.approx(0.5, rel=1e-12) and np.isfinite(two["ci_half_width"])
+    # no seedling trials: an empty Table 2 with its columns; a height with pots only is left out
+    only_pots = pd.DataFrame({"specimen": ["pot"], "drop_height_mm": [50.0], "mean": [4.0]})
+    empty = seedling_vs_pot(only_pots)
+    assert empty.empty and list(empty.columns) == ["drop_height_mm", "seedling_N", "pot_N", "relative_error_pct"]
+    mixed = pd.DataFrame({"specimen": ["pot", "pot", "seedling"], "drop_height_mm": [50.0, 150.0, 150.0],
+                          "mean": [4.0, 5.0, 6.0]})
+    assert seedling_vs_pot(mixed).drop_height_mm.tolist() == [150.0]

@@ -463,6 +463,9 @@ def test_fit_record_by_hand(bbd_fit):
     # the mean squares: sum of squares over df, none for the total; F of a term over the residual's
     an = fit.anova.set_index("source")
     assert np.isnan(an.loc["Cor Total", "mean_square"]) and an.loc["Cor Total", "df"] == 16
+    # F and p belong to the model's terms and the lack of fit only
+    for src in ("Residual", "Pure Error", "Cor Total"):
+        assert np.isnan(an.loc[src, "F_value"]) and np.isnan(an.loc[src, "p_value"]), src
     assert an.loc["Residual", "mean_square"] == pytest.approx(mse, rel=1e-9) and np.isnan(an.loc["Residual", "F_value"])
     assert an.loc["X9", "F_value"] == pytest.approx(an.loc["X9", "sum_of_squares"] / mse, rel=1e-9)
     assert an.loc["Model", "df"] == 9 and an.loc["Lack of Fit", "df"] == 3 and an.loc["Pure Error", "df"] == 4
@@ -489,7 +492,7 @@ def test_fit_without_replicates_or_with_an_exactly_fitted_point():
     assert np.isnan(an.loc["Lack of Fit", "mean_square"]) and np.isnan(an.loc["Lack of Fit", "F_value"])
     assert fit.coefficients.to_numpy() == pytest.approx([1.0, 1.0, 1.0], abs=1e-12)
     # rows equal to 9 decimals are one design point (replicates); no replicates: no pure error
-    near = pd.DataFrame({"A": [-1.0, -1.0 + 1e-12, 0.0, 0.0 - 1e-12, 1.0, 0.5]})
+    near = pd.DataFrame({"A": [-1.0, -1.0 + 3e-10, 0.0, 0.0 - 3e-10, 1.0, 0.5]})
     an = rsm.fit_quadratic(near, [1.1, 0.9, 1.2, 0.8, 3.0, 1.75], ["A"]).anova.set_index("source")
     assert an.loc["Pure Error", "df"] == 2
     single = pd.DataFrame({"A": [-1.0, -0.5, 0.0, 0.5, 1.0]})
@@ -497,6 +500,19 @@ def test_fit_without_replicates_or_with_an_exactly_fitted_point():
     an = fit.anova.set_index("source")
     assert an.loc["Pure Error", "df"] == 0 and an.loc["Pure Error", "sum_of_squares"] == 0.0
     assert np.isnan(fit.fit["lack_of_fit_p"]) and np.isfinite(fit.fit["press"])
+    assert an.loc["Lack of Fit", "df"] == 2 and np.isnan(an.loc["Lack of Fit", "F_value"])
+    # one replicate pair and one df of lack of fit: the test exists, F = (SS_lof / 1) / (SS_pe / 1)
+    one = pd.DataFrame({"A": [-1.0, -1.0, -0.5, 0.0, 1.0]})
+    y1 = [1.1, 0.9, 0.95, 1.2, 3.0]
+    fit = rsm.fit_quadratic(one, y1, ["A"])
+    an = fit.anova.set_index("source")
+    assert (an.loc["Pure Error", "df"], an.loc["Lack of Fit", "df"]) == (1, 1)
+    ss_pe = 0.02
+    ss_lof = an.loc["Residual", "sum_of_squares"] - ss_pe
+    from scipy import stats
+    assert an.loc["Pure Error", "sum_of_squares"] == pytest.approx(ss_pe, rel=1e-9)
+    assert an.loc["Lack of Fit", "F_value"] == pytest.approx(ss_lof / ss_pe, rel=1e-9)
+    assert fit.fit["lack_of_fit_p"] == pytest.approx(stats.f.sf(ss_lof / ss_pe, 1, 1), rel=1e-9)
     # replicates with no scatter: pure error 0, so no lack-of-fit test either
     flat = pd.DataFrame({"A": [-1.0, -1.0, 0.0, 0.5, 1.0]})
     assert np.isnan(rsm.fit_quadratic(flat, [1.0, 1.0, 1.1, 1.8, 3.0], ["A"]).fit["lack_of_fit_p"])
@@ -506,7 +522,8 @@ def test_quadratic_features_and_terms_in_one_order():
     x = np.array([[2.0, 3.0, 5.0]])
     assert rsm.quadratic_terms(["a", "b", "c"]) == ["a", "b", "c", "a:b", "a:c", "b:c", "a^2", "b^2", "c^2"]
     assert rsm.quadratic_features(x).tolist() == [[1.0, 2.0, 3.0, 5.0, 6.0, 10.0, 15.0, 4.0, 9.0, 25.0]]
-    mm = rsm.model_matrix(pd.DataFrame(x, columns=["a", "b", "c"]), ["a", "b", "c"])
+    mm = rsm.model_matrix(pd.DataFrame(x, columns=["a", "b", "c"], index=[7]), ["a", "b", "c"])
+    assert list(mm.index) == [7]       # the observations keep their labels
     assert list(mm.columns) == ["Intercept"] + rsm.quadratic_terms(["a", "b", "c"])
     assert mm.to_numpy().tolist() == rsm.quadratic_features(x).tolist()
 

@@ -7,13 +7,14 @@ by function and changed lines; the score without them is killed / (mutants - equ
 
     .venv/bin/pip install -c requirements.lock -e '.[test,mutation]'
     .venv/bin/python benchmarks/mutation/run.py [screening rsm designs optimise properties discrepancy
-                                                 selection sheets bonds]
+                                                 selection sheets]
                                                 [--max-children 2] [--keep DIR [--rescore]]
 
 Each module runs in its own copy of the repository (git ls-files, in a temporary folder, or --keep DIR),
-so the working tree is never mutated.  mutmut's trampolines replace functions by Python wrappers, which
-numba cannot compile, so a numba module (bonds) is mutated with numba's compiler off (NUMBA_DISABLE_JIT=1):
-its tests then run the kernels as plain Python.
+so the working tree is never mutated.  The engine's numba kernels (src/dem, e.g. bonds.py) are not mutated:
+mutmut's trampolines replace functions by Python wrappers, which numba cannot compile, and with numba's
+compiler off (NUMBA_DISABLE_JIT=1) the bond tests run as plain Python too slowly (10 of their 16 tests in
+10 min, measured 2026-12-18), so every mutant would cost more than the whole module's run does now.
 Slow: screening.py (215 mutants) takes about 5 min on one core.
 """
 from __future__ import annotations
@@ -40,12 +41,7 @@ MODULES = {
     "discrepancy": (["src/potcal/discrepancy/*"], ["tests/test_discrepancy.py"]),
     "selection": (["src/potcal/discrepancy/selection.py"], ["tests/test_discrepancy.py"]),
     "sheets": (["src/potcal/sheets.py"], ["tests/test_sheets.py", "tests/test_malformed_inputs.py"]),
-    # a numba module: mutated and tested as plain Python (NUMBA_DISABLE_JIT=1, see PLAIN_PYTHON)
-    "bonds": (["src/dem/bonds.py"], ["tests/dem/test_bonds.py", "tests/dem/test_bond_block.py"]),
 }
-# modules whose tests run with numba's compiler off, so that mutmut's trampolines (Python wrappers) can
-# stand in for the kernels: slower, but the same arithmetic
-PLAIN_PYTHON = {"bonds"}
 STATES = ("killed", "survived", "no tests", "timeout", "suspicious", "skipped", "segfault", "not checked")
 
 
@@ -77,8 +73,6 @@ def run_module(name, work: Path, max_children: int, rescore: bool = False) -> di
     mutate, tests = MODULES[name]
     mutmut = [sys.executable, "-m", "mutmut"]
     env = {k: v for k, v in __import__("os").environ.items() if k != "PYTHONPATH"}
-    if name in PLAIN_PYTHON:
-        env["NUMBA_DISABLE_JIT"] = "1"
     if not rescore:
         copy_tree(work)
         configure(work, mutate, tests)

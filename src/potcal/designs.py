@@ -57,8 +57,7 @@ def plackett_burman_matrix(n_factors: int) -> np.ndarray:
     return np.asarray(pyDOE3.pbdesign(n_factors), dtype=int)
 
 
-def _design_table(stage, coded: np.ndarray, factors: list[Factor], fixed: dict | None = None,
-                  extra: dict | None = None) -> pd.DataFrame:
+def _design_table(stage, coded: np.ndarray, factors: list[Factor], fixed: dict | None = None) -> pd.DataFrame:
     rows = []
     for i, c in enumerate(coded, start=1):
         phys = {f.symbol: float(f.to_physical(v)) for f, v in zip(factors, c)}
@@ -70,9 +69,6 @@ def _design_table(stage, coded: np.ndarray, factors: list[Factor], fixed: dict |
         row["run_id"] = point_id(stage, i, phys)
         rows.append(row)
     df = pd.DataFrame(rows)
-    if extra:
-        for k, v in extra.items():
-            df[k] = v
     cols = ["run_id", "run"] + [c for c in df.columns if c not in ("run_id", "run")]
     return df[cols]
 
