@@ -10,7 +10,6 @@ import csv
 import difflib
 import io
 import math
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -106,7 +105,9 @@ def _raise_first(df, path, mask, column, expected, got):
     if mask.any():
         i = int(mask.to_numpy().nonzero()[0][0])
         r = df.iloc[i]
-        raise InputError(path, expected(r), line=int(df["_line"].iloc[i]), column=column, got=got(r),
+        value = got(r)
+        value = value.item() if hasattr(value, "item") else value   # 350.5, not np.float64(350.5)
+        raise InputError(path, expected(r), line=int(df["_line"].iloc[i]), column=column, got=value,
                          row_label=_label(df, i))
 
 
@@ -210,32 +211,24 @@ def read_sheet(path, sheet: Sheet | str) -> pd.DataFrame:
     if not text.strip():
         raise InputError(path, "a header row with the columns " + ", ".join(c.name for c in sheet.columns),
                          got="an empty file")
-    header = _header(path, text)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", pd.errors.ParserWarning)   # a warning here means lost cells
-            raw = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False, skipinitialspace=True,
-                              index_col=False)
-    except Exception as exc:  # malformed CSV (ragged rows, bad quoting)
-        raise InputError(path, "a comma-separated table", got=str(exc).strip()) from None
-    if len(header) != len(raw.columns):
-        raise InputError(path, "a header row with the columns " + ", ".join(c.name for c in sheet.columns),
-                         line=1, got="a header that cannot be read as one row of names")
-    raw.columns = header
-    _check_column_names(path, sheet, header)
+    header_line, header, rows = _rows(path, text)
+    raw = pd.DataFrame([cells for _, cells in rows], columns=header, dtype=object)
+    _check_column_names(path, sheet, header, header_line)
     missing = [c.name for c in sheet.columns if c.name not in raw.columns]
     if missing:
         raise InputError(path, "the columns " + ", ".join(c.name for c in sheet.columns),
-                         line=1, column=missing[0], got="no such column (header: " + ", ".join(raw.columns) + ")")
+                         line=header_line, column=missing[0],
+                         got="no such column (header: " + ", ".join(raw.columns) + ")")
     if len(raw) == 0:
         raise InputError(path, "at least one data row below the header", got="a header only")
     out = pd.DataFrame(index=raw.index)
-    out["_line"] = raw.index.to_numpy() + 2  # header is line 1
+    out["_line"] = [line for line, _ in rows]   # the file's own line numbers (blank lines counted)
     out.attrs["row_label_column"] = sheet.row_label_column
     present = list(sheet.columns) + [c for c in sheet.optional if c.name in raw.columns]
     label_values = raw[sheet.row_label_column] if sheet.row_label_column in raw.columns else None
     for col in present:
-        out[col.name] = _parse_column(path, raw[col.name], col, label_values, sheet.row_label_column)
+        out[col.name] = _parse_column(path, raw[col.name], col, label_values, sheet.row_label_column,
+                                      out["_line"])
     for extra in raw.columns:
         if extra not in out.columns:
             out[extra] = raw[extra]
@@ -264,33 +257,40 @@ def _decode(path) -> str:
                          got=f"byte 0x{data[exc.start]:02x}, not UTF-8 (Latin-1 or another encoding?)") from None
 
 
-def _header(path, text) -> list[str]:
-    """The header's column names, as written (pandas would rename a repeated one 'name.1'), read in one
-    pass with the check that every non-blank line below has as many cells (pandas would take a longer
-    row's first cell for an index, or fill a shorter one with blanks)."""
-    reader = csv.reader(io.StringIO(text), skipinitialspace=True)
-    names = None
+def _rows(path, text) -> tuple[int, list[str], list[tuple[int, list[str]]]]:
+    """The header's line and column names, as written, and each data row as (its first line in the file,
+    its cells), read in one pass by the csv module (strict: an unclosed quote is refused, not read to the
+    end of the file).  Blank lines are skipped but counted, so every line number is the editor's.  Every
+    row must have as many cells as the header (a shorter row would be filled with blanks, a longer one
+    lose its last cells)."""
+    reader = csv.reader(io.StringIO(text), skipinitialspace=True, strict=True)
+    names, header_line, rows = None, 1, []
+    end = 0   # the line the previous row ended on (a quoted cell may span lines)
     try:
         for row in reader:
+            first, end = end + 1, reader.line_num
             if not any(c.strip() for c in row):
                 continue
             if names is None:
-                names = [c.strip() for c in row]
+                names, header_line = [c.strip() for c in row], first
             elif len(row) != len(names):
-                raise InputError(path, f"{len(names)} cells, one per column of the header", line=reader.line_num,
+                raise InputError(path, f"{len(names)} cells, one per column of the header", line=first,
                                  got=f"{len(row)} cells")
+            else:
+                rows.append((first, row))
     except csv.Error as exc:
         raise InputError(path, "a comma-separated table", line=reader.line_num, got=str(exc)) from None
     names = names or []
     seen = set()
     for name in names:
         if name in seen:
-            raise InputError(path, "each column once in the header", line=1, column=name, got="a repeated column")
+            raise InputError(path, "each column once in the header", line=header_line, column=name,
+                             got="a repeated column")
         seen.add(name)
-    return names
+    return header_line, names, rows
 
 
-def _check_column_names(path, sheet: Sheet, header):
+def _check_column_names(path, sheet: Sheet, header, header_line=1):
     """A column that is not the sheet's but close to one of its names is a misspelling, refused: otherwise
     an optional column (``shoot_mass_g``) written ``shoot_mass`` would be ignored without a word.  Other
     extra columns (notes) are kept and not used."""
@@ -301,7 +301,8 @@ def _check_column_names(path, sheet: Sheet, header):
         lower = {k.lower(): k for k in known}
         near = [lower[m] for m in difflib.get_close_matches(name.lower(), list(lower), n=1, cutoff=0.8)]
         if near:
-            raise InputError(path, f"the columns of {sheet.filename}: " + ", ".join(known), line=1, column=name,
+            raise InputError(path, f"the columns of {sheet.filename}: " + ", ".join(known), line=header_line,
+                             column=name,
                              got=f"an unknown column (did you mean '{near[0]}'?)")
 
 
@@ -319,11 +320,10 @@ def _check_heights_distinct(df, path):
                              row_label=_label(df, i))
 
 
-def _parse_column(path, series, col: Column, labels, label_name):
+def _parse_column(path, series, col: Column, labels, label_name, lines):
     values = []
-    for i, cell in enumerate(series.tolist()):
+    for i, (cell, line) in enumerate(zip(series.tolist(), lines.tolist())):
         cell = cell.strip()
-        line = i + 2
         lab = f"{label_name} {labels.iloc[i]}" if labels is not None and col.name != label_name else None
         if col.kind == "id":
             if cell == "":
