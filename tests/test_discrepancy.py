@@ -60,14 +60,26 @@ def test_every_catalogue_entry_has_magnitudes():
     assert set(MAGNITUDES) == {c.name for c in CATALOGUE}
 
 
-@pytest.mark.parametrize("effect", list(MAGNITUDES))
-# at the detection limit: slow (pytest -m slow); about twice it: the default run
-@pytest.mark.parametrize("which", [pytest.param("near_limit", marks=pytest.mark.slow), "clear"])
+# in the default run, four causes about twice their detection limit: a sensor effect read per trial
+# (drift), the seedlings' own (added mass), a covariate's (water content) and a per-sensel one (saturation);
+# the other three, and every cause at its detection limit, run with -m slow (each data set's analysis
+# takes about a minute)
+DEFAULT_RUN = ("sensor_drift", "added_mass", "water_content", "sensor_saturation")
+
+
+@pytest.mark.parametrize("effect, which", [
+    pytest.param(effect, which, marks=() if (which == "clear" and effect in DEFAULT_RUN) else pytest.mark.slow)
+    for effect in MAGNITUDES for which in ("near_limit", "clear")])
 def test_planted_cause_is_named(tmp_path, emulator, effect, which):
     """The planted cause is named, its fitted parameter is the planted one, and the gain and its
-    interval are what the held-out predictions give."""
+    interval are what the held-out predictions give; the verdict has its documented keys."""
     m = MAGNITUDES[effect][0 if which == "near_limit" else 1]
     verdict, truth, table, res, raw = run(tmp_path, emulator, effect, m)
+    for key in ("cause", "ambiguous_with", "evidence", "baseline_heldout_rmse_N", "extended_heldout_rmse_N",
+                "gain", "gain_ci", "parameters_before", "parameters_after"):
+        assert key in verdict
+    for name, ev in verdict["evidence"].items():
+        assert {"score", "fitted_parameters"} <= set(ev)
     found = verdict["cause"] == effect or (which == "near_limit" and effect in verdict["ambiguous_with"])
     assert found, (verdict["cause"], verdict["ambiguous_with"], table[["candidate", "evidence_nats", "gof_pass"]])
     # the extended model predicts held-out heights to within 1.5x the irreducible scatter
@@ -92,8 +104,8 @@ def test_planted_cause_is_named(tmp_path, emulator, effect, which):
 
 
 # 108: the best candidate's evidence lies between 0 and ln 100 (the naming thresholds matter); the other
-# three null sets run with -m slow
-@pytest.mark.parametrize("seed", [101, 108] + [pytest.param(s, marks=pytest.mark.slow) for s in (102, 103, 104)])
+# four null sets run with -m slow
+@pytest.mark.parametrize("seed", [108] + [pytest.param(s, marks=pytest.mark.slow) for s in (101, 102, 103, 104)])
 def test_nothing_planted_gives_none(tmp_path, emulator, seed):
     """Nothing planted: `none`.  Seed 108's best candidate (sensor_drift) has positive evidence below
     ln 100 (0.26 nats) with a baseline that passes its goodness of fit: the decisive threshold, not the
@@ -127,15 +139,6 @@ def test_effect_outside_the_catalogue_is_unexplained(tmp_path, emulator):
     assert verdict["cause"] == "unexplained", table[["candidate", "evidence_nats", "gof_pass"]]
 
 
-def test_verdict_has_the_documented_keys(tmp_path, emulator):
-    verdict, _, _, _, _ = run(tmp_path, emulator, "added_mass", 0.2)
-    for key in ("cause", "ambiguous_with", "evidence", "baseline_heldout_rmse_N", "extended_heldout_rmse_N",
-                "gain", "gain_ci", "parameters_before", "parameters_after"):
-        assert key in verdict
-    for name, ev in verdict["evidence"].items():
-        assert {"score", "fitted_parameters"} <= set(ev)
-    # the fitted added mass is the planted one (20 % of the pot) to within the noise
-    assert verdict["parameters_after"]["added_mass_rel"] == pytest.approx(0.2, abs=0.05)
 
 
 def test_synthesize_cli_keeps_the_truth_out_of_the_data(tmp_path):
