@@ -63,7 +63,8 @@ def configure(work: Path, mutate, tests):
              f"only_mutate = {json.dumps(mutate)}\n"
              "also_copy = [\"data/\", \"config/\", \"workflow/\", \"examples/\", \"Snakefile\"]\n"
              f"pytest_add_cli_args_test_selection = {json.dumps(tests)}\n"
-             "pytest_add_cli_args = [\"-p\", \"no:cacheprovider\", \"-q\", \"-x\"]\n")
+             # -n 0: pytest-xdist (the default run's -n 2) off; mutmut runs each mutant's tests itself
+             "pytest_add_cli_args = [\"-p\", \"no:cacheprovider\", \"-q\", \"-x\", \"-n\", \"0\"]\n")
     py.write_text(text)
 
 

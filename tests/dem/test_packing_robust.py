@@ -27,11 +27,14 @@ def assert_fits(x, r):
 
 R0 = default_radius(COARSE)
 RADII = {"-1ulp": float(np.nextafter(R0, 0.0)), "nominal": R0, "+1ulp": float(np.nextafter(R0, 1.0))}
-# 20 seeds at the nominal radius, and the first 10 of them one ulp either side (40 packings, ~2 s each)
-CASES = [(seed, name) for seed in range(20) for name in RADII if name == "nominal" or seed < 10]
+# 20 seeds at the nominal radius, and the first 10 of them one ulp either side (40 packings, ~3 s each); the
+# default run packs seeds 0-9 at the nominal radius and 0-4 one ulp either side, -m slow the other 20
+CASES = [pytest.param(seed, name, id=f"seed{seed}-{name}",
+                      marks=() if seed < (10 if name == "nominal" else 5) else pytest.mark.slow)
+         for seed in range(20) for name in RADII if name == "nominal" or seed < 10]
 
 
-@pytest.mark.parametrize("seed, radius_name", CASES, ids=[f"seed{s}-{n}" for s, n in CASES])
+@pytest.mark.parametrize("seed, radius_name", CASES)
 def test_coarse_pot_packs_for_every_seed_and_ulp(seed, radius_name):
     radius = RADII[radius_name]
     x, info = pack_pot(COARSE, radius, seed)
