@@ -231,9 +231,11 @@ def test_one_height_written_two_ways_is_refused(tmp_path):
     first = next(i for i, ln in enumerate(text.splitlines()) if ",350," in ln)
     lines = text.splitlines()
     lines[first] = lines[first].replace(",350,", ",350.0000001,", 1)
-    with pytest.raises(InputError, match=rf"line {first + 1} .*column 'drop_height_mm': expected one value per drop "
-                                         r"height \(this one is within 0.01 mm of 350 mm\)"):
-        read_sheet(_sheet(tmp_path, "impacts", "\n".join(lines) + "\n"), "impacts")
+    p = _sheet(tmp_path, "impacts", "\n".join(lines) + "\n")
+    trial = lines[first].split(",")[0]
+    assert _message(p, "impacts") == (f"{p}, line {first + 1} (trial {trial}), column 'drop_height_mm': expected one "
+                                      "value per drop height (this one is within 0.01 mm of 350 mm), got "
+                                      "'350.0000001'")
 
 
 @pytest.mark.parametrize("sheet, pair", [("bounce", "pot-pot"), ("bounce", "pot-steel"), ("tilt", "pot-steel")])
@@ -467,3 +469,12 @@ def test_an_unclosed_quote_is_refused(tmp_path):
     lines = (SHIPPED / "tilt.csv").read_text().splitlines()
     p = _sheet(tmp_path, "tilt", "\n".join(lines[:3] + ['3,pot-pot,"39.56'] + lines[4:]) + "\n")
     assert _message(p, "tilt") == f"{p}, line {len(lines)}: expected a comma-separated table, got 'unexpected end of data'"
+
+
+def test_a_sheet_labels_its_rows_by_a_required_column():
+    from potcal.sheets import Column, Sheet
+    with pytest.raises(ValueError, match="sheet own.csv: its row label column 'trial' must be one of its required"):
+        Sheet("own", "own.csv", "no trial column", (Column("share", "float", "a fraction"),))
+    with pytest.raises(ValueError, match="row label column 'pot_id'"):
+        Sheet("own", "own.csv", "label optional", (Column("trial", "id", "t"),), row_label_column="pot_id",
+              optional=(Column("pot_id", "id", "p"),))

@@ -62,6 +62,11 @@ class Sheet:
     row_label_column: str = "trial"
     checks: tuple = field(default_factory=tuple)  # callables (df, path) -> None, raising InputError
 
+    def __post_init__(self):
+        if self.row_label_column not in [c.name for c in self.columns]:
+            raise ValueError(f"sheet {self.filename}: its row label column {self.row_label_column!r} must be one "
+                             "of its required columns")
+
 
 def _positive(name, unit, description):
     return Column(name, "float", description, unit, min_exclusive=0.0)
@@ -112,10 +117,10 @@ def _raise_first(df, path, mask, column, expected, got):
 
 
 def _label(df, i):
-    lab = df.attrs.get("row_label_column")
-    if lab and lab in df.columns:
-        return f"{lab} {df[lab].iloc[i]}"
-    return None
+    """'trial 3': the row's label, for the checks of a sheet read_sheet has read (its label column is one of
+    the sheet's required columns, so it is there)."""
+    lab = df.attrs["row_label_column"]
+    return f"{lab} {df[lab].iloc[i]}"
 
 
 POTS = Sheet(
@@ -225,10 +230,9 @@ def read_sheet(path, sheet: Sheet | str) -> pd.DataFrame:
     out["_line"] = [line for line, _ in rows]   # the file's own line numbers (blank lines counted)
     out.attrs["row_label_column"] = sheet.row_label_column
     present = list(sheet.columns) + [c for c in sheet.optional if c.name in raw.columns]
-    label_values = raw[sheet.row_label_column] if sheet.row_label_column in raw.columns else None
-    for col in present:
-        out[col.name] = _parse_column(path, raw[col.name], col, label_values, sheet.row_label_column,
-                                      out["_line"])
+    for col in present:   # the row-label column is a required one: it is there
+        out[col.name] = _parse_column(path, raw[col.name], col, raw[sheet.row_label_column],
+                                      sheet.row_label_column, out["_line"])
     for extra in raw.columns:
         if extra not in out.columns:
             out[extra] = raw[extra]
@@ -324,7 +328,7 @@ def _parse_column(path, series, col: Column, labels, label_name, lines):
     values = []
     for i, (cell, line) in enumerate(zip(series.tolist(), lines.tolist())):
         cell = cell.strip()
-        lab = f"{label_name} {labels.iloc[i]}" if labels is not None and col.name != label_name else None
+        lab = f"{label_name} {labels.iloc[i]}" if col.name != label_name else None
         if col.kind == "id":
             if cell == "":
                 raise InputError(path, col.expectation(), line=line, column=col.name, got=cell, row_label=lab)
