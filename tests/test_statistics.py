@@ -95,6 +95,46 @@ def test_lenth_trims_below_two_and_a_half_s0():
     assert np.allclose(p, special.betainc(nu / 2, 0.5, nu / (nu + (c / 1.2) ** 2)), rtol=1e-8)
 
 
+def test_lenth_trims_strictly_below_two_and_a_half_s0():
+    """An effect exactly at 2.5 s0 is trimmed (Lenth: |c| < 2.5 s0).  |c| = 0.5 1 2 7.5 40: median 2,
+    s0 = 3, 2.5 s0 = 7.5, so the kept set is 0.5 1 2 and PSE = 1.5 median = 1.5 (keeping 7.5 would give
+    1.5 * 1.5 = 2.25).  All these numbers are exact in binary."""
+    assert screening.lenth_pseudo_se([0.5, -1.0, 2.0, 7.5, -40.0]) == 1.5
+
+
+def test_lenth_with_no_spread_at_all():
+    """Effects all zero (a response that does not change, given as ints): s0 = 0, no effect below 2.5 s0,
+    PSE = 0, and every t is infinite (float) with p = 0: the test cannot tell noise from effect."""
+    assert screening.lenth_pseudo_se([0, 0, 0, 0]) == 0.0
+    t, p, pse = screening.lenth_test([0, 0, 0, 0])
+    assert pse == 0.0 and t.dtype == float and np.isinf(t).all() and (t > 0).all() and p.tolist() == [0.0] * 4
+
+
+def test_effects_with_ties_rank_by_the_lowest_rank():
+    """Two factors with equal sums of squares share the better rank (Design-Expert's 1, 1, 3), as ints.
+    Runs (A, B, C) of a 2^(3-1) design with y = 3A + 3B + C: effects 6, 6, 2 (the factors' own)."""
+    coded = pd.DataFrame({"A": [-1, 1, -1, 1], "B": [-1, -1, 1, 1], "C": [1, -1, -1, 1]})
+    y = 3 * coded.A + 3 * coded.B + coded.C
+    eff = screening.main_effects(coded, y.tolist())
+    assert eff.effect.tolist() == [6.0, 6.0, 2.0]
+    assert eff["rank"].tolist() == [1, 1, 3] and eff["rank"].dtype == "int64"
+    assert eff.sum_of_squares.tolist() == [36.0, 36.0, 4.0]
+    three = screening.main_effects(coded, (2 * (coded.A + coded.B + coded.C)).tolist())   # a three-way tie
+    assert three["rank"].tolist() == [1, 1, 1]
+
+
+def test_selection_cap_and_its_absence():
+    """max_factors None keeps every significant factor, 1 keeps the largest |effect|; none significant
+    leaves a note saying what it means for the next stage."""
+    e = pd.DataFrame({"factor": ["A", "B", "C"], "effect": [1.0, -5.0, 3.0], "lenth_p": [0.01, 0.001, 0.02]})
+    assert screening.select_significant(e, alpha=0.05, max_factors=None)["selected"] == ["A", "B", "C"]
+    one = screening.select_significant(e, alpha=0.05, max_factors=1)
+    assert one["selected"] == ["B"] and one["dropped_by_cap"] == ["A", "C"] and "note" not in one
+    none = screening.select_significant(e, alpha=0.001, max_factors=3)
+    assert none["selected"] == [] and none["note"] == ("no factor is significant: the response surface "
+                                                       "stage has nothing to fit")
+
+
 def test_selection_rule_gives_papers_factors(table5_ours):
     sel = screening.select_significant(table5_ours.reset_index(), alpha=0.05, max_factors=3)
     assert sel["selected"] == ["X5", "X9", "X11"]

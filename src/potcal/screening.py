@@ -66,7 +66,7 @@ def select_significant(effects: pd.DataFrame, *, alpha: float, max_factors: int 
     """
     ranked = effects.assign(abs_effect=effects.effect.abs()).sort_values("abs_effect", ascending=False)
     significant = ranked[ranked.lenth_p < alpha].factor.tolist()
-    capped = significant[:max_factors] if max_factors else significant
+    capped = significant[:max_factors]   # max_factors None: no cap
     chosen = [f for f in effects.factor if f in set(capped)]  # keep the design's factor order
     dropped = [f for f in effects.factor if f in set(significant) and f not in chosen]
     record = {
