@@ -28,7 +28,8 @@ Selection
 
 Modules: ``catalogue`` (the candidates), ``emulator`` (the calibrated DEM as one effective contact),
 ``observations`` (the sheets as evidence, with their provenance), ``forward`` (the forward models),
-``likelihood`` (likelihoods and fits), ``selection`` (held-out scores, goodness of fit, the verdict),
+``likelihood`` (likelihoods and fits), ``naming`` (the rule that names a cause from the evidence),
+``selection`` (held-out scores, goodness of fit, the verdict),
 ``stage`` (the workflow's steps).
 """
 from .catalogue import CANDIDATES, CATALOGUE, Candidate, Parameter, catalogue_table
@@ -36,11 +37,13 @@ from .emulator import Emulator, build_emulator, damping_for_restitution
 from .forward import Forward
 from .likelihood import Fit, Model
 from .observations import PROVENANCE_FILE, STATUSES, Observations, load_provenance, observations, status
-from .selection import (Settings, active_candidates, analyse, gof_tests, heldout, physical_parameters,
+from .naming import Settings, evidence_nats, name_cause, penalty_nats
+from .selection import (active_candidates, analyse, gof_tests, heldout, physical_parameters,
                         trial_folds, untested)
 from .stage import emulator_from_runs, run_stage
 
 __all__ = ["CANDIDATES", "CATALOGUE", "Candidate", "Parameter", "catalogue_table", "Emulator", "build_emulator",
            "damping_for_restitution", "Forward", "Fit", "Model", "PROVENANCE_FILE", "STATUSES", "Observations",
-           "load_provenance", "observations", "status", "Settings", "active_candidates", "analyse", "gof_tests",
+           "load_provenance", "observations", "status", "Settings", "evidence_nats", "name_cause", "penalty_nats",
+           "active_candidates", "analyse", "gof_tests",
            "heldout", "physical_parameters", "trial_folds", "untested", "emulator_from_runs", "run_stage"]

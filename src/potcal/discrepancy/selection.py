@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -13,6 +12,7 @@ from .emulator import Emulator
 from .observations import Observations
 from .forward import Forward
 from .likelihood import Fit, Model
+from .naming import Settings, evidence_nats, name_cause, penalty_nats
 
 
 def active_candidates(obs: Observations):
@@ -145,22 +145,12 @@ def gof_tests(model: Model, fit: Fit):
     return out
 
 
-@dataclass
-class Settings:
-    threshold_nats: float = math.log(100.0)
-    threshold_misfit_nats: float = 0.0
-    ambiguity_nats: float = math.log(10.0)
-    gof_alpha: float = 0.001
-    bootstrap: int = 2000
-    seed: int = 0
-
-
 def analyse(obs: Observations, emulator: Emulator, settings: Settings = Settings()):
     """The whole stage on one data set: the verdict dict, and tables for the report."""
     fw = Forward(emulator)
     model = Model(fw, obs)
     n_obs = len(obs.trials) + len(obs.rebounds)
-    penalty = 0.5 * math.log(n_obs)
+    penalty = penalty_nats(n_obs)
     base_fit = model.fit(None)
     base_nll_cv, base_pred = heldout(model, None, seed=settings.seed)
     y = obs.trials.force_N.values
@@ -174,36 +164,18 @@ def analyse(obs: Observations, emulator: Emulator, settings: Settings = Settings
         f_all = model.fit(name)
         nll_cv, pred = heldout(model, name, seed=settings.seed, start=f_all.value)
         score = nll_cv + penalty
+        evidence = evidence_nats(base_nll_cv, nll_cv, penalty)
         fits[name], preds[name] = f_all, pred
         par = CANDIDATES[name].parameters[0]
         rows.append({"candidate": name, "heldout_nll": nll_cv, "penalty": penalty, "score": score,
-                     "evidence_nats": base_nll_cv - score, "parameter": par.name, "value": f_all.value,
+                     "evidence_nats": evidence, "parameter": par.name, "value": f_all.value,
                      "fit_nll": f_all.nll, "heldout_rmse_N": float(np.sqrt(np.mean((y - pred) ** 2))),
                      **{f"gof_{k}": v for k, v in gof_tests(model, f_all).items()}})
     table = pd.DataFrame(rows)
     gof_cols = [c for c in table.columns if c.startswith("gof_")]
     table["gof_pass"] = table[gof_cols].fillna(1.0).min(axis=1) >= settings.gof_alpha if gof_cols else True
-    cand = table[table.candidate != "baseline"].sort_values("evidence_nats", ascending=False)
-    base_ok = bool(table.gof_pass.iloc[0])
-    cause, ambiguous = "none", []
-    # a discrepancy the goodness-of-fit tests establish needs weaker odds to be attributed
-    need = settings.threshold_nats if base_ok else settings.threshold_misfit_nats
-    if len(cand) and cand.evidence_nats.iloc[0] >= need:
-        best = cand.iloc[0]
-        if best.gof_pass:
-            cause = best.candidate
-            close = cand[(cand.candidate != cause) &
-                         (best.evidence_nats - cand.evidence_nats < settings.ambiguity_nats) & cand.gof_pass]
-            ambiguous = close.candidate.tolist()
-        else:
-            ok = cand[cand.gof_pass & (cand.evidence_nats >= need)]
-            cause = ok.candidate.iloc[0] if (len(ok) and not base_ok) else "unexplained"
-            if cause != "unexplained":
-                best = ok.iloc[0]
-                close = ok[(ok.candidate != cause) & (best.evidence_nats - ok.evidence_nats < settings.ambiguity_nats)]
-                ambiguous = close.candidate.tolist()
-    elif not base_ok:
-        cause = "unexplained"
+    cause, ambiguous, cand = name_cause(table[table.candidate != "baseline"], bool(table.gof_pass.iloc[0]),
+                                        settings)
     named = cause if cause in CANDIDATES else None
     ext_pred = preds[named]
     e_base = (y - base_pred) ** 2
