@@ -7,7 +7,7 @@ by function and changed lines; the score without them is killed / (mutants - equ
 
     .venv/bin/pip install -c requirements.lock -e '.[test,mutation]'
     .venv/bin/python benchmarks/mutation/run.py [screening rsm designs optimise properties discrepancy
-                                                 selection sheets]
+                                                 selection naming sheets]
                                                 [--max-children 2] [--keep DIR [--rescore]]
 
 Each module runs in its own copy of the repository (git ls-files, in a temporary folder, or --keep DIR),
@@ -40,6 +40,8 @@ MODULES = {
     "properties": (["src/potcal/properties.py"], ["tests/test_properties.py", "tests/test_seedling_mass.py"]),
     "discrepancy": (["src/potcal/discrepancy/*"], ["tests/test_discrepancy.py"]),
     "selection": (["src/potcal/discrepancy/selection.py"], ["tests/test_discrepancy.py"]),
+    # the rule that names a cause from the evidence (thresholds, ambiguity, penalty), on hand-made tables
+    "naming": (["src/potcal/discrepancy/naming.py"], ["tests/test_naming.py"]),
     "sheets": (["src/potcal/sheets.py"], ["tests/test_sheets.py", "tests/test_malformed_inputs.py"]),
 }
 STATES = ("killed", "survived", "no tests", "timeout", "suspicious", "skipped", "segfault", "not checked")
