@@ -336,6 +336,8 @@ def test_each_refusal_of_the_file_in_full(tmp_path):
     p = _sheet(tmp_path, "bounce", "\n\n")
     assert _message(p, "bounce") == (f"{p}: expected a header row with the columns trial, pair, drop_height_mm, "
                                      "rebound_height_mm, got 'an empty file'")
+    p = _sheet(tmp_path, "bounce", ",,,\n , ,,\n")
+    assert _message(p, "bounce") == f"{p}: expected a header row, got 'blank rows only'"
     p = _sheet(tmp_path, "bounce", lines[0] + "\n")
     assert _message(p, "bounce") == f"{p}: expected at least one data row below the header, got 'a header only'"
     huge = "x" * (csv.field_size_limit() + 1)

@@ -268,7 +268,7 @@ def _rows(path, text) -> tuple[int, list[str], list[tuple[int, list[str]]]]:
     row must have as many cells as the header (a shorter row would be filled with blanks, a longer one
     lose its last cells)."""
     reader = csv.reader(io.StringIO(text), skipinitialspace=True, strict=True)
-    names, header_line, rows = None, 1, []
+    names, header_line, rows = None, None, []
     end = 0   # the line the previous row ended on (a quoted cell may span lines)
     try:
         for row in reader:
@@ -284,7 +284,8 @@ def _rows(path, text) -> tuple[int, list[str], list[tuple[int, list[str]]]]:
                 rows.append((first, row))
     except csv.Error as exc:
         raise InputError(path, "a comma-separated table", line=reader.line_num, got=str(exc)) from None
-    names = names or []
+    if names is None:
+        raise InputError(path, "a header row", got="blank rows only")
     seen = set()
     for name in names:
         if name in seen:
@@ -294,7 +295,7 @@ def _rows(path, text) -> tuple[int, list[str], list[tuple[int, list[str]]]]:
     return header_line, names, rows
 
 
-def _check_column_names(path, sheet: Sheet, header, header_line=1):
+def _check_column_names(path, sheet: Sheet, header, header_line):
     """A column that is not the sheet's but close to one of its names is a misspelling, refused: otherwise
     an optional column (``shoot_mass_g``) written ``shoot_mass`` would be ignored without a word.  Other
     extra columns (notes) are kept and not used."""
