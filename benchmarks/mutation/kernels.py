@@ -1,0 +1,216 @@
+"""Mutation testing of the engine's numba kernels (issue 17), which mutmut cannot do: its trampolines
+replace functions by Python wrappers that numba cannot compile, and with the compiler off the tests run
+too slowly.  Here each mutant is one small change to the source of an ``@njit`` function (an arithmetic
+operator swapped, a comparison loosened or tightened, a number changed by one, a minus sign dropped),
+written into a copy of the repository, and the kernel's tests run against it with a fresh numba cache (a
+cache shared between mutants could serve a caller compiled against the original callee: numba does not
+invalidate across files).  A mutant is killed when a test fails, survives when they all pass, and is
+"invalid" when numba refuses to compile it (a typing error: not a program, left out of the score).
+
+    .venv/bin/python benchmarks/mutation/kernels.py [bonds ...] [--sample N] [--seed S] [--timeout S]
+                                                    [--list] [--keep DIR]
+
+Each mutant recompiles the engine (about a minute on this 2-core machine), so ``--sample N`` tests N
+mutants drawn at random (seeded) and reports the score with its 95 % (Wilson) interval.  Writes
+benchmarks/mutation/results/kernels_<module>.json with every mutant tested and its outcome.
+"""
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+import math
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from run import RESULTS, ROOT, copy_tree  # noqa: E402
+
+# module -> (the kernel file mutated, the tests meant for it)
+KERNELS = {
+    "bonds": ("src/dem/bonds.py", ["tests/dem/test_bonds.py", "tests/dem/test_bond_block.py"]),
+    "contact_laws": ("src/dem/contact_laws.py", ["tests/dem/test_contact_laws_tangential_limit.py",
+                                                 "tests/dem/test_rolling_friction.py",
+                                                 "tests/dem/test_plastic_viscous.py", "tests/dem/test_chung_ooi.py"]),
+    "integrator": ("src/dem/integrator.py", ["tests/dem/test_dynamics.py"]),
+}
+
+SWAP_BINOP = {ast.Add: ("+", "-"), ast.Sub: ("-", "+"), ast.Mult: ("*", "/"), ast.Div: ("/", "*")}
+SWAP_COMPARE = {ast.Lt: ("<", "<="), ast.LtE: ("<=", "<"), ast.Gt: (">", ">="), ast.GtE: (">=", ">"),
+                ast.Eq: ("==", "!="), ast.NotEq: ("!=", "==")}
+
+
+def _is_njit(dec) -> bool:
+    f = dec.func if isinstance(dec, ast.Call) else dec
+    return (isinstance(f, ast.Name) and f.id == "njit") or (isinstance(f, ast.Attribute) and f.attr == "njit")
+
+
+def _offsets(source: str):
+    """Absolute offset of each line's start (ast positions are (line, column); the kernels are ASCII)."""
+    starts, pos = [0], 0
+    for line in source.splitlines(keepends=True):
+        pos += len(line)
+        starts.append(pos)
+    return starts
+
+
+def mutation_points(source: str) -> list[dict]:
+    """Every mutant of the ``@njit`` functions in ``source``: {function, line, start, end, original,
+    replacement}, where [start, end) is the span of the source replaced."""
+    if not source.isascii():
+        raise ValueError("kernel source must be ASCII (ast columns are bytes)")
+    tree = ast.parse(source)
+    starts = _offsets(source)
+
+    def at(line, col):
+        return starts[line - 1] + col
+
+    out = []
+    for fn in ast.walk(tree):
+        if not (isinstance(fn, ast.FunctionDef) and any(_is_njit(d) for d in fn.decorator_list)):
+            continue
+        for node in ast.walk(fn):
+            spans = []
+            if isinstance(node, ast.BinOp) and type(node.op) in SWAP_BINOP:
+                old, new = SWAP_BINOP[type(node.op)]
+                gap_lo, gap_hi = at(node.left.end_lineno, node.left.end_col_offset), at(node.right.lineno,
+                                                                                         node.right.col_offset)
+                gap = source[gap_lo:gap_hi]
+                i = gap.find(old)
+                if i >= 0 and gap.count(old) == 1:
+                    spans.append((gap_lo + i, gap_lo + i + len(old), new))
+            elif isinstance(node, ast.Compare) and len(node.ops) == 1 and type(node.ops[0]) in SWAP_COMPARE:
+                old, new = SWAP_COMPARE[type(node.ops[0])]
+                gap_lo, gap_hi = at(node.left.end_lineno, node.left.end_col_offset), at(
+                    node.comparators[0].lineno, node.comparators[0].col_offset)
+                gap = source[gap_lo:gap_hi]
+                i = gap.find(old)
+                if i >= 0 and gap.strip("() \n\\") == old:
+                    spans.append((gap_lo + i, gap_lo + i + len(old), new))
+            elif (isinstance(node, ast.Constant) and type(node.value) in (int, float)
+                  and not isinstance(node.value, bool)):
+                lo, hi = at(node.lineno, node.col_offset), at(node.end_lineno, node.end_col_offset)
+                spans.append((lo, hi, repr(node.value + 1)))
+            elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+                lo = at(node.lineno, node.col_offset)
+                op_lo = at(node.operand.lineno, node.operand.col_offset)
+                if source[lo] == "-":
+                    spans.append((lo, op_lo, ""))
+            for lo, hi, new in spans:
+                out.append({"function": fn.name, "line": source.count("\n", 0, lo) + 1, "start": lo, "end": hi,
+                            "original": source[lo:hi], "replacement": new})
+    out.sort(key=lambda m: (m["start"], m["replacement"]))
+    return out
+
+
+def apply(source: str, mutant: dict) -> str:
+    return source[:mutant["start"]] + mutant["replacement"] + source[mutant["end"]:]
+
+
+def run_tests(work: Path, tests, timeout, cache: Path):
+    """(outcome, seconds): 'passed', 'failed', 'invalid' (numba could not compile it) or 'timeout'."""
+    env = dict(os.environ, PYTHONPATH=str(work / "src"), NUMBA_CACHE_DIR=str(cache))
+    cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-n", "0", "-p", "no:cacheprovider", *tests]
+    t0 = time.perf_counter()
+    try:
+        res = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return "timeout", time.perf_counter() - t0
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+    seconds = time.perf_counter() - t0
+    if res.returncode == 0:
+        return "passed", seconds
+    text = res.stdout + res.stderr
+    if "TypingError" in text or "numba.core.errors" in text or "UnsupportedError" in text:
+        return "invalid", seconds
+    return "failed", seconds
+
+
+def wilson(k, n, z=1.96):
+    if n == 0:
+        return (None, None)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (centre - half, centre + half)
+
+
+def run_module(name, work: Path, sample, seed, timeout):
+    path, tests = KERNELS[name]
+    original = (ROOT / path).read_text()
+    points = mutation_points(original)
+    picked = sorted(random.Random(seed).sample(range(len(points)), sample)) if sample and sample < len(points) \
+        else list(range(len(points)))
+    copy_tree(work)
+    base, base_s = run_tests(work, tests, timeout, work / ".nc-baseline")
+    if base != "passed":
+        raise RuntimeError(f"{name}: the tests fail on the unmutated copy ({base})")
+    rows = []
+    target = work / path
+    try:
+        for k, i in enumerate(picked):
+            m = points[i]
+            target.write_text(apply(original, m))
+            outcome, s = run_tests(work, tests, timeout, work / f".nc-{i}")
+            status = {"passed": "survived", "failed": "killed"}.get(outcome, outcome)
+            rows.append({**{k2: m[k2] for k2 in ("function", "line", "original", "replacement")}, "index": i,
+                         "status": status, "seconds": round(s, 1)})
+            print(f"[{k + 1}/{len(picked)}] {name}:{m['line']} {m['function']}: {m['original']!r} -> "
+                  f"{m['replacement']!r}: {status} ({s:.0f} s)", flush=True)
+    finally:
+        target.write_text(original)
+    killed = sum(r["status"] == "killed" for r in rows)
+    timeouts = sum(r["status"] == "timeout" for r in rows)
+    valid = sum(r["status"] in ("killed", "survived", "timeout") for r in rows)
+    caught = killed + timeouts   # a mutant that hangs the tests is caught (their timeout), as mutmut counts it
+    lo, hi = wilson(caught, valid)
+    return {"module": name, "mutated": path, "tests": tests, "mutation_points": len(points),
+            "tested": len(rows), "sample_seed": seed if len(picked) < len(points) else None,
+            "killed": killed, "timeout": timeouts, "survived": sum(r["status"] == "survived" for r in rows),
+            "invalid": sum(r["status"] == "invalid" for r in rows),
+            "score": caught / valid if valid else None, "score_ci95": [lo, hi],
+            "baseline_seconds": round(base_s, 1), "mutants": rows}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("modules", nargs="*", default=["bonds"], help=f"of {', '.join(KERNELS)}")
+    ap.add_argument("--sample", type=int, default=None, help="test this many mutants, drawn at random")
+    ap.add_argument("--seed", type=int, default=0, help="the sample's seed")
+    ap.add_argument("--timeout", type=float, default=600.0, help="seconds per mutant's test run")
+    ap.add_argument("--list", action="store_true", help="print the mutation points and stop")
+    ap.add_argument("--keep", default=None, help="work in DIR/<module> and keep it")
+    args = ap.parse_args(argv)
+    for name in args.modules:
+        if name not in KERNELS:
+            ap.error(f"unknown module {name!r}; expected one of {', '.join(KERNELS)}")
+        if args.list:
+            for i, m in enumerate(mutation_points((ROOT / KERNELS[name][0]).read_text())):
+                print(f"{i:4d} {name}:{m['line']} {m['function']}: {m['original']!r} -> {m['replacement']!r}")
+            continue
+        work = Path(args.keep) / name if args.keep else Path(tempfile.mkdtemp(prefix=f"kernels-{name}-"))
+        work.mkdir(parents=True, exist_ok=True)
+        try:
+            row = run_module(name, work, args.sample, args.seed, args.timeout)
+        finally:
+            if not args.keep:
+                shutil.rmtree(work, ignore_errors=True)
+        RESULTS.mkdir(parents=True, exist_ok=True)
+        (RESULTS / f"kernels_{name}.json").write_text(json.dumps(row, indent=1) + "\n")
+        lo, hi = row["score_ci95"]
+        print(json.dumps({k: row[k] for k in ("module", "mutation_points", "tested", "killed", "timeout",
+                                              "survived", "invalid", "score")}), flush=True)
+        if row["score"] is not None:
+            print(f"{name}: score {100 * row['score']:.1f} % of {row['tested'] - row['invalid']} valid mutants "
+                  f"(95 % interval {100 * lo:.0f}-{100 * hi:.0f} %)")
+
+
+if __name__ == "__main__":
+    main()
