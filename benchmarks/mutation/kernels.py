@@ -8,7 +8,7 @@ invalidate across files).  A mutant is killed when a test fails, survives when t
 "invalid" when numba refuses to compile it (a typing error: not a program, left out of the score).
 
     .venv/bin/python benchmarks/mutation/kernels.py [bonds ...] [--sample N] [--seed S] [--timeout S]
-                                                    [--list] [--keep DIR]
+                                                    [--only I ...] [--list] [--keep DIR]
 
 Each mutant recompiles the engine (about a minute on this 2-core machine), so ``--sample N`` tests N
 mutants drawn at random (seeded) and reports the score with its 95 % (Wilson) interval.  Writes
@@ -34,7 +34,8 @@ from run import RESULTS, ROOT, copy_tree  # noqa: E402
 
 # module -> (the kernel file mutated, the tests meant for it)
 KERNELS = {
-    "bonds": ("src/dem/bonds.py", ["tests/dem/test_bonds.py", "tests/dem/test_bond_block.py"]),
+    "bonds": ("src/dem/bonds.py", ["tests/dem/test_bonds.py", "tests/dem/test_bond_block.py",
+                                   "tests/dem/test_chunks.py"]),
     "contact_laws": ("src/dem/contact_laws.py", ["tests/dem/test_contact_laws_tangential_limit.py",
                                                  "tests/dem/test_rolling_friction.py",
                                                  "tests/dem/test_plastic_viscous.py", "tests/dem/test_chung_ooi.py"]),
@@ -142,12 +143,16 @@ def wilson(k, n, z=1.96):
     return (centre - half, centre + half)
 
 
-def run_module(name, work: Path, sample, seed, timeout):
+def run_module(name, work: Path, sample, seed, timeout, only=None):
     path, tests = KERNELS[name]
     original = (ROOT / path).read_text()
     points = mutation_points(original)
-    picked = sorted(random.Random(seed).sample(range(len(points)), sample)) if sample and sample < len(points) \
-        else list(range(len(points)))
+    if only:
+        picked = sorted(only)
+    elif sample and sample < len(points):
+        picked = sorted(random.Random(seed).sample(range(len(points)), sample))
+    else:
+        picked = list(range(len(points)))
     copy_tree(work)
     base, base_s = run_tests(work, tests, timeout, work / ".nc-baseline")
     if base != "passed":
@@ -172,7 +177,7 @@ def run_module(name, work: Path, sample, seed, timeout):
     caught = killed + timeouts   # a mutant that hangs the tests is caught (their timeout), as mutmut counts it
     lo, hi = wilson(caught, valid)
     return {"module": name, "mutated": path, "tests": tests, "mutation_points": len(points),
-            "tested": len(rows), "sample_seed": seed if len(picked) < len(points) else None,
+            "tested": len(rows), "sample_seed": seed if (len(picked) < len(points) and not only) else None,
             "killed": killed, "timeout": timeouts, "survived": sum(r["status"] == "survived" for r in rows),
             "invalid": sum(r["status"] == "invalid" for r in rows),
             "score": caught / valid if valid else None, "score_ci95": [lo, hi],
@@ -186,6 +191,7 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0, help="the sample's seed")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per mutant's test run")
     ap.add_argument("--list", action="store_true", help="print the mutation points and stop")
+    ap.add_argument("--only", type=int, nargs="+", default=None, help="test these mutants (--list's numbers)")
     ap.add_argument("--keep", default=None, help="work in DIR/<module> and keep it")
     args = ap.parse_args(argv)
     for name in args.modules:
@@ -198,7 +204,7 @@ def main(argv=None):
         work = Path(args.keep) / name if args.keep else Path(tempfile.mkdtemp(prefix=f"kernels-{name}-"))
         work.mkdir(parents=True, exist_ok=True)
         try:
-            row = run_module(name, work, args.sample, args.seed, args.timeout)
+            row = run_module(name, work, args.sample, args.seed, args.timeout, args.only)
         finally:
             if not args.keep:
                 shutil.rmtree(work, ignore_errors=True)
