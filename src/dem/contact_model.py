@@ -18,7 +18,7 @@ material-pair laws travel as one stacked table, ``laws[row, a, b]``, rows in ``L
 """
 from numba import njit
 
-from .contact_laws import (kuwabara_kono_damping_coefficient, mindlin_tangential_stiffness,
+from .contact_laws import (hertz_normal, kuwabara_kono_damping_coefficient, mindlin_tangential_stiffness,
                            tangential_force_damped, thornton_normal, viscous_damping_coefficient)
 
 # rows of the stacked material-pair table (Simulation.laws); material_pair reads them in this order
@@ -52,7 +52,11 @@ def contact_response(nx, ny, nz, overlap, r_star, m_star, vtx, vty, vtz, dtx, dt
     (h0, h1, h2), max_overlap: the contact's history.
     Returns (fn, f_elastic, ftx, fty, ftz, new h0, h1, h2, new max_overlap): fn the normal force
     along n (elastic + damping, not clamped), f_elastic its elastic part (rolling friction's load)."""
-    f_el, s_n, new_max = thornton_normal(youngs_star, r_star, yield_pressure, overlap, max_overlap)
+    if yield_pressure > 0.0:
+        f_el, s_n, new_max = thornton_normal(youngs_star, r_star, yield_pressure, overlap, max_overlap)
+    else:   # Hertz: thornton_normal's own path for p_y <= 0, without its tests
+        f_el, s_n = hertz_normal(youngs_star, r_star, overlap)
+        new_max = overlap if overlap > max_overlap else max_overlap
     fn = f_el - viscous_damping_coefficient(damping_ratio, s_n, m_star) * pn
     if damping_time > 0.0:   # Kuwabara-Kono on top of EDEM's damping (off: bitwise unchanged)
         fn -= kuwabara_kono_damping_coefficient(damping_time, s_n) * pn
