@@ -1,7 +1,7 @@
 """How each reading of the plate force scales with the drop height, against the measured pots (issue 13).
 
     .venv/bin/python benchmarks/peak_reading_by_height.py [--pot DIR] [--params FILE] [--workdir DIR]
-        [--edem-like | --ours]
+        [--edem-like | --ours] [--label NAME]
 
 Drops one packing (``--pot``; default: packs the paper's pot at seed 1 with the bulk density for
 ``--edem-like``, the mass-matched density for ``--ours``) at the four measured heights (50, 150, 250,
@@ -12,7 +12,9 @@ height the instantaneous peak, the stored peak on the drop's own 1e-4 s grid, th
 and max over 64 phases of the grid (``potcal.model.drop.stored_peak_over_phases``), and the measured pot
 force (data/raw/paper/table2); then, for each reading, the exponent b of F ~ v^b fitted over the heights
 (v = sqrt(2 g h)): a linear spring gives 1, Hertz 1.2, the measurement about 0.56.  Writes
-benchmarks/results/peak_reading_by_height_<conventions>.json.  Drops already in --workdir are reused.
+benchmarks/results/peak_reading_by_height_<conventions>[_<label>].json (``--label``: a name for a
+--params other than the default, e.g. ``plate_yield_0.1MPa``; its drops go to a folder of that name).
+Drops already in --workdir are reused.
 """
 import argparse
 import json
@@ -41,9 +43,14 @@ def main():
     g.add_argument("--edem-like", dest="conventions", action="store_const", const="edem-like")
     g.add_argument("--ours", dest="conventions", action="store_const", const="ours")
     ap.set_defaults(conventions="edem-like")
+    ap.add_argument("--label", help="name of this parameter set in the output file and drop folder")
     a = ap.parse_args()
+    if a.label is not None and not a.label.replace("_", "").replace(".", "").isalnum():
+        ap.error(f"--label {a.label!r}: expected letters, digits, '_' and '.' only")
     work = Path(a.workdir) / a.conventions
     work.mkdir(parents=True, exist_ok=True)
+    drops = work / a.label if a.label else work
+    drops.mkdir(exist_ok=True)
     py = sys.executable
     pot = a.pot
     if pot is None:
@@ -57,7 +64,7 @@ def main():
         params.write_text(json.dumps(dict(PAPER_OPTIMUM, bond_stiffness_MN_per_m3=0.464, bond_radius_mm=1.805)))
 
     def drop(h):
-        out = work / f"drop_{h}mm"
+        out = drops / f"drop_{h}mm"
         if not (out / "summary.json").exists():
             subprocess.run([py, "-m", "potcal", "drop", "--pot", str(pot), "--params", str(params),
                             "--drop-height-mm", str(h), "-o", str(out)] + CONVENTIONS[a.conventions],
@@ -87,7 +94,8 @@ def main():
     print("F ~ v^b over the heights:", {k: round(v, 2) for k, v in exponents.items()})
     res = {"conventions": a.conventions, "pot": str(pot), "parameters": json.loads(Path(params).read_text())
            if str(params).endswith(".json") else str(params), "rows": rows, "velocity_exponents": exponents}
-    dest = ROOT / "benchmarks/results" / f"peak_reading_by_height_{a.conventions.replace('-', '_')}.json"
+    name = a.conventions.replace('-', '_') + (f"_{a.label}" if a.label else "")
+    dest = ROOT / "benchmarks/results" / f"peak_reading_by_height_{name}.json"
     dest.write_text(json.dumps(res, indent=1) + "\n")
     print("wrote", dest)
 
