@@ -13,6 +13,7 @@ figure; docs/dem.md quotes them.
 """
 import argparse
 import copy
+import math
 import json
 import sys
 import time
@@ -57,7 +58,8 @@ def bond_figures(sim, repeats):
         s = copy.deepcopy(sim)
         args = (s.x, s.v, s.w, s.radius, s.bond_i, s.bond_j, s.intact, s.bond_state,
                 bp["normal_stiffness"], bp["shear_stiffness"], bp["radius"], float(bp["normal_strength"]),
-                float(bp["shear_strength"]), s.dt, 1, s.broken_at, s.bond_f, s.bond_ti, s.bond_tj)
+                float(bp["shear_strength"]), float(bp["compressive_strength"]), s.dt, 1, s.broken_at,
+                s.bond_f, s.bond_ti, s.bond_tj)
         out[f"bond_kernel_{name}_ns_per_bond"] = seconds_per_call(kernel, args, repeats) / s.bond_i.size * 1e9
     f, t = np.zeros_like(sim.force), np.zeros_like(sim.torque)
     g = (sim.bond_start, sim.bond_index, None, sim.bond_f, sim.bond_ti, sim.bond_tj, f, t)
@@ -103,7 +105,8 @@ def step_forces_figures(sim, repeats):
             s.pair_todo, s.history, s.laws, s.spring_limit, s.dt, s.pair_f, s.pair_ti, s.pair_tj,
             s.pair_overlap, s.pair_normal, s.bond_i, s.bond_j, s.bond_start, s.bond_index,
             s.bond_chunks, s.bond_cross, s.intact, s.bond_state, *consts,
-            float(bp["normal_strength"]), float(bp["shear_strength"]), 1, s.broken_at, s.bond_f,
+            float(bp["normal_strength"]), float(bp["shear_strength"]),
+            float(bp["compressive_strength"]) * math.pi * float(bp["radius"]) ** 2, 1, s.broken_at, s.bond_f,
             s.bond_ti, s.bond_tj, s.particle_sums)
     sec = seconds_per_call(pair_and_bond_forces, args, repeats)
     return {"force_pass_us_per_step": sec * 1e6}

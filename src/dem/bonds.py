@@ -13,6 +13,11 @@ Mn n + Mt (plus the lever-arm moment of Ft), on i the opposite.  The stored shea
 bending moment are kept in the rotating bond frame: each step they are projected onto the new
 tangent plane (length kept) and turned about n by the mean spin of the two particles.
 
+Optionally (beyond EDEM's documented model) a bond yields in compression: its normal force
+stops at the yield force sigma_y A (``compressive_strength`` sigma_y, inf = off) and, the
+increments being elastic, unloads from there with the elastic stiffness, so that a yielded bond
+keeps a permanent set and the loop between loading and unloading is the energy it dissipated.
+
 The bond breaks, for good, when
     sigma = -Fn/A + 2 |Mt| R_B / J  > normal_strength   (tensile stress at the disc edge), or
     tau   =  |Ft|/A +  |Mn| R_B / J > shear_strength.
@@ -104,7 +109,7 @@ def _tangent_part(ux, uy, uz, nx, ny, nz):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
-                fn, fsx, fsy, fsz, mn, mbx, mby, mbz, kn, kt, k_twist, k_bend, dt, exact):
+                fn, fsx, fsy, fsz, mn, mbx, mby, mbz, kn, kt, k_twist, k_bend, yield_force, dt, exact):
     """One step of one bond from plain numbers (SI): centre distance (dx, dy, dz) from i to j,
     radii, v_j - v_i, w_i, w_j and the stored normal force fn, shear force fs, twisting moment mn
     and bending moment mb.
@@ -165,6 +170,8 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
     wrz = wjz - wiz
     wn = wrx * nx + wry * ny + wrz * nz
     fn = fn - kn * vn
+    if fn > yield_force:   # yields in compression: the force stays at its limit (inf: off)
+        fn = yield_force
     fsx -= kt * (vrx - vn * nx)
     fsy -= kt * (vry - vn * ny)
     fsz -= kt * (vrz - vn * nz)
@@ -187,7 +194,7 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
 
 @njit(cache=True, inline="always", error_model="numpy")  # inlined: no per-call array refcounting
 def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
-               inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step, broken_at,
+               inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt, step, broken_at,
                force_j, torque_i, torque_j):
     """Update bond b by one step, exactly (the reference kernel; see :func:`bond_update` and
     :func:`bond_constants`), and break it when an edge stress exceeds its strength."""
@@ -204,7 +211,7 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twis
                       w[i, 0], w[i, 1], w[i, 2], w[j, 0], w[j, 1], w[j, 2],
                       state[blk, 0, q], state[blk, 1, q], state[blk, 2, q], state[blk, 3, q],
                       state[blk, 4, q], state[blk, 5, q], state[blk, 6, q], state[blk, 7, q],
-                      kn, kt, k_twist, k_bend, dt, True)
+                      kn, kt, k_twist, k_bend, yield_force, dt, True)
     sigma, tau = edge_stresses(fn, math.sqrt(fsx * fsx + fsy * fsy + fsz * fsz), abs(mn),
                                math.sqrt(mbx * mbx + mby * mby + mbz * mbz), inv_area, edge_bend,
                                edge_twist)
@@ -229,7 +236,7 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twis
 @njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py
 def bond_run(lo, hi, listed, use_list, p_hi, to_sums, x, v, w, radius, bond_i, bond_j, intact,
              state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
-             shear_strength, dt, step, broken_at, force_j, torque_i, torque_j, sums):
+             shear_strength, yield_force, dt, step, broken_at, force_j, torque_i, torque_j, sums):
     """The bonds b = listed[e] (use_list) or b = e, lo <= e < hi, one by one by the exact kernel
     :func:`bond_force`, except those with bond_j[b] >= p_hi (done beforehand); with to_sums each
     is then added to sums (:func:`bond_to_sums`).  For the few bonds not done in whole blocks:
@@ -238,7 +245,7 @@ def bond_run(lo, hi, listed, use_list, p_hi, to_sums, x, v, w, radius, bond_i, b
         b = listed[e] if use_list else e
         if bond_j[b] < p_hi:
             bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
-                       inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step,
+                       inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt, step,
                        broken_at, force_j, torque_i, torque_j)
         if to_sums:
             bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums)
@@ -246,7 +253,7 @@ def bond_run(lo, hi, listed, use_list, p_hi, to_sums, x, v, w, radius, bond_i, b
 
 @njit(cache=True, inline="always", error_model="numpy")  # inlined into the parallel loop
 def bond_block(block, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
-               k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step,
+               k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt, step,
                broken_at, force_j, torque_i, torque_j, sums):
     """Bonds 64 block .. 64 block + 63 by one step, with the result of :func:`bond_force` to the
     last bit, about twice as fast.
@@ -296,7 +303,7 @@ def bond_block(block, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, 
          series_ok) = bond_update(s[0, k], s[1, k], s[2, k], s[3, k], s[4, k], s[5, k], s[6, k],
                                   s[7, k], s[8, k], s[9, k], s[10, k], s[11, k], s[12, k], s[13, k],
                                   s[14, k], s[15, k], s[16, k], s[17, k], s[18, k], s[19, k],
-                                  s[20, k], s[21, k], kn, kt, k_twist, k_bend, dt, False)
+                                  s[20, k], s[21, k], kn, kt, k_twist, k_bend, yield_force, dt, False)
         sigma_bound, tau_bound = edge_stresses(fn, abs(fsx) + abs(fsy) + abs(fsz), abs(mn),
                                                abs(mbx) + abs(mby) + abs(mbz), inv_area,
                                                edge_bend, edge_twist)
@@ -334,7 +341,7 @@ def bond_block(block, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, 
                 state[block, f, k] = s[14 + f, k]
             bond_run(b, b + 1, bond_i, off, n_particles, off, x, v, w, radius, bond_i,
                      bond_j, intact, state, kn, kt, k_twist, k_bend, inv_area, edge_bend,
-                     edge_twist, normal_strength, shear_strength, dt, step, broken_at, force_j,
+                     edge_twist, normal_strength, shear_strength, yield_force, dt, step, broken_at, force_j,
                      torque_i, torque_j, force_j)   # (the last: an unused stand-in for sums)
             if sums is not None:
                 bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums)
@@ -364,7 +371,7 @@ def bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums):
 @njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py
 def bond_chunk(p_lo, p_hi, lo, hi, x, v, w, radius, bond_i, bond_j, incident_start, incident_pair,
                intact, state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
-               normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i, torque_j,
+               normal_strength, shear_strength, yield_force, dt, step, broken_at, force_j, torque_i, torque_j,
                sums):
     """The bonds of one chunk (particles p_lo <= p < p_hi, bonds lo <= b < hi, see
     ``engine.pair_and_bond_forces``) into the chunk's particles' sums (columns 6-11): first the
@@ -382,46 +389,50 @@ def bond_chunk(p_lo, p_hi, lo, hi, x, v, w, radius, bond_i, bond_j, incident_sta
     on = hi >= lo   # True and False as run-time values (literals: bond_run compiled again)
     bond_run(lo, head_end, bond_i, not on, p_hi, on, x, v, w, radius, bond_i, bond_j, intact,
              state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
-             shear_strength, dt, step, broken_at, force_j, torque_i, torque_j, sums)
+             shear_strength, yield_force, dt, step, broken_at, force_j, torque_i, torque_j, sums)
     for blk in range(first, last):
         bond_block(blk, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
-                   k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt,
+                   k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt,
                    step, broken_at, force_j, torque_i, torque_j, sums)
     bond_run(tail_start, hi, bond_i, not on, p_hi, on, x, v, w, radius, bond_i, bond_j,
              intact, state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
-             normal_strength, shear_strength, dt, step, broken_at, force_j, torque_i, torque_j,
+             normal_strength, shear_strength, yield_force, dt, step, broken_at, force_j, torque_i, torque_j,
              sums)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def bond_forces(x, v, w, radius, bond_i, bond_j, intact, state, normal_stiffness, shear_stiffness,
-                bond_radius, normal_strength, shear_strength, dt, step, broken_at,
+                bond_radius, normal_strength, shear_strength, compressive_strength, dt, step, broken_at,
                 force_j, torque_i, torque_j):
     """Update every intact bond by one step; write its force on j and moments on i and j.
 
     normal_stiffness, shear_stiffness are the per-area stiffnesses Sn, St (N/m^3); state is the
-    bond state in blocks (:func:`bond_state_array`).
+    bond state in blocks (:func:`bond_state_array`); compressive_strength (Pa): the compressive
+    stress at which a bond's normal force stops growing (inf: off).
     A bond that breaks in this step transmits nothing from this step on; broken_at[b] = step.
     """
     kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
         normal_stiffness, shear_stiffness, bond_radius, dt)
+    yield_force = compressive_strength / inv_area
     p_hi = x.shape[0]
     for blk in prange(bond_block_count(bond_i.shape[0])):
         bond_block(blk, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
-                   k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt,
+                   k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt,
                    step, broken_at, force_j, torque_i, torque_j, None)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def bond_forces_reference(x, v, w, radius, bond_i, bond_j, intact, state, normal_stiffness,
-                          shear_stiffness, bond_radius, normal_strength, shear_strength, dt, step,
+                          shear_stiffness, bond_radius, normal_strength, shear_strength,
+                          compressive_strength, dt, step,
                           broken_at, force_j, torque_i, torque_j):
     """:func:`bond_forces` bond by bond with the exact kernel (for tests and benchmarks)."""
     kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
         normal_stiffness, shear_stiffness, bond_radius, dt)
+    yield_force = compressive_strength / inv_area
     for b in prange(bond_i.shape[0]):
         bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
-                   inv_area, edge_bend, edge_twist, normal_strength, shear_strength, dt, step,
+                   inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt, step,
                    broken_at, force_j, torque_i, torque_j)
 
 

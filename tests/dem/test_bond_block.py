@@ -66,7 +66,8 @@ def run(kernel, st, step=7):
                f=np.full((nb, 3), np.nan), ti=np.full((nb, 3), np.nan), tj=np.full((nb, 3), np.nan))
     state = pack_bond_state(st["fn"], st["ft"], st["mn"], st["mt"])
     kernel(st["x"], st["v"], st["w"], st["radius"], st["bond_i"], st["bond_j"], out["intact"],
-           state, SN, ST, BOND_RADIUS, st["strength"], 1e12, DT, step, out["broken_at"], out["f"],
+           state, SN, ST, BOND_RADIUS, st["strength"], 1e12, st.get("compressive_strength", np.inf),
+           DT, step, out["broken_at"], out["f"],
            out["ti"], out["tj"])
     out["fn"], out["ft"], out["mn"], out["mt"] = unpack_bond_state(state, nb)
     out["state"] = state
