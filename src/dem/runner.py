@@ -58,7 +58,7 @@ def build_simulation(sc: Scenario, check_time_step=True):
         bi, bj = form_bonds(sc.position, sc.material, ci, cj, b["materials"], b["formation_distance"])
         bonds = (bi, bj)
         bond_params = {k: b[k] for k in ("normal_stiffness", "shear_stiffness", "normal_strength",
-                                         "shear_strength")}
+                                         "shear_strength", "compressive_strength")}
         bond_params["radius"] = b["radius"]
     limit_c, what_c = contact_time_step_limit(sc)
     limit_b, kb = (math.inf, -1)

@@ -37,7 +37,7 @@ INTERACTION_OPTIONAL_KEYS = ("yield_pressure", "damping_time", "rolling_torque_c
 PARTICLE_KEYS = ("position", "radius", "material", "velocity", "angular_velocity", "fixed")
 WALL_KEYS = ("name", "point", "normal", "material", "velocity")
 BOND_KEYS = ("materials", "radius", "formation_distance", "normal_stiffness", "shear_stiffness",
-             "normal_strength", "shear_strength", "contact_while_bonded")
+             "normal_strength", "shear_strength", "contact_while_bonded", "compressive_strength")
 PARTICLE_COLUMNS = ("x", "y", "z", "radius", "material", "vx", "vy", "vz", "wx", "wy", "wz")
 
 # plausible magnitudes for SI input (a value outside is almost surely in the wrong unit)
@@ -381,7 +381,8 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         bnode = data["bonds"]
         path = "bonds"
         _check_keys(ctx, bnode, path, BOND_KEYS,
-                    tuple(k for k in BOND_KEYS if k not in ("formation_distance", "contact_while_bonded")))
+                    tuple(k for k in BOND_KEYS
+                          if k not in ("formation_distance", "contact_while_bonded", "compressive_strength")))
         pair = bnode["materials"]
         if not isinstance(pair, list) or len(pair) != 2:
             ctx.fail("bonds.materials", f"expected two material names, got {shown(pair)}", bnode, "materials")
@@ -400,6 +401,11 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
             shear_stiffness=_number(ctx, bnode, "shear_stiffness", path, plausible="bond_stiffness"),
             normal_strength=_number(ctx, bnode, "normal_strength", path, plausible="bond_strength"),
             shear_strength=_number(ctx, bnode, "shear_strength", path, plausible="bond_strength"),
+            # optional, beyond EDEM's documented model: the compressive stress at which a bond's
+            # normal force stops growing (elastic-perfectly plastic); absent = off
+            compressive_strength=(_number(ctx, bnode, "compressive_strength", path, lo=0.0, lo_open=True,
+                                          plausible="bond_strength")
+                                  if "compressive_strength" in bnode else math.inf),
         )
 
     skin = None

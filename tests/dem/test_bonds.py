@@ -276,3 +276,47 @@ def test_contact_while_bonded_must_be_a_boolean():
     sc["bonds"]["contact_while_bonded"] = "no"
     with pytest.raises(ScenarioError, match=r"bonds.contact_while_bonded: expected true or false"):
         simulation(sc)
+
+
+# ----------------------------------------------------------------------------- yield in compression
+def test_bond_yields_in_compression_and_unloads_elastically():
+    """compressive_strength sigma_y: pressed at a constant closing speed the bond force is the closed
+    form S_n A v_rel t until it reaches sigma_y A, and stays there however far it is pressed; pulled
+    back, it falls from sigma_y A with the elastic stiffness (a permanent set: at the start distance
+    it is in tension by what the plastic part of the pressing took)."""
+    speed, dt = 0.05, 1e-7
+    area, _ = bond_section(BOND_RADIUS)
+    per_step = SN * area * 2 * speed * dt          # elastic increment per step at closing speed 2v
+    n_yield = 250                                   # steps to reach the yield force
+    sigma_y = per_step * n_yield / area
+    sc = pair_scenario(v=((speed, 0, 0), (-speed, 0, 0)), fixed=(True, True), dt=dt)
+    sc["particles"][1]["position"] = [1.995 * R, 0, 0]
+    sc["bonds"]["contact_while_bonded"] = False
+    sc["bonds"]["compressive_strength"] = sigma_y
+    _, sim = simulation(sc)
+    forces = []
+    for _ in range(400):                            # press: 250 steps elastic, 150 plastic
+        sim.run_steps(1)
+        forces.append(sim.bond_loads()[0][0])
+    forces = np.array(forces)
+    k = np.arange(1, 401)
+    assert forces[:n_yield - 1] == pytest.approx(per_step * k[:n_yield - 1], rel=1e-9)
+    assert np.all(forces[n_yield:] == pytest.approx(sigma_y * area, rel=1e-12))
+    sim.v[0, 0], sim.v[1, 0] = -speed, speed        # pull back over the same 400 steps
+    for _ in range(400):
+        sim.run_steps(1)
+    # back at the start distance: sigma_y A - 400 increments = -(150 increments) of tension
+    assert sim.bond_loads()[0][0] == pytest.approx(sigma_y * area - 400 * per_step, rel=1e-9)
+    assert sim.bond_loads()[0][0] == pytest.approx(-150 * per_step, rel=1e-6)
+
+
+def test_bond_compressive_strength_does_not_limit_tension():
+    """A bond pulled apart is not capped by its compressive strength (only its tensile strength
+    breaks it)."""
+    speed, dt = 0.05, 1e-7
+    area, _ = bond_section(BOND_RADIUS)
+    sc = pair_scenario(v=((-speed, 0, 0), (speed, 0, 0)), fixed=(True, True), dt=dt)
+    sc["bonds"]["compressive_strength"] = 1e-3   # far below the tension reached
+    _, sim = simulation(sc)
+    sim.run_steps(300)
+    assert sim.bond_loads()[0][0] == pytest.approx(-SN * area * 2 * speed * dt * 300, rel=1e-9)

@@ -131,6 +131,8 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
                   "normal_strength": si["ultimate_stress"], "shear_strength": si["ultimate_stress"],
                   "contact_while_bonded": bool(contact_while_bonded)},
     }
+    if si.get("bond_compressive_strength") is not None:   # optional: bonds yield in compression
+        settings["bonds"]["compressive_strength"] = si["bond_compressive_strength"]
     if not rolling_torque_cap:
         for inter in settings["interactions"]:
             inter["rolling_torque_cap"] = False

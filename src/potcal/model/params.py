@@ -75,6 +75,10 @@ TABLE = (
           plausible=(0.0, 1.0e-2),
           implausible="is implausibly long (at most {high:g} {unit}, longer than the whole pot-plate contact)",
           description="Kuwabara-Kono dissipative time of the pot-plate contact"),
+    Param(None, "bond_compressive_strength", "MPa", "bond_compressive_strength", 1.0e6, "positive", optional=True,
+          plausible=(1.0e-6, 1.0e3),
+          description="compressive stress at which a bond's normal force stops growing (elastic-perfectly "
+                      "plastic bond; beyond EDEM's documented model)"),
 )
 
 BY_KEY = {p.key: p for p in TABLE}
