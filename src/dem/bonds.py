@@ -194,7 +194,8 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
 
 @njit(cache=True, inline="always", error_model="numpy")  # inlined: no per-call array refcounting
 def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
-               inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt, step, broken_at,
+               inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt,
+               step, broken_at,
                force_j, torque_i, torque_j):
     """Update bond b by one step, exactly (the reference kernel; see :func:`bond_update` and
     :func:`bond_constants`), and break it when an edge stress exceeds its strength."""
@@ -245,7 +246,8 @@ def bond_run(lo, hi, listed, use_list, p_hi, to_sums, x, v, w, radius, bond_i, b
         b = listed[e] if use_list else e
         if bond_j[b] < p_hi:
             bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
-                       inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt, step,
+                       inv_area, edge_bend, edge_twist, normal_strength, shear_strength,
+                       yield_force, dt, step,
                        broken_at, force_j, torque_i, torque_j)
         if to_sums:
             bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums)
@@ -253,7 +255,8 @@ def bond_run(lo, hi, listed, use_list, p_hi, to_sums, x, v, w, radius, bond_i, b
 
 @njit(cache=True, inline="always", error_model="numpy")  # inlined into the parallel loop
 def bond_block(block, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
-               k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt, step,
+               k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength,
+               yield_force, dt, step,
                broken_at, force_j, torque_i, torque_j, sums):
     """Bonds 64 block .. 64 block + 63 by one step, with the result of :func:`bond_force` to the
     last bit, about twice as fast.

@@ -86,7 +86,8 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
                 bond_run(t * n_bond_cross // n_chunks, (t + 1) * n_bond_cross // n_chunks,
                          bond_cross, listed, x.shape[0], not listed, x, v, w, radius, bond_i,
                          bond_j, intact, bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend,
-                         edge_twist, normal_strength, shear_strength, yield_force, dt, step, broken_at, bond_f,
+                         edge_twist, normal_strength, shear_strength, yield_force, dt, step,
+                         broken_at, bond_f,
                          bond_ti, bond_tj, sums)
             else:
                 bond_chunk(bond_chunks[0, t], bond_chunks[0, t + 1], bond_chunks[1, t],
@@ -448,7 +449,8 @@ class Simulation:
             self.bond_cross, self.intact, self.bond_state,
             float(bp["normal_stiffness"]),
             float(bp["shear_stiffness"]), float(bp["radius"]), float(bp["normal_strength"]),
-            float(bp["shear_strength"]), float(bp["compressive_strength"]), self.broken_at, self.bond_f, self.bond_ti, self.bond_tj,
+            float(bp["shear_strength"]), float(bp["compressive_strength"]), self.broken_at,
+            self.bond_f, self.bond_ti, self.bond_tj,
             self.wall_point, self.wall_normal, self.wall_velocity, self.wall_material,
             self.wall_history, self.wall_force, self.wall_overlap, self.wall_fn, self.wall_total,
             self.wall_peak, self.wall_peak_step, self.work, self.damping_prediction,

@@ -439,6 +439,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
         "yield_pressure_pot_steel_MPa": (si["yield_pressure_ps"] * 1e-6
                                          if si.get("yield_pressure_ps", 0.0) > 0 else None),
         "damping_time_pot_steel_s": si.get("damping_time_ps", 0.0),
+        "bond_compressive_strength_MPa": (si["bond_compressive_strength"] * 1e-6
+                                          if "bond_compressive_strength" in si else None),
         "added_mass_kg": float(added_mass),
         "added_mass_particles": int(top.size),
         "bond_radius_used_mm": si["bond_radius"] * 1e3,
