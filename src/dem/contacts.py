@@ -27,7 +27,8 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
     False: vp, wp equal v, w (``Simulation.damping_prediction`` 0, the default) and are not read.
 
     history[k]: tangential displacement (0-2), largest overlap (3; kept only where the pair has a
-    yield pressure, the one law that reads it; see the README's issue-15 timings); laws: the stacked material-pair table (``contact_model.LAW_TABLE``).
+    yield pressure, the one law that reads it; see the README's issue-15 timings); laws: the
+    stacked material-pair table (``contact_model.LAW_TABLE``).
     Returns (in contact, force on j (3), torque on i (3), torque on j (3)), all 0 out of contact.
     The history, overlap_out[k] and normal_out[k] are always updated; force_j, torque_i and
     torque_j[k] only with store (otherwise, for a pair in contact, they are left stale: the
