@@ -138,7 +138,7 @@ def stub_drop(monkeypatch):
             self.summary = summary
 
     def run_drop(pot, params, drop_height, **kw):
-        calls.append(kw)
+        calls.append(dict(kw, params=dict(params)))
         m = kw.get("added_mass", 0.0)
         return Result({"peak_force_N": 5.0 + 100 * m, "peak_force_stored_N": 4.9 + 100 * m,
                        "peak_force_stored_phase_mean_N": 4.7 + 100 * m, "restitution": 0.2,
@@ -182,6 +182,22 @@ def test_the_peak_force_setting_picks_the_run_s_impact_force(tmp_path, optimum, 
     s = dem_stage.simulate_point(out, f"{POT_IDS[3]}-s1", tmp_path, FACTORS, dict(SETTINGS, peak_force=reading),
                                  350.0, tmp_path / "a")
     assert s["impact_force_N"] == force and s["impact_force_definition"] == key
+
+
+def test_the_bond_compressive_strength_setting_reaches_the_drop_only_when_set(tmp_path, optimum, stub_drop):
+    """config dem.bond_compressive_strength_MPa joins the point's parameters (paper units, as the drop's
+    parameter table names it); null or absent leaves the paper's eleven alone (the bonds stay elastic)."""
+    _, out = design(tmp_path, optimum)
+    run = f"{POT_IDS[3]}-s1"
+    dem_stage.simulate_point(out, run, tmp_path, FACTORS, dict(SETTINGS, bond_compressive_strength_MPa=1e-4),
+                             350.0, tmp_path / "a")
+    dem_stage.simulate_point(out, run, tmp_path, FACTORS, dict(SETTINGS, bond_compressive_strength_MPa=None),
+                             350.0, tmp_path / "b")
+    dem_stage.simulate_point(out, run, tmp_path, FACTORS, SETTINGS, 350.0, tmp_path / "c")
+    with_yield, null, absent = (c["params"] for c in stub_drop)
+    assert with_yield.pop("bond_compressive_strength_MPa") == 1e-4
+    assert with_yield == null == absent and "bond_compressive_strength_MPa" not in absent
+    assert len(absent) == len(FACTORS)
 
 
 # ------------------------------------------------------------------ the validation table

@@ -50,6 +50,13 @@ def model_conventions(settings: dict) -> dict:
             "plate_material": plate_material(settings)}
 
 
+def model_extras(settings: dict) -> dict:
+    """The parameters beyond the paper's eleven that config ``dem`` sets for every run (paper units, as the
+    drop test's parameter set names them): today the bonds' compressive strength, absent when null (off)."""
+    sigma = settings.get("bond_compressive_strength_MPa")
+    return {} if sigma is None else {"bond_compressive_strength_MPa": float(sigma)}
+
+
 def plate_material(settings: dict):
     """The plate's material in SI from config ``dem.plate`` (MPa -> Pa here, once); None: the paper's steel."""
     plate = settings.get("plate")
@@ -108,7 +115,7 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
     if len(rows) != 1:
         raise KeyError(f"design point {point} is not in {design_csv}")
     row = rows.iloc[0]
-    params = point_parameters(row, factor_entries)
+    params = {**point_parameters(row, factor_entries), **model_extras(settings)}
     h_mm = float(row["drop_height_mm"]) if "drop_height_mm" in row and not pd.isna(row.get("drop_height_mm")) \
         else float(target_drop_height_mm)
     added_g = added_mass_g(row)

@@ -34,6 +34,7 @@ properties:
     default: {seeds: [1, 2, 3], n_particles: null, particle_radius_mm: 1.3, use_bulk_density: false,
               rayleigh_fraction: 0.01, scale_bond_radius: false, start_gap_mm: 0.5, peak_force: instantaneous,
               bond_formation_distance_mm: null, contact_while_bonded: true, rolling_friction_torque: capped,
+              bond_compressive_strength_MPa: null,
               plate: {density_kg_m3: 7850, shear_modulus_MPa: 70000, poisson_ratio: 0.3}}
     additionalProperties: false
     properties:
@@ -115,6 +116,17 @@ properties:
           I |w| / dt per contact, so that one contact cannot reverse the spin within a step; uncapped: as
           EDEM documents it (no cap is documented; the torque then reverses a slow spin every step).
         default: capped
+      bond_compressive_strength_MPa:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        maximum: 1000
+        description: >-
+          Beyond EDEM's documented model: the compressive stress [MPa] at which a bond's normal force
+          stops growing (elastic-perfectly plastic in compression; it unloads with its elastic stiffness and
+          keeps a permanent set; tension and shear unchanged). null: off, the bonds stay linear elastic as
+          EDEM's manual documents them. A crushable substrate: it lowers the rebound and makes the force
+          grow less than linearly with the impact speed.
+        default: null
       plate:
         type: object
         description: >-
