@@ -1,0 +1,180 @@
+"""Bonds that yield in compression, calibrated to the two numbers measured at 350 mm: the pot's impact force
+and its rebound (issue 13).
+
+    .venv/bin/python benchmarks/bond_yield_calibration.py [--pot DIR] [--workdir DIR] [--iterations 4]
+        [--start SIGMA_PA:X9 ...] [--bond-radius-mm 1.805]
+
+The EDEM-like pot (config/edem_like.yaml's conventions: bonds below a centre distance of 5.12 mm, no Hertz
+between bonded spheres, the stored peak on the 1e-4 s save grid; the seed-1 packing with the bulk density;
+the bond radius X11 of the EDEM-like study's optimum, the rest at the paper's optimum) gets two free
+parameters: the bonds' compressive strength sigma_y (``bond_compressive_strength_MPa``, config
+``dem.bond_compressive_strength_MPa``) and their stiffness X9.  The targets are the pot's mean impact force
+at 350 mm (impacts.csv) and its mean pot-on-steel restitution (bounce.csv, dropped from 350 mm); the other
+heights are not used, so that they can judge the result (``peak_reading_by_height.py --params``).
+
+The search is Newton's in log space.  ln F and ln e are fitted as planes in (ln sigma_y, ln X9) through the
+three drops nearest (in that space) to the last solution; the planes are solved for the targets; the
+solution is dropped, beside a second point 10 % higher in sigma_y that keeps the planes local (two drops at
+a time, one per core).  Where the two planes are nearly parallel (the two parameters move the force and the
+rebound together), Newton's step leaves the region (a factor over --trust in a parameter): the search then
+goes to the nearest point of the target restitution, and reports the force there and its distance from the
+target.  It stops when the solution's drop is within --tol-force of the force (relative) and
+--tol-restitution of the restitution, when the rebound is met with the force out of reach, or after
+--iterations.  Drops already in --workdir are reused; every
+drop is written to benchmarks/results/bond_yield_calibration.json with the targets and the solution.
+"""
+import argparse
+import json
+import math
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from potcal.model.drop import PAPER_OPTIMUM
+from potcal.properties import derive_all
+from potcal.sheets import read_raw_dir
+
+ROOT = Path(__file__).resolve().parents[1]
+EDEM_LIKE = ["--bond-formation-distance-mm", "5.12", "--no-contact-while-bonded"]
+HEIGHT_MM = 350
+
+
+def targets(raw):
+    """(force N, restitution) measured on the pot at 350 mm, and their 95 % half-widths."""
+    _, rec = derive_all(read_raw_dir(raw), target_drop_height_mm=HEIGHT_MM)
+    f, e = rec["target"], rec["restitution"]["pot_steel"]
+    return f["impact_force_N"], f["ci_half_width_N"], e["mean"], e["ci_half_width"]
+
+
+def planes(points, around):
+    """ln F and ln e fitted as planes in (ln sigma_y, ln X9) through the three drops nearest to ``around``
+    (log space): (coefficients of ln F, of ln e, the drops used), or None if they do not span a plane."""
+    x = np.log([[p["sigma_y_Pa"], p["X9"]] for p in points])
+    near = np.argsort(np.linalg.norm(x - np.log(around), axis=1))[:3]
+    a = np.column_stack([np.ones(3), x[near]])
+    if abs(np.linalg.det(a)) < 1e-9:
+        return None
+    cf = np.linalg.solve(a, np.log([points[i]["stored_N"] for i in near]))
+    ce = np.linalg.solve(a, np.log([points[i]["restitution"] for i in near]))
+    return cf, ce, [int(i) for i in near]
+
+
+def next_point(cf, ce, f_target, e_target, around, trust):
+    """Newton's step on the planes towards both targets, when it stays within a factor ``trust`` of
+    ``around`` in each parameter; otherwise the nearest point (log space) on the planes' line of the target
+    restitution (the force is then out of reach on these planes).  Returns (sigma_y, X9, kind, sine of the
+    angle between the two planes' gradients)."""
+    x0 = np.log(around)
+    gf, ge = cf[1:], ce[1:]
+    sine = float(abs(gf[0] * ge[1] - gf[1] * ge[0]) / (np.linalg.norm(gf) * np.linalg.norm(ge)))
+    rf = math.log(f_target) - (cf[0] + gf @ x0)
+    re = math.log(e_target) - (ce[0] + ge @ x0)
+    try:
+        step = np.linalg.solve(np.array([gf, ge]), np.array([rf, re]))
+    except np.linalg.LinAlgError:
+        step = None
+    if step is not None and np.all(np.abs(step) <= math.log(trust)):
+        kind = "both targets"
+    else:
+        step = ge * re / (ge @ ge)
+        kind = "restitution only"
+    x = np.exp(x0 + step)
+    return float(x[0]), float(x[1]), kind, sine
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--pot", help="packed pot folder (default: pack the paper's pot, seed 1, bulk density)")
+    ap.add_argument("--workdir", default="/tmp/bond_yield_calibration", help="where the drops go")
+    ap.add_argument("--raw", default=str(ROOT / "data/raw"), help="measurement sheets")
+    ap.add_argument("--start", nargs="+", default=["100:0.464", "50:0.464", "100:1.2"],
+                    help="three or more start points sigma_y[Pa]:X9[MN/m^3]")
+    ap.add_argument("--bond-radius-mm", type=float, default=1.805, help="X11, held fixed")
+    ap.add_argument("--iterations", type=int, default=4)
+    ap.add_argument("--trust", type=float, default=3.0,
+                    help="largest factor a Newton step may change a parameter by")
+    ap.add_argument("--tol-force", type=float, default=0.02, help="relative")
+    ap.add_argument("--tol-restitution", type=float, default=0.01, help="absolute")
+    a = ap.parse_args()
+    work = Path(a.workdir)
+    work.mkdir(parents=True, exist_ok=True)
+    py = sys.executable
+    pot = a.pot
+    if pot is None:
+        pot = work / "pot"
+        if not (pot / "pot.json").exists():
+            subprocess.run([py, "-m", "potcal", "pot", "--seed", "1", "-o", str(pot), "--bulk-density"], check=True)
+    f_t, f_hw, e_t, e_hw = targets(a.raw)
+    print(f"targets at {HEIGHT_MM} mm: force {f_t:.3f} N (+-{f_hw:.3f}), restitution {e_t:.3f} (+-{e_hw:.3f})")
+
+    def drop(sigma_pa, x9):
+        name = f"sy{sigma_pa:.6g}Pa_X9_{x9:.6g}"
+        out = work / name
+        if not (out / "summary.json").exists():
+            params = dict(PAPER_OPTIMUM, bond_stiffness_MN_per_m3=x9, bond_radius_mm=a.bond_radius_mm,
+                          bond_compressive_strength_MPa=sigma_pa * 1e-6)
+            pfile = work / f"{name}.json"
+            pfile.write_text(json.dumps(params))
+            subprocess.run([py, "-m", "potcal", "drop", "--pot", str(pot), "--params", str(pfile),
+                            "--drop-height-mm", str(HEIGHT_MM), "-o", str(out), "--threads", "1"] + EDEM_LIKE,
+                           check=True, stdout=subprocess.DEVNULL)
+        s = json.loads((out / "summary.json").read_text())
+        row = {"sigma_y_Pa": sigma_pa, "X9": x9, "X11": a.bond_radius_mm, "instantaneous_N": s["peak_force_N"],
+               "stored_N": s["peak_force_stored_N"], "restitution": s["restitution"], "steps": s["steps"],
+               "wall_seconds": s["wall_seconds"], "drop": name}
+        print(f"  sigma_y {sigma_pa:8.4g} Pa  X9 {x9:6.4g}  stored {row['stored_N']:6.3f} N  "
+              f"instantaneous {row['instantaneous_N']:6.3f} N  e {row['restitution']}", flush=True)
+        return row
+
+    def drops(pairs):
+        with ThreadPoolExecutor(2) as ex:
+            return list(ex.map(lambda p: drop(*p), pairs))
+
+    start = [tuple(float(v) for v in s.split(":")) for s in a.start]
+    points = drops(start)
+    around = start[0]
+    solution, history, status = None, [], "not converged"
+    for it in range(a.iterations):
+        fit = planes([p for p in points if p["restitution"]], around)
+        if fit is None:
+            status = "the start points do not span a plane"
+            break
+        cf, ce, near = fit
+        sigma, x9, kind, sine = next_point(cf, ce, f_t, e_t, around, a.trust)
+        print(f"iteration {it + 1}: planes through {near} (sine of their gradients' angle {sine:.3f}; "
+              f"d ln F / d ln (sigma_y, X9) = {cf[1]:.3f}, {cf[2]:.3f}; d ln e = {ce[1]:.3f}, {ce[2]:.3f}) "
+              f"-> {kind}: sigma_y {sigma:.4g} Pa, X9 {x9:.4g} MN/m^3", flush=True)
+        sigma, x9 = float(f"{sigma:.4g}"), float(f"{x9:.4g}")
+        new = drops([(sigma, x9), (float(f"{1.1 * sigma:.4g}"), x9)])
+        points += new
+        solution, around = new[0], (sigma, x9)
+        history.append({"iteration": it + 1, "planes_through": near, "dlnF_dln_sigma_X9": cf[1:].tolist(),
+                        "dlne_dln_sigma_X9": ce[1:].tolist(), "gradient_sine": sine, "step": kind,
+                        "dropped": new[0]})
+        e_ok = solution["restitution"] and abs(solution["restitution"] - e_t) < a.tol_restitution
+        f_ok = abs(solution["stored_N"] / f_t - 1) < a.tol_force
+        if e_ok and f_ok:
+            status = "calibrated"
+            break
+        if e_ok and kind == "restitution only":
+            status = (f"force out of reach: {solution['stored_N']:.3f} N at the measured restitution, "
+                      f"{100 * (solution['stored_N'] / f_t - 1):+.1f} % from the target")
+            break
+    res = {"targets": {"force_N": f_t, "force_ci_half_width_N": f_hw, "restitution": e_t,
+                       "restitution_ci_half_width": e_hw, "drop_height_mm": HEIGHT_MM},
+           "fixed": dict(PAPER_OPTIMUM, bond_radius_mm=a.bond_radius_mm), "conventions": "edem-like",
+           "pot": str(pot), "drops": points, "iterations": history, "status": status,
+           "solution": solution,
+           "solution_parameters": None if solution is None else dict(
+               PAPER_OPTIMUM, bond_stiffness_MN_per_m3=solution["X9"], bond_radius_mm=a.bond_radius_mm,
+               bond_compressive_strength_MPa=solution["sigma_y_Pa"] * 1e-6)}
+    dest = ROOT / "benchmarks/results/bond_yield_calibration.json"
+    dest.write_text(json.dumps(res, indent=1) + "\n")
+    print(status, "; wrote", dest)
+
+
+if __name__ == "__main__":
+    main()
