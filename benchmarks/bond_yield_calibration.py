@@ -2,11 +2,16 @@
 and its rebound (issue 13).
 
     .venv/bin/python benchmarks/bond_yield_calibration.py [--pot DIR] [--workdir DIR] [--iterations 4]
-        [--start SIGMA_PA:X9 ...] [--bond-radius-mm 1.805]
+        [--start SIGMA_PA:X9 ...] [--bond-radius-mm 1.805] [--plate-yield-MPa 0.1] [--json FILE]
+
+(``--iterations 0`` drops the start points only: a scan at another bond radius, for instance.)
 
 The EDEM-like pot (config/edem_like.yaml's conventions: bonds below a centre distance of 5.12 mm, no Hertz
 between bonded spheres, the stored peak on the 1e-4 s save grid; the seed-1 packing with the bulk density;
-the bond radius X11 of the EDEM-like study's optimum, the rest at the paper's optimum) gets two free
+the bond radius X11 of the EDEM-like study's optimum, the rest at the paper's optimum; a pot-plate contact
+that yields at --plate-yield-MPa, 0.1 MPa, which takes the 0.1 ms first-touch spike away, so that the
+force is the body's pulse however it is read: with an elastic plate contact, the save grid catches the
+spike at some heights and drops only) gets two free
 parameters: the bonds' compressive strength sigma_y (``bond_compressive_strength_MPa``, config
 ``dem.bond_compressive_strength_MPa``) and their stiffness X9.  The targets are the pot's mean impact force
 at 350 mm (impacts.csv) and its mean pot-on-steel restitution (bounce.csv, dropped from 350 mm); the other
@@ -93,9 +98,14 @@ def main():
     ap.add_argument("--start", nargs="+", default=["100:0.464", "50:0.464", "100:1.2"],
                     help="three or more start points sigma_y[Pa]:X9[MN/m^3]")
     ap.add_argument("--bond-radius-mm", type=float, default=1.805, help="X11, held fixed")
+    ap.add_argument("--plate-yield-MPa", type=float, default=0.1,
+                    help="Thornton's limiting pressure of the pot-plate contact (0: elastic); the default "
+                         "0.1 MPa takes away the first-touch spike, so that every reading is the body's pulse")
     ap.add_argument("--iterations", type=int, default=4)
     ap.add_argument("--trust", type=float, default=3.0,
                     help="largest factor a Newton step may change a parameter by")
+    ap.add_argument("--json", help="output file (default: benchmarks/results/bond_yield_calibration.json, "
+                                   "_elastic_plate.json with --plate-yield-MPa 0)")
     ap.add_argument("--tol-force", type=float, default=0.02, help="relative")
     ap.add_argument("--tol-restitution", type=float, default=0.01, help="absolute")
     a = ap.parse_args()
@@ -110,12 +120,15 @@ def main():
     f_t, f_hw, e_t, e_hw = targets(a.raw)
     print(f"targets at {HEIGHT_MM} mm: force {f_t:.3f} N (+-{f_hw:.3f}), restitution {e_t:.3f} (+-{e_hw:.3f})")
 
+    fixed = dict(PAPER_OPTIMUM, bond_radius_mm=a.bond_radius_mm)
+    if a.plate_yield_MPa > 0:
+        fixed["yield_pressure_pot_steel_MPa"] = a.plate_yield_MPa
+
     def drop(sigma_pa, x9):
         name = f"sy{sigma_pa:.6g}Pa_X9_{x9:.6g}"
         out = work / name
         if not (out / "summary.json").exists():
-            params = dict(PAPER_OPTIMUM, bond_stiffness_MN_per_m3=x9, bond_radius_mm=a.bond_radius_mm,
-                          bond_compressive_strength_MPa=sigma_pa * 1e-6)
+            params = dict(fixed, bond_stiffness_MN_per_m3=x9, bond_compressive_strength_MPa=sigma_pa * 1e-6)
             pfile = work / f"{name}.json"
             pfile.write_text(json.dumps(params))
             subprocess.run([py, "-m", "potcal", "drop", "--pot", str(pot), "--params", str(pfile),
@@ -136,7 +149,8 @@ def main():
     start = [tuple(float(v) for v in s.split(":")) for s in a.start]
     points = drops(start)
     around = start[0]
-    solution, history, status = None, [], "not converged"
+    solution, history = None, []
+    status = "not converged" if a.iterations else "start points only"
     for it in range(a.iterations):
         fit = planes([p for p in points if p["restitution"]], around)
         if fit is None:
@@ -165,13 +179,13 @@ def main():
             break
     res = {"targets": {"force_N": f_t, "force_ci_half_width_N": f_hw, "restitution": e_t,
                        "restitution_ci_half_width": e_hw, "drop_height_mm": HEIGHT_MM},
-           "fixed": dict(PAPER_OPTIMUM, bond_radius_mm=a.bond_radius_mm), "conventions": "edem-like",
+           "fixed": fixed, "conventions": "edem-like",
            "pot": str(pot), "drops": points, "iterations": history, "status": status,
            "solution": solution,
            "solution_parameters": None if solution is None else dict(
-               PAPER_OPTIMUM, bond_stiffness_MN_per_m3=solution["X9"], bond_radius_mm=a.bond_radius_mm,
-               bond_compressive_strength_MPa=solution["sigma_y_Pa"] * 1e-6)}
-    dest = ROOT / "benchmarks/results/bond_yield_calibration.json"
+               fixed, bond_stiffness_MN_per_m3=solution["X9"], bond_compressive_strength_MPa=solution["sigma_y_Pa"] * 1e-6)}
+    dest = Path(a.json) if a.json else ROOT / "benchmarks/results" / ("bond_yield_calibration.json" if a.plate_yield_MPa > 0
+                                          else "bond_yield_calibration_elastic_plate.json")
     dest.write_text(json.dumps(res, indent=1) + "\n")
     print(status, "; wrote", dest)
 
