@@ -66,8 +66,11 @@ CATALOGUE = (
     Candidate(
         "plastic_yield", "physical",
         "Elastic-plastic contact (Thornton): beyond a yield force the substrate flows, which caps "
-        "the contact pressure and dissipates more the harder the impact.",
-        "the pot-plate normal contact law (engine: yield_pressure)",
+        "the contact pressure and dissipates more the harder the impact. The effective contact stands "
+        "for any yield in the load path: at the plate, or, in a bond-carried pot, in the bonds (on the "
+        "DEM only the bonds' yield lowers the whole pot's rebound; README, 'Beside EDEM').",
+        "the pot-plate normal contact law (engine: yield_pressure), or the bonds' compressive yield "
+        "(engine: bonds.compressive_strength)",
         (Parameter("yield_force_rel", "of the baseline's 350 mm peak", 0.05, 1.0, 1.0,
                    "yield force / the baseline model's 350 mm pot peak force (damping included: with "
                    "strong damping the elastic force peaks lower, and values near 1 do not yield)"),),
