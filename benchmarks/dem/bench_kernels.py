@@ -58,7 +58,8 @@ def bond_figures(sim, repeats):
         s = copy.deepcopy(sim)
         args = (s.x, s.v, s.w, s.radius, s.bond_i, s.bond_j, s.intact, s.bond_state,
                 bp["normal_stiffness"], bp["shear_stiffness"], bp["radius"], float(bp["normal_strength"]),
-                float(bp["shear_strength"]), float(bp["compressive_strength"]), s.dt, 1, s.broken_at,
+                float(bp["shear_strength"]), float(bp["compressive_strength"]),
+                float(bp["unloading_stiffness_ratio"]), s.dt, 1, s.broken_at,
                 s.bond_f, s.bond_ti, s.bond_tj)
         out[f"bond_kernel_{name}_ns_per_bond"] = seconds_per_call(kernel, args, repeats) / s.bond_i.size * 1e9
     f, t = np.zeros_like(sim.force), np.zeros_like(sim.torque)
@@ -106,7 +107,8 @@ def step_forces_figures(sim, repeats):
             s.pair_overlap, s.pair_normal, s.bond_i, s.bond_j, s.bond_start, s.bond_index,
             s.bond_chunks, s.bond_cross, s.intact, s.bond_state, *consts,
             float(bp["normal_strength"]), float(bp["shear_strength"]),
-            float(bp["compressive_strength"]) * math.pi * float(bp["radius"]) ** 2, 1, s.broken_at, s.bond_f,
+            float(bp["compressive_strength"]) * math.pi * float(bp["radius"]) ** 2,
+            float(bp["unloading_stiffness_ratio"]), 1, s.broken_at, s.bond_f,
             s.bond_ti, s.bond_tj, s.particle_sums)
     sec = seconds_per_call(pair_and_bond_forces, args, repeats)
     return {"force_pass_us_per_step": sec * 1e6}

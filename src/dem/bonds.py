@@ -18,6 +18,15 @@ stops at the yield force sigma_y A (``compressive_strength`` sigma_y, inf = off)
 increments being elastic, unloads from there with the elastic stiffness, so that a yielded bond
 keeps a permanent set and the loop between loading and unloading is the energy it dissipated.
 
+Optionally too, the normal force is hysteretic in compression (``unloading_stiffness_ratio`` u,
+1 = off; Walton and Braun's linear loading and unloading, here in a bond): a bond loads along
+the line of S_n A, unloads and reloads along lines of u S_n A (and is that stiff in tension),
+and keeps the permanent set (1 - 1/u) of its largest compression, so that each loading to a
+new largest compression dissipates the share 1 - 1/u of the work done on it.  The set is one
+more state per bond, kept in force units (u S_n A times the set, ``P``): the loading line's
+force at the set is P / (u - 1), and an elastic trial above it returns to it by moving the
+share (1 - 1/u) of the excess into P.  With both, the plateau sigma_y A caps the force too.
+
 The bond breaks, for good, when
     sigma = -Fn/A + 2 |Mt| R_B / J  > normal_strength   (tensile stress at the disc edge), or
     tau   =  |Ft|/A +  |Mn| R_B / J > shear_strength.
@@ -72,26 +81,35 @@ def bond_block_count(n_bonds):
 
 def bond_state_array(n_bonds):
     """Zeroed bond state in blocks of 64 bonds: state[b // 64, f, b % 64] with rows f = normal
-    force, shear force (3), twisting moment, bending moment (3) (see :func:`bond_block`)."""
-    return np.zeros((bond_block_count(n_bonds), 8, 64))
+    force, shear force (3), twisting moment, bending moment (3), and the permanent set of the
+    hysteretic normal force in force units (u S_n A times the set; 0 unless the unloading
+    stiffness ratio u exceeds 1) (see :func:`bond_block`)."""
+    return np.zeros((bond_block_count(n_bonds), 9, 64))
 
 
 def unpack_bond_state(state, n_bonds):
     """(normal_force (n,), shear_force (n,3), twisting_moment (n,), bending_moment (n,3)) copies."""
-    flat = state.transpose(0, 2, 1).reshape(-1, 8)[:n_bonds]
+    flat = state.transpose(0, 2, 1).reshape(-1, 9)[:n_bonds]
     return flat[:, 0].copy(), flat[:, 1:4].copy(), flat[:, 4].copy(), flat[:, 5:8].copy()
 
 
-def pack_bond_state(normal_force, shear_force, twisting_moment, bending_moment):
-    """Inverse of :func:`unpack_bond_state`."""
+def bond_permanent_set_force(state, n_bonds):
+    """The permanent set of each bond's hysteretic normal force, in force units (row 8), a copy."""
+    return state.transpose(0, 2, 1).reshape(-1, 9)[:n_bonds, 8].copy()
+
+
+def pack_bond_state(normal_force, shear_force, twisting_moment, bending_moment, permanent_set_force=None):
+    """Inverse of :func:`unpack_bond_state` (the permanent set 0 unless given)."""
     n = len(normal_force)
     state = bond_state_array(n)
-    flat = np.zeros((state.shape[0] * 64, 8))
+    flat = np.zeros((state.shape[0] * 64, 9))
     flat[:n, 0] = normal_force
     flat[:n, 1:4] = shear_force
     flat[:n, 4] = twisting_moment
     flat[:n, 5:8] = bending_moment
-    state[:] = flat.reshape(-1, 64, 8).transpose(0, 2, 1)
+    if permanent_set_force is not None:
+        flat[:n, 8] = permanent_set_force
+    state[:] = flat.reshape(-1, 64, 9).transpose(0, 2, 1)
     return state
 
 
@@ -109,10 +127,15 @@ def _tangent_part(ux, uy, uz, nx, ny, nz):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
-                fn, fsx, fsy, fsz, mn, mbx, mby, mbz, kn, kt, k_twist, k_bend, yield_force, dt, exact):
+                fn, fsx, fsy, fsz, mn, mbx, mby, mbz, plastic, kn, kt, k_twist, k_bend, compression,
+                dt, exact):
     """One step of one bond from plain numbers (SI): centre distance (dx, dy, dz) from i to j,
     radii, v_j - v_i, w_i, w_j and the stored normal force fn, shear force fs, twisting moment mn
-    and bending moment mb.
+    and bending moment mb, and the permanent set ``plastic`` of the hysteretic normal force (force
+    units; read and changed only when its unloading ratio u > 1); kn is the loading increment
+    S_n A dt; ``compression`` = (yield_force sigma_y A, inf: off; unloading_ratio u, 1: off), one
+    tuple so that a call passes at most 30 arguments (more, and Python calls with a packed tuple,
+    which numba cannot inline).
 
     The stored vectors are carried with the bond frame: projected onto the new tangent plane,
     rescaled to their old length by sqrt(1 + e), then turned about n by the mean spin times dt.
@@ -121,8 +144,8 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
     ``series_ok`` comes back False (``exact`` False: the series regardless, for the vectorised
     path, whose bond is then redone by the exact kernel).
 
-    Returns (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, force on j (3), torque on i (3), torque on j
-    (3), series_ok).
+    Returns (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, plastic, force on j (3), torque on i (3),
+    torque on j (3), series_ok).
     """
     d = math.sqrt(dx * dx + dy * dy + dz * dz)
     inv_d = 1.0 / d
@@ -169,9 +192,21 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
     wry = wjy - wiy
     wrz = wjz - wiz
     wn = wrx * nx + wry * ny + wrz * nz
-    fn = fn - kn * vn
-    if fn > yield_force:   # yields in compression: the force stays at its limit (inf: off)
-        fn = yield_force
+    yield_force, unloading_ratio = compression
+    if unloading_ratio > 1.0:   # hysteresis in compression: loads at kn, unloads at u kn (1: off)
+        fn = fn - unloading_ratio * kn * vn   # elastic trial, on the unloading line
+        envelope = plastic / (unloading_ratio - 1.0)   # the loading line's force at this set
+        if fn > envelope:   # on the loading line: the set grows
+            flow = (fn - envelope) * (1.0 - 1.0 / unloading_ratio)
+            fn -= flow
+            plastic += flow
+        if fn > yield_force:   # and the plateau: flows at its limit
+            plastic += fn - yield_force
+            fn = yield_force
+    else:
+        fn = fn - kn * vn
+        if fn > yield_force:   # yields in compression: the force stays at its limit (inf: off)
+            fn = yield_force
     fsx -= kt * (vrx - vn * nx)
     fsy -= kt * (vry - vn * ny)
     fsz -= kt * (vrz - vn * nz)
@@ -186,7 +221,7 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
     mx = mn * nx + mbx
     my = mn * ny + mby
     mz = mn * nz + mbz
-    return (fn, fsx, fsy, fsz, mn, mbx, mby, mbz,
+    return (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, plastic,
             fn * nx + fsx, fn * ny + fsy, fn * nz + fsz,
             -mx - li * bx, -my - li * by, -mz - li * bz,
             mx - lj * bx, my - lj * by, mz - lj * bz, series_ok)
@@ -194,7 +229,7 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
 
 @njit(cache=True, inline="always", error_model="numpy")  # inlined: no per-call array refcounting
 def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
-               inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt,
+               inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, unloading_ratio, dt,
                step, broken_at,
                force_j, torque_i, torque_j):
     """Update bond b by one step, exactly (the reference kernel; see :func:`bond_update` and
@@ -206,20 +241,20 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twis
     j = bond_j[b]
     blk = b // 64
     q = b % 64
-    (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz,
+    (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, plastic, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz,
      _) = bond_update(x[j, 0] - x[i, 0], x[j, 1] - x[i, 1], x[j, 2] - x[i, 2], radius[i], radius[j],
                       v[j, 0] - v[i, 0], v[j, 1] - v[i, 1], v[j, 2] - v[i, 2],
                       w[i, 0], w[i, 1], w[i, 2], w[j, 0], w[j, 1], w[j, 2],
                       state[blk, 0, q], state[blk, 1, q], state[blk, 2, q], state[blk, 3, q],
                       state[blk, 4, q], state[blk, 5, q], state[blk, 6, q], state[blk, 7, q],
-                      kn, kt, k_twist, k_bend, yield_force, dt, True)
+                      state[blk, 8, q], kn, kt, k_twist, k_bend, (yield_force, unloading_ratio), dt, True)
     sigma, tau = edge_stresses(fn, math.sqrt(fsx * fsx + fsy * fsy + fsz * fsz), abs(mn),
                                math.sqrt(mbx * mbx + mby * mby + mbz * mbz), inv_area, edge_bend,
                                edge_twist)
     if sigma > normal_strength or tau > shear_strength:
         intact[b] = 0
         broken_at[b] = step
-        for f in range(8):
+        for f in range(9):
             state[blk, f, q] = 0.0
         store_item(b, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, force_j, torque_i, torque_j)
         return
@@ -231,13 +266,14 @@ def bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twis
     state[blk, 5, q] = mbx
     state[blk, 6, q] = mby
     state[blk, 7, q] = mbz
+    state[blk, 8, q] = plastic
     store_item(b, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, force_j, torque_i, torque_j)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py
 def bond_run(lo, hi, listed, use_list, p_hi, to_sums, x, v, w, radius, bond_i, bond_j, intact,
              state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
-             shear_strength, yield_force, dt, step, broken_at, force_j, torque_i, torque_j, sums):
+             shear_strength, yield_force, unloading_ratio, dt, step, broken_at, force_j, torque_i, torque_j, sums):
     """The bonds b = listed[e] (use_list) or b = e, lo <= e < hi, one by one by the exact kernel
     :func:`bond_force`, except those with bond_j[b] >= p_hi (done beforehand); with to_sums each
     is then added to sums (:func:`bond_to_sums`).  For the few bonds not done in whole blocks:
@@ -247,7 +283,7 @@ def bond_run(lo, hi, listed, use_list, p_hi, to_sums, x, v, w, radius, bond_i, b
         if bond_j[b] < p_hi:
             bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
                        inv_area, edge_bend, edge_twist, normal_strength, shear_strength,
-                       yield_force, dt, step,
+                       yield_force, unloading_ratio, dt, step,
                        broken_at, force_j, torque_i, torque_j)
         if to_sums:
             bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums)
@@ -256,7 +292,7 @@ def bond_run(lo, hi, listed, use_list, p_hi, to_sums, x, v, w, radius, bond_i, b
 @njit(cache=True, inline="always", error_model="numpy")  # inlined into the parallel loop
 def bond_block(block, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
                k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength,
-               yield_force, dt, step,
+               yield_force, unloading_ratio, dt, step,
                broken_at, force_j, torque_i, torque_j, sums):
     """Bonds 64 block .. 64 block + 63 by one step, with the result of :func:`bond_force` to the
     last bit, about twice as fast.
@@ -282,7 +318,7 @@ def bond_block(block, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, 
     b0 = 64 * block
     m = min(64, n_bonds - b0)
     off = m < 0   # False as a run-time value (a literal would compile bond_run once more)
-    s = np.empty((31, 64))
+    s = np.empty((32, 64))
     for k in range(m):   # A
         b = b0 + k
         i = bond_i[b]
@@ -298,15 +334,15 @@ def bond_block(block, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, 
         for f in range(14):
             s[f, k] = 0.0
         s[0, k] = 1.0
-    for f in range(8):       # the block's state, row by row (its unused tail is 0)
+    for f in range(9):       # the block's state, row by row (its unused tail is 0)
         for k in range(64):
             s[14 + f, k] = state[block, f, k]
     for k in range(64):      # B
-        (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz,
+        (fn, fsx, fsy, fsz, mn, mbx, mby, mbz, plastic, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz,
          series_ok) = bond_update(s[0, k], s[1, k], s[2, k], s[3, k], s[4, k], s[5, k], s[6, k],
                                   s[7, k], s[8, k], s[9, k], s[10, k], s[11, k], s[12, k], s[13, k],
                                   s[14, k], s[15, k], s[16, k], s[17, k], s[18, k], s[19, k],
-                                  s[20, k], s[21, k], kn, kt, k_twist, k_bend, yield_force, dt, False)
+                                  s[20, k], s[21, k], s[22, k], kn, kt, k_twist, k_bend, (yield_force, unloading_ratio), dt, False)
         sigma_bound, tau_bound = edge_stresses(fn, abs(fsx) + abs(fsy) + abs(fsz), abs(mn),
                                                abs(mbx) + abs(mby) + abs(mbz), inv_area,
                                                edge_bend, edge_twist)
@@ -320,43 +356,44 @@ def bond_block(block, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, 
         s[6, k] = mbx
         s[7, k] = mby
         s[8, k] = mbz
-        s[22, k] = fjx
-        s[23, k] = fjy
-        s[24, k] = fjz
-        s[25, k] = tix
-        s[26, k] = tiy
-        s[27, k] = tiz
-        s[28, k] = tjx
-        s[29, k] = tjy
-        s[30, k] = tjz
-    for f in range(8):       # C: the new state, row by row
+        s[9, k] = plastic
+        s[23, k] = fjx
+        s[24, k] = fjy
+        s[25, k] = fjz
+        s[26, k] = tix
+        s[27, k] = tiy
+        s[28, k] = tiz
+        s[29, k] = tjx
+        s[30, k] = tjy
+        s[31, k] = tjz
+    for f in range(9):       # C: the new state, row by row
         for k in range(m):
             state[block, f, k] = s[1 + f, k]
     for k in range(m):
         b = b0 + k
         if sums is not None and bond_j[b] >= p_hi:   # done beforehand: keep its new state
-            for f in range(8):
+            for f in range(9):
                 state[block, f, k] = s[14 + f, k]
             bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums)
             continue
         if s[0, k] != 0.0 or intact[b] == 0:
-            for f in range(8):   # back to the old state, for the exact kernel
+            for f in range(9):   # back to the old state, for the exact kernel
                 state[block, f, k] = s[14 + f, k]
             bond_run(b, b + 1, bond_i, off, n_particles, off, x, v, w, radius, bond_i,
                      bond_j, intact, state, kn, kt, k_twist, k_bend, inv_area, edge_bend,
-                     edge_twist, normal_strength, shear_strength, yield_force, dt, step, broken_at, force_j,
+                     edge_twist, normal_strength, shear_strength, yield_force, unloading_ratio, dt, step, broken_at, force_j,
                      torque_i, torque_j, force_j)   # (the last: an unused stand-in for sums)
             if sums is not None:
                 bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums)
             continue
         if sums is not None:
-            scatter_item(bond_i[b], bond_j[b], 6, s[22, k], s[23, k], s[24, k], s[25, k], s[26, k],
-                         s[27, k], s[28, k], s[29, k], s[30, k], sums)
+            scatter_item(bond_i[b], bond_j[b], 6, s[23, k], s[24, k], s[25, k], s[26, k], s[27, k],
+                         s[28, k], s[29, k], s[30, k], s[31, k], sums)
             continue
         for c in range(3):
-            force_j[b, c] = s[22 + c, k]
-            torque_i[b, c] = s[25 + c, k]
-            torque_j[b, c] = s[28 + c, k]
+            force_j[b, c] = s[23 + c, k]
+            torque_i[b, c] = s[26 + c, k]
+            torque_j[b, c] = s[29 + c, k]
 
 
 @njit(cache=True, inline="always")
@@ -374,7 +411,7 @@ def bond_to_sums(b, p_hi, bond_i, bond_j, force_j, torque_i, torque_j, sums):
 @njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py
 def bond_chunk(p_lo, p_hi, lo, hi, x, v, w, radius, bond_i, bond_j, incident_start, incident_pair,
                intact, state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
-               normal_strength, shear_strength, yield_force, dt, step, broken_at, force_j, torque_i, torque_j,
+               normal_strength, shear_strength, yield_force, unloading_ratio, dt, step, broken_at, force_j, torque_i, torque_j,
                sums):
     """The bonds of one chunk (particles p_lo <= p < p_hi, bonds lo <= b < hi, see
     ``engine.pair_and_bond_forces``) into the chunk's particles' sums (columns 6-11): first the
@@ -392,26 +429,27 @@ def bond_chunk(p_lo, p_hi, lo, hi, x, v, w, radius, bond_i, bond_j, incident_sta
     on = hi >= lo   # True and False as run-time values (literals: bond_run compiled again)
     bond_run(lo, head_end, bond_i, not on, p_hi, on, x, v, w, radius, bond_i, bond_j, intact,
              state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist, normal_strength,
-             shear_strength, yield_force, dt, step, broken_at, force_j, torque_i, torque_j, sums)
+             shear_strength, yield_force, unloading_ratio, dt, step, broken_at, force_j, torque_i, torque_j, sums)
     for blk in range(first, last):
         bond_block(blk, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
-                   k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt,
+                   k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, unloading_ratio, dt,
                    step, broken_at, force_j, torque_i, torque_j, sums)
     bond_run(tail_start, hi, bond_i, not on, p_hi, on, x, v, w, radius, bond_i, bond_j,
              intact, state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
-             normal_strength, shear_strength, yield_force, dt, step, broken_at, force_j, torque_i, torque_j,
+             normal_strength, shear_strength, yield_force, unloading_ratio, dt, step, broken_at, force_j, torque_i, torque_j,
              sums)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def bond_forces(x, v, w, radius, bond_i, bond_j, intact, state, normal_stiffness, shear_stiffness,
-                bond_radius, normal_strength, shear_strength, compressive_strength, dt, step, broken_at,
+                bond_radius, normal_strength, shear_strength, compressive_strength, unloading_ratio, dt, step, broken_at,
                 force_j, torque_i, torque_j):
     """Update every intact bond by one step; write its force on j and moments on i and j.
 
     normal_stiffness, shear_stiffness are the per-area stiffnesses Sn, St (N/m^3); state is the
     bond state in blocks (:func:`bond_state_array`); compressive_strength (Pa): the compressive
-    stress at which a bond's normal force stops growing (inf: off).
+    stress at which a bond's normal force stops growing (inf: off); unloading_ratio: the unloading
+    stiffness over the loading one of the hysteretic normal force (1: off).
     A bond that breaks in this step transmits nothing from this step on; broken_at[b] = step.
     """
     kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
@@ -420,14 +458,14 @@ def bond_forces(x, v, w, radius, bond_i, bond_j, intact, state, normal_stiffness
     p_hi = x.shape[0]
     for blk in prange(bond_block_count(bond_i.shape[0])):
         bond_block(blk, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
-                   k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt,
+                   k_bend, inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, unloading_ratio, dt,
                    step, broken_at, force_j, torque_i, torque_j, None)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def bond_forces_reference(x, v, w, radius, bond_i, bond_j, intact, state, normal_stiffness,
                           shear_stiffness, bond_radius, normal_strength, shear_strength,
-                          compressive_strength, dt, step,
+                          compressive_strength, unloading_ratio, dt, step,
                           broken_at, force_j, torque_i, torque_j):
     """:func:`bond_forces` bond by bond with the exact kernel (for tests and benchmarks)."""
     kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
@@ -435,7 +473,7 @@ def bond_forces_reference(x, v, w, radius, bond_i, bond_j, intact, state, normal
     yield_force = compressive_strength / inv_area
     for b in prange(bond_i.shape[0]):
         bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
-                   inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt, step,
+                   inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, unloading_ratio, dt, step,
                    broken_at, force_j, torque_i, torque_j)
 
 

@@ -34,7 +34,8 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
                          pair_overlap, pair_normal,
                          bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact,
                          bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
-                         normal_strength, shear_strength, yield_force, step, broken_at, bond_f, bond_ti,
+                         normal_strength, shear_strength, yield_force, unloading_ratio, step, broken_at,
+                         bond_f, bond_ti,
                          bond_tj, sums):
     """Every candidate pair and every bond by one step, their forces and torques summed per
     particle into sums (n, 12), zero on entry: pairs in columns 0-5, bonds in 6-11.
@@ -86,14 +87,14 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
                 bond_run(t * n_bond_cross // n_chunks, (t + 1) * n_bond_cross // n_chunks,
                          bond_cross, listed, x.shape[0], not listed, x, v, w, radius, bond_i,
                          bond_j, intact, bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend,
-                         edge_twist, normal_strength, shear_strength, yield_force, dt, step,
+                         edge_twist, normal_strength, shear_strength, yield_force, unloading_ratio, dt, step,
                          broken_at, bond_f,
                          bond_ti, bond_tj, sums)
             else:
                 bond_chunk(bond_chunks[0, t], bond_chunks[0, t + 1], bond_chunks[1, t],
                            bond_chunks[1, t + 1], x, v, w, radius, bond_i, bond_j, bond_start,
                            bond_index, intact, bond_state, kn, kt, k_twist, k_bend, inv_area,
-                           edge_bend, edge_twist, normal_strength, shear_strength, yield_force, dt, step,
+                           edge_bend, edge_twist, normal_strength, shear_strength, yield_force, unloading_ratio, dt, step,
                            broken_at, bond_f, bond_ti, bond_tj, sums)
 
 
@@ -187,7 +188,8 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             laws, spring_limit,
             bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact, bond_state,
             bond_normal_stiffness, bond_shear_stiffness, bond_radius, bond_normal_strength,
-            bond_shear_strength, bond_compressive_strength, broken_at, bond_f, bond_ti, bond_tj,
+            bond_shear_strength, bond_compressive_strength, bond_unloading_stiffness_ratio, broken_at,
+            bond_f, bond_ti, bond_tj,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history, wall_force,
             wall_overlap, wall_fn, wall_total, wall_peak, wall_peak_step, work, damping_prediction,
             sums):
@@ -230,7 +232,8 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
                              pair_normal, bond_i, bond_j, bond_start, bond_index, bond_chunks,
                              bond_cross, intact, bond_state,
                              kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
-                             bond_normal_strength, bond_shear_strength, yield_force, step,
+                             bond_normal_strength, bond_shear_strength, yield_force,
+                             bond_unloading_stiffness_ratio, step,
                              broken_at, bond_f, bond_ti, bond_tj, sums)
         start_next = (not forces_only) and done + 1 < n_steps
         n_bad, n_far = finish_and_start(
@@ -293,7 +296,9 @@ class Simulation:
     stacked in ``laws`` (contact_model.LAW_TABLE), ``tables`` names its rows.  Walls: wall_point, wall_normal, wall_velocity (W,3); wall_material (W,).
     Bonds: bond_i, bond_j and ``bond_params`` dict(normal_stiffness, shear_stiffness, radius,
     normal_strength, shear_strength, and optionally compressive_strength: the compressive stress at
-    which the bond's normal force stops growing, elastic-perfectly plastic; inf, the default: off).
+    which the bond's normal force stops growing, elastic-perfectly plastic; inf, the default: off;
+    and unloading_stiffness_ratio: u >= 1, the hysteretic normal force's unloading stiffness over its
+    loading one, 1, the default: off).
     """
 
     def __init__(self, position, velocity, angular_velocity, radius, mass, inertia, material, fixed,
@@ -348,7 +353,8 @@ class Simulation:
         self.bond_j = np.asarray(bonds[1], np.int64).copy()
         nb = self.bond_i.shape[0]
         bp = dict(normal_stiffness=0.0, shear_stiffness=0.0, radius=1.0,
-                  normal_strength=np.inf, shear_strength=np.inf, compressive_strength=np.inf)
+                  normal_strength=np.inf, shear_strength=np.inf, compressive_strength=np.inf,
+                  unloading_stiffness_ratio=1.0)
         if bond_params:
             bp.update(bond_params)
         self.bond_params = bp
@@ -449,7 +455,8 @@ class Simulation:
             self.bond_cross, self.intact, self.bond_state,
             float(bp["normal_stiffness"]),
             float(bp["shear_stiffness"]), float(bp["radius"]), float(bp["normal_strength"]),
-            float(bp["shear_strength"]), float(bp["compressive_strength"]), self.broken_at,
+            float(bp["shear_strength"]), float(bp["compressive_strength"]),
+            float(bp["unloading_stiffness_ratio"]), self.broken_at,
             self.bond_f, self.bond_ti, self.bond_tj,
             self.wall_point, self.wall_normal, self.wall_velocity, self.wall_material,
             self.wall_history, self.wall_force, self.wall_overlap, self.wall_fn, self.wall_total,

@@ -58,7 +58,7 @@ def build_simulation(sc: Scenario, check_time_step=True):
         bi, bj = form_bonds(sc.position, sc.material, ci, cj, b["materials"], b["formation_distance"])
         bonds = (bi, bj)
         bond_params = {k: b[k] for k in ("normal_stiffness", "shear_stiffness", "normal_strength",
-                                         "shear_strength", "compressive_strength")}
+                                         "shear_strength", "compressive_strength", "unloading_stiffness_ratio")}
         bond_params["radius"] = b["radius"]
     limit_c, what_c = contact_time_step_limit(sc)
     limit_b, kb = (math.inf, -1)
@@ -117,7 +117,9 @@ def contact_elastic_energy(sim):
 
 
 def bond_elastic_energy(sim):
-    """Elastic energy of the intact bonds: F_n^2/(2 S_n A) + |F_t|^2/(2 S_t A) + M_t^2/(2 S_t J) + |M_b|^2/(S_n J)."""
+    """Elastic energy of the intact bonds: F_n^2/(2 u S_n A) + |F_t|^2/(2 S_t A) + M_t^2/(2 S_t J) + |M_b|^2/(S_n J)
+    (u: the hysteretic normal force's unloading stiffness ratio, 1 without; its force comes back along
+    the unloading line)."""
     bp = sim.bond_params
     if sim.bond_i.shape[0] == 0 or bp["normal_stiffness"] <= 0:
         return 0.0
@@ -125,7 +127,8 @@ def bond_elastic_energy(sim):
     on = sim.intact > 0
     sn, st = bp["normal_stiffness"], bp["shear_stiffness"]
     fn, ft, mn, mt = (load[on] for load in sim.bond_loads())
-    e = (fn ** 2 / (2 * sn * a) + np.sum(ft ** 2, axis=1) / (2 * st * a)
+    u = bp.get("unloading_stiffness_ratio", 1.0)
+    e = (fn ** 2 / (2 * sn * u * a) + np.sum(ft ** 2, axis=1) / (2 * st * a)
          + mn ** 2 / (2 * st * j) + np.sum(mt ** 2, axis=1) / (sn * j))
     return float(np.sum(e))
 

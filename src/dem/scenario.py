@@ -37,7 +37,8 @@ INTERACTION_OPTIONAL_KEYS = ("yield_pressure", "damping_time", "rolling_torque_c
 PARTICLE_KEYS = ("position", "radius", "material", "velocity", "angular_velocity", "fixed")
 WALL_KEYS = ("name", "point", "normal", "material", "velocity")
 BOND_KEYS = ("materials", "radius", "formation_distance", "normal_stiffness", "shear_stiffness",
-             "normal_strength", "shear_strength", "contact_while_bonded", "compressive_strength")
+             "normal_strength", "shear_strength", "contact_while_bonded", "compressive_strength",
+             "unloading_stiffness_ratio")
 PARTICLE_COLUMNS = ("x", "y", "z", "radius", "material", "vx", "vy", "vz", "wx", "wy", "wz")
 
 # plausible magnitudes for SI input (a value outside is almost surely in the wrong unit)
@@ -382,7 +383,8 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         path = "bonds"
         _check_keys(ctx, bnode, path, BOND_KEYS,
                     tuple(k for k in BOND_KEYS
-                          if k not in ("formation_distance", "contact_while_bonded", "compressive_strength")))
+                          if k not in ("formation_distance", "contact_while_bonded", "compressive_strength",
+                                       "unloading_stiffness_ratio")))
         pair = bnode["materials"]
         if not isinstance(pair, list) or len(pair) != 2:
             ctx.fail("bonds.materials", f"expected two material names, got {shown(pair)}", bnode, "materials")
@@ -406,6 +408,10 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
             compressive_strength=(_number(ctx, bnode, "compressive_strength", path, lo=0.0, lo_open=True,
                                           plausible="bond_strength")
                                   if "compressive_strength" in bnode else math.inf),
+            # optional, beyond EDEM's documented model: the hysteretic normal force's unloading
+            # stiffness over its loading one (Walton-Braun in a bond); absent = 1 = off
+            unloading_stiffness_ratio=(_number(ctx, bnode, "unloading_stiffness_ratio", path, lo=1.0, hi=1.0e4)
+                                       if "unloading_stiffness_ratio" in bnode else 1.0),
         )
 
     skin = None

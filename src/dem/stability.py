@@ -100,7 +100,7 @@ def bond_time_step_limit(radius, mass, inertia, bond_i, bond_j, bond_params):
     i_inv = 1.0 / ii + 1.0 / ij
     li = radius[bond_i]
     lj = radius[bond_j]
-    axial = sn * area * m_red_inv
+    axial = sn * bond_params.get("unloading_stiffness_ratio", 1.0) * area * m_red_inv   # its stiffest line
     shear = st * area * (m_red_inv + li ** 2 / ii + lj ** 2 / ij) + sn * 0.5 * polar * i_inv
     twist = st * polar * i_inv
     omega2 = np.maximum(np.maximum(axial, shear), twist)

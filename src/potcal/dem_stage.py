@@ -52,9 +52,13 @@ def model_conventions(settings: dict) -> dict:
 
 def model_extras(settings: dict) -> dict:
     """The parameters beyond the paper's eleven that config ``dem`` sets for every run (paper units, as the
-    drop test's parameter set names them): today the bonds' compressive strength, absent when null (off)."""
-    sigma = settings.get("bond_compressive_strength_MPa")
-    return {} if sigma is None else {"bond_compressive_strength_MPa": float(sigma)}
+    drop test's parameter set names them): the bonds' compressive strength and their unloading stiffness
+    ratio, each absent when null (off)."""
+    extras = {}
+    for key in ("bond_compressive_strength_MPa", "bond_unloading_stiffness_ratio"):
+        if settings.get(key) is not None:
+            extras[key] = float(settings[key])
+    return extras
 
 
 def plate_material(settings: dict):

@@ -3,8 +3,8 @@ independent numpy transcription of the parallel-bond update (to round-off)."""
 import numpy as np
 import pytest
 
-from dem.bonds import (bond_forces, bond_forces_reference, bond_section, pack_bond_state,
-                       unpack_bond_state)
+from dem.bonds import (bond_forces, bond_forces_reference, bond_permanent_set_force, bond_section,
+                       pack_bond_state, unpack_bond_state)
 
 R = 1.0e-3
 SN = 1.0e10
@@ -64,12 +64,13 @@ def run(kernel, st, step=7):
     nb = st["bond_i"].shape[0]
     out = dict(intact=st["intact"].copy(), broken_at=np.full(nb, -1, np.int64),
                f=np.full((nb, 3), np.nan), ti=np.full((nb, 3), np.nan), tj=np.full((nb, 3), np.nan))
-    state = pack_bond_state(st["fn"], st["ft"], st["mn"], st["mt"])
+    state = pack_bond_state(st["fn"], st["ft"], st["mn"], st["mt"], st.get("permanent"))
     kernel(st["x"], st["v"], st["w"], st["radius"], st["bond_i"], st["bond_j"], out["intact"],
            state, SN, ST, BOND_RADIUS, st["strength"], 1e12, st.get("compressive_strength", np.inf),
-           DT, step, out["broken_at"], out["f"],
+           st.get("unloading_stiffness_ratio", 1.0), DT, step, out["broken_at"], out["f"],
            out["ti"], out["tj"])
     out["fn"], out["ft"], out["mn"], out["mt"] = unpack_bond_state(state, nb)
+    out["permanent"] = bond_permanent_set_force(state, nb)
     out["state"] = state
     return out
 
@@ -88,11 +89,36 @@ def test_block_equals_bond_by_bond_kernel_bitwise(seed):
     assert np.all(np.isfinite(a["f"]))
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_block_equals_bond_by_bond_kernel_bitwise_with_hysteresis_and_yield(seed):
+    """The hysteretic normal force (u = 6) with a plateau, from random permanent sets: bonds on the
+    loading line, below it and at the plateau, in the vectorised block as bond by bond, to the bit."""
+    st = random_bonds(seed)
+    rng = np.random.default_rng(seed + 100)
+    u = 6.0
+    # permanent sets around those of the stored forces' loading line, P = (u - 1) F: half above, half below
+    st["permanent"] = np.maximum(st["fn"], 0.0) * (u - 1.0) * rng.uniform(0.5, 1.5, st["fn"].size)
+    st["unloading_stiffness_ratio"] = u
+    area, _ = bond_section(BOND_RADIUS)
+    st["compressive_strength"] = float(np.quantile(st["fn"], 0.9)) / area
+    a = run(bond_forces, st)
+    b = run(bond_forces_reference, st)
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k
+    on = a["intact"] == 1
+    grew = on & (a["permanent"] > st["permanent"])
+    capped = on & np.isclose(a["fn"], st["compressive_strength"] * area, rtol=1e-12, atol=0.0)
+    assert grew.sum() >= 20 and capped.sum() >= 5 and (on & ~grew).sum() >= 20
+
+
 def test_bond_state_packs_and_unpacks():
     st = random_bonds(5, n_bonds=130)
-    back = unpack_bond_state(pack_bond_state(st["fn"], st["ft"], st["mn"], st["mt"]), 130)
+    p = np.arange(130.0)
+    state = pack_bond_state(st["fn"], st["ft"], st["mn"], st["mt"], p)
+    back = unpack_bond_state(state, 130)
     for a, b in zip(back, (st["fn"], st["ft"], st["mn"], st["mt"])):
         assert np.array_equal(a, b)
+    assert np.array_equal(bond_permanent_set_force(state, 130), p)
 
 
 def numpy_bond_update(st):

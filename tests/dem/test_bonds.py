@@ -320,3 +320,86 @@ def test_bond_compressive_strength_does_not_limit_tension():
     _, sim = simulation(sc)
     sim.run_steps(300)
     assert sim.bond_loads()[0][0] == pytest.approx(-SN * area * 2 * speed * dt * 300, rel=1e-9)
+
+
+# ----------------------------------------------------------------------------- hysteresis in compression
+def _hysteretic_pair(u, sigma_y=None, speed=0.05, dt=1e-7):
+    sc = pair_scenario(v=((speed, 0, 0), (-speed, 0, 0)), fixed=(True, True), dt=dt)
+    sc["particles"][1]["position"] = [1.995 * R, 0, 0]
+    sc["bonds"]["contact_while_bonded"] = False
+    sc["bonds"]["unloading_stiffness_ratio"] = u
+    if sigma_y is not None:
+        sc["bonds"]["compressive_strength"] = sigma_y
+    _, sim = simulation(sc)
+    return sim
+
+
+def _steps(sim, n):
+    out = []
+    for _ in range(n):
+        sim.run_steps(1)
+        out.append(sim.bond_loads()[0][0])
+    return np.array(out)
+
+
+def test_hysteretic_bond_loads_at_sn_unloads_at_u_sn_and_keeps_its_set():
+    """unloading_stiffness_ratio u (Walton-Braun in a bond): pressed, the force grows by the loading
+    increment S_n A v_rel dt per step; pulled back it falls u times faster, to zero after 1/u of the
+    pressing (the permanent set 1 - 1/u of it), and goes on into tension at u S_n A; pressed again it
+    climbs the unloading line back to the loading line and then follows S_n A again. Closed forms."""
+    u, speed, dt = 4.0, 0.05, 1e-7
+    area, _ = bond_section(BOND_RADIUS)
+    inc = SN * area * 2 * speed * dt               # loading increment per step at closing speed 2v
+    sim = _hysteretic_pair(u, speed=speed, dt=dt)
+    load = _steps(sim, 400)
+    k = np.arange(1, 401)
+    assert load == pytest.approx(inc * k, rel=1e-9)
+    sim.v[0, 0], sim.v[1, 0] = -speed, speed       # pull back
+    unload = _steps(sim, 200)
+    assert unload == pytest.approx(400 * inc - u * inc * np.arange(1, 201), rel=1e-9, abs=1e-9 * 400 * inc)
+    # zero after 400/u = 100 steps back: the set is 300 of the 400 steps pressed, (1 - 1/u)
+    assert unload[99] == pytest.approx(0.0, abs=1e-9 * 400 * inc)
+    sim.v[0, 0], sim.v[1, 0] = speed, -speed       # press again: up the unloading line, 200 steps to 400 inc
+    reload = _steps(sim, 300)
+    assert reload[:200] == pytest.approx(unload[-1] + u * inc * np.arange(1, 201), rel=1e-9, abs=1e-9 * 400 * inc)
+    # then on along the loading line, at S_n A again
+    assert reload[200:] == pytest.approx(400 * inc + inc * np.arange(1, 101), rel=1e-9)
+
+
+def test_hysteretic_bond_dissipates_the_share_one_minus_one_over_u():
+    """Pressed to a force F and let go back to zero force, the bond gives back F^2/(2 u S_n A) of the
+    F^2/(2 S_n A) done on it: the work it returns, summed step by step from its force and the
+    prescribed motion, is 1/u of the work done on it (the closed form of Walton and Braun's loop)."""
+    u, speed, dt = 9.0, 0.05, 1e-7
+    sim = _hysteretic_pair(u, speed=speed, dt=dt)
+    press = _steps(sim, 900)
+    sim.v[0, 0], sim.v[1, 0] = -speed, speed
+    back = _steps(sim, 100)                         # 900 / u steps back to zero force
+    step_length = 2 * speed * dt
+    work_in = np.sum(press) * step_length           # force after each step times the step: same rule both ways
+    work_out = np.sum(np.concatenate([[press[-1]], back[:-1]])) * step_length
+    assert back[-1] == pytest.approx(0.0, abs=1e-9 * press[-1])
+    assert work_out / work_in == pytest.approx(1.0 / u, rel=0.02)
+
+
+def test_hysteretic_bond_caps_at_the_compressive_strength_too():
+    """With both, the force follows the loading line up to sigma_y A, stays there, and unloads at
+    u S_n A from it."""
+    u, speed, dt = 3.0, 0.05, 1e-7
+    area, _ = bond_section(BOND_RADIUS)
+    inc = SN * area * 2 * speed * dt
+    sim = _hysteretic_pair(u, sigma_y=inc * 200 / area, speed=speed, dt=dt)
+    press = _steps(sim, 300)
+    assert press[:199] == pytest.approx(inc * np.arange(1, 200), rel=1e-9)
+    assert np.all(press[200:] == pytest.approx(inc * 200, rel=1e-12))
+    sim.v[0, 0], sim.v[1, 0] = -speed, speed
+    back = _steps(sim, 10)
+    assert back == pytest.approx(200 * inc - u * inc * np.arange(1, 11), rel=1e-9)
+
+
+def test_unloading_stiffness_ratio_below_one_is_refused():
+    from dem.errors import ScenarioError
+    sc = pair_scenario()
+    sc["bonds"]["unloading_stiffness_ratio"] = 0.5
+    with pytest.raises(ScenarioError, match=r"bonds.unloading_stiffness_ratio: 0.5 is out of range \(must be >= 1\)"):
+        simulation(sc)

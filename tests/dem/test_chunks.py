@@ -113,7 +113,7 @@ def test_bond_chunks_equal_the_gathered_per_bond_outputs(n_chunks):
 
     intact, state, broken, f, ti, tj = fresh()
     bond_forces(st["x"], st["v"], st["w"], st["radius"], st["bond_i"], st["bond_j"], intact, state,
-                SN, ST, BOND_RADIUS, st["strength"], 1e12, math.inf, DT, 7, broken, f, ti, tj)
+                SN, ST, BOND_RADIUS, st["strength"], 1e12, math.inf, 1.0, DT, 7, broken, f, ti, tj)
     force, torque = np.zeros((n, 3)), np.zeros((n, 3))
     gather_pair_forces(start, index, None, f, ti, tj, force, torque)
 
@@ -123,10 +123,10 @@ def test_bond_chunks_equal_the_gathered_per_bond_outputs(n_chunks):
     common = (st["x"], st["v"], st["w"], st["radius"], st["bond_i"], st["bond_j"])
     sums = np.zeros((n, 12))
     bond_run(0, cross.size, cross, True, n, False, *common, intact2, state2, *consts,
-             st["strength"], 1e12, math.inf, DT, 7, broken2, f2, ti2, tj2, sums)
+             st["strength"], 1e12, math.inf, 1.0, DT, 7, broken2, f2, ti2, tj2, sums)
     for t in range(n_chunks):
         bond_chunk(bounds[t], bounds[t + 1], k[t], k[t + 1], *common, start, index, intact2, state2,
-                   *consts, st["strength"], 1e12, math.inf, DT, 7, broken2, f2, ti2, tj2, sums)
+                   *consts, st["strength"], 1e12, math.inf, 1.0, DT, 7, broken2, f2, ti2, tj2, sums)
     assert np.array_equal(sums[:, 6:9], force) and np.array_equal(sums[:, 9:12], torque)
     assert np.array_equal(state2, state) and np.array_equal(intact2, intact)
     assert np.array_equal(broken2, broken)

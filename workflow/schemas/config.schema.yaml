@@ -34,7 +34,7 @@ properties:
     default: {seeds: [1, 2, 3], n_particles: null, particle_radius_mm: 1.3, use_bulk_density: false,
               rayleigh_fraction: 0.01, scale_bond_radius: false, start_gap_mm: 0.5, peak_force: instantaneous,
               bond_formation_distance_mm: null, contact_while_bonded: true, rolling_friction_torque: capped,
-              bond_compressive_strength_MPa: null,
+              bond_compressive_strength_MPa: null, bond_unloading_stiffness_ratio: null,
               plate: {density_kg_m3: 7850, shear_modulus_MPa: 70000, poisson_ratio: 0.3}}
     additionalProperties: false
     properties:
@@ -126,6 +126,17 @@ properties:
           keeps a permanent set; tension and shear unchanged). null: off, the bonds stay linear elastic as
           EDEM's manual documents them. A crushable substrate: it lowers the rebound and makes the force
           grow less than linearly with the impact speed.
+        default: null
+      bond_unloading_stiffness_ratio:
+        type: [number, "null"]
+        minimum: 1
+        maximum: 10000
+        description: >-
+          Beyond EDEM's documented model: a bond's unloading (and tensile) normal stiffness over its loading
+          one, X9 (Walton and Braun's hysteresis, in a bond). A compressed bond keeps the permanent set
+          (1 - 1/u) of its largest compression and dissipates that share of the work done on it, so that the
+          force is set by X9 and the rebound by u (about 1/e^2 for one bond). null or 1: off, the bonds stay
+          linear elastic as EDEM's manual documents them.
         default: null
       plate:
         type: object

@@ -133,6 +133,8 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
     }
     if si.get("bond_compressive_strength") is not None:   # optional: bonds yield in compression
         settings["bonds"]["compressive_strength"] = si["bond_compressive_strength"]
+    if si.get("bond_unloading_stiffness_ratio") is not None:   # optional: hysteretic bonds
+        settings["bonds"]["unloading_stiffness_ratio"] = si["bond_unloading_stiffness_ratio"]
     if not rolling_torque_cap:
         for inter in settings["interactions"]:
             inter["rolling_torque_cap"] = False
@@ -441,6 +443,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
         "damping_time_pot_steel_s": si.get("damping_time_ps", 0.0),
         "bond_compressive_strength_MPa": (si["bond_compressive_strength"] * 1e-6
                                           if "bond_compressive_strength" in si else None),
+        "bond_unloading_stiffness_ratio": si.get("bond_unloading_stiffness_ratio", 1.0),
         "added_mass_kg": float(added_mass),
         "added_mass_particles": int(top.size),
         "bond_radius_used_mm": si["bond_radius"] * 1e3,

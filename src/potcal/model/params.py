@@ -26,6 +26,7 @@ CHECKS = {
     "rolling": (lambda v: 0.0 <= v <= 1.0, "is out of range (rolling friction must be in [0, 1])"),
     "positive": (lambda v: v > 0.0, "must be positive"),
     "nonnegative": (lambda v: v >= 0.0, "must be >= 0"),
+    "ratio_at_least_one": (lambda v: v >= 1.0, "must be >= 1 (1: off)"),
 }
 
 
@@ -79,6 +80,11 @@ TABLE = (
           plausible=(1.0e-6, 1.0e3),
           description="compressive stress at which a bond's normal force stops growing (elastic-perfectly "
                       "plastic bond; beyond EDEM's documented model)"),
+    Param(None, "bond_unloading_stiffness_ratio", "-", "bond_unloading_stiffness_ratio", 1.0, "ratio_at_least_one",
+          optional=True, plausible=(1.0, 1.0e4),
+          description="a bond's unloading (and tensile) normal stiffness over its loading one, X9: hysteresis "
+                      "in compression with a permanent set (Walton-Braun in a bond; 1: off; beyond EDEM's "
+                      "documented model)"),
 )
 
 BY_KEY = {p.key: p for p in TABLE}
