@@ -54,10 +54,10 @@ def targets(raw):
     return f["impact_force_N"], f["ci_half_width_N"], e["mean"], e["ci_half_width"]
 
 
-def planes(points, around):
+def planes(points, around, first="sigma_y_Pa"):
     """ln F and ln e fitted as planes in (ln sigma_y, ln X9) through the three drops nearest to ``around``
     (log space): (coefficients of ln F, of ln e, the drops used), or None if they do not span a plane."""
-    x = np.log([[p["sigma_y_Pa"], p["X9"]] for p in points])
+    x = np.log([[p[first], p["X9"]] for p in points])
     near = np.argsort(np.linalg.norm(x - np.log(around), axis=1))[:3]
     a = np.column_stack([np.ones(3), x[near]])
     if abs(np.linalg.det(a)) < 1e-9:
@@ -71,7 +71,7 @@ def next_point(cf, ce, f_target, e_target, around, trust):
     """Newton's step on the planes towards both targets, when it stays within a factor ``trust`` of
     ``around`` in each parameter; otherwise the nearest point (log space) on the planes' line of the target
     restitution (the force is then out of reach on these planes).  Returns (sigma_y, X9, kind, sine of the
-    angle between the two planes' gradients)."""
+    angle between the two planes' gradients, the factors Newton's step would change the two by)."""
     x0 = np.log(around)
     gf, ge = cf[1:], ce[1:]
     sine = float(abs(gf[0] * ge[1] - gf[1] * ge[0]) / (np.linalg.norm(gf) * np.linalg.norm(ge)))
@@ -81,13 +81,14 @@ def next_point(cf, ce, f_target, e_target, around, trust):
         step = np.linalg.solve(np.array([gf, ge]), np.array([rf, re]))
     except np.linalg.LinAlgError:
         step = None
+    newton = None if step is None else [float(v) for v in np.exp(step)]
     if step is not None and np.all(np.abs(step) <= math.log(trust)):
         kind = "both targets"
     else:
         step = ge * re / (ge @ ge)
         kind = "restitution only"
     x = np.exp(x0 + step)
-    return float(x[0]), float(x[1]), kind, sine
+    return float(x[0]), float(x[1]), kind, sine, newton
 
 
 def main():
@@ -95,8 +96,13 @@ def main():
     ap.add_argument("--pot", help="packed pot folder (default: pack the paper's pot, seed 1, bulk density)")
     ap.add_argument("--workdir", default="/tmp/bond_yield_calibration", help="where the drops go")
     ap.add_argument("--raw", default=str(ROOT / "data/raw"), help="measurement sheets")
-    ap.add_argument("--start", nargs="+", default=["100:0.464", "50:0.464", "100:1.2"],
-                    help="three or more start points sigma_y[Pa]:X9[MN/m^3]")
+    ap.add_argument("--start", nargs="+",
+                    help="three or more start points FIRST:X9[MN/m^3] (default: 100:0.464 50:0.464 100:1.2 for "
+                         "sigma_y in Pa, 10:0.464 20:0.464 10:1.2 for u)")
+    ap.add_argument("--first", choices=["sigma_y", "u"], default="sigma_y",
+                    help="the first free parameter: the bonds' compressive strength sigma_y [Pa] (the default), "
+                         "or their unloading stiffness ratio u (hysteresis, bond_unloading_stiffness_ratio; "
+                         "sigma_y then off)")
     ap.add_argument("--bond-radius-mm", type=float, default=1.805, help="X11, held fixed")
     ap.add_argument("--plate-yield-MPa", type=float, default=0.1,
                     help="Thornton's limiting pressure of the pot-plate contact (0: elastic); the default "
@@ -124,21 +130,27 @@ def main():
     if a.plate_yield_MPa > 0:
         fixed["yield_pressure_pot_steel_MPa"] = a.plate_yield_MPa
 
-    def drop(sigma_pa, x9):
-        name = f"sy{sigma_pa:.6g}Pa_X9_{x9:.6g}"
+    first = "sigma_y_Pa" if a.first == "sigma_y" else "u"
+
+    def drop(value, x9):
+        name = (f"sy{value:.6g}Pa" if a.first == "sigma_y" else f"u{value:.6g}") + f"_X9_{x9:.6g}"
         out = work / name
         if not (out / "summary.json").exists():
-            params = dict(fixed, bond_stiffness_MN_per_m3=x9, bond_compressive_strength_MPa=sigma_pa * 1e-6)
+            params = dict(fixed, bond_stiffness_MN_per_m3=x9)
+            if a.first == "sigma_y":
+                params["bond_compressive_strength_MPa"] = value * 1e-6
+            else:
+                params["bond_unloading_stiffness_ratio"] = value
             pfile = work / f"{name}.json"
             pfile.write_text(json.dumps(params))
             subprocess.run([py, "-m", "potcal", "drop", "--pot", str(pot), "--params", str(pfile),
                             "--drop-height-mm", str(HEIGHT_MM), "-o", str(out), "--threads", "1"] + EDEM_LIKE,
                            check=True, stdout=subprocess.DEVNULL)
         s = json.loads((out / "summary.json").read_text())
-        row = {"sigma_y_Pa": sigma_pa, "X9": x9, "X11": a.bond_radius_mm, "instantaneous_N": s["peak_force_N"],
+        row = {first: value, "X9": x9, "X11": a.bond_radius_mm, "instantaneous_N": s["peak_force_N"],
                "stored_N": s["peak_force_stored_N"], "restitution": s["restitution"], "steps": s["steps"],
                "wall_seconds": s["wall_seconds"], "drop": name}
-        print(f"  sigma_y {sigma_pa:8.4g} Pa  X9 {x9:6.4g}  stored {row['stored_N']:6.3f} N  "
+        print(f"  {first} {value:8.4g}  X9 {x9:6.4g}  stored {row['stored_N']:6.3f} N  "
               f"instantaneous {row['instantaneous_N']:6.3f} N  e {row['restitution']}", flush=True)
         return row
 
@@ -146,27 +158,30 @@ def main():
         with ThreadPoolExecutor(2) as ex:
             return list(ex.map(lambda p: drop(*p), pairs))
 
+    if a.start is None:
+        a.start = ["100:0.464", "50:0.464", "100:1.2"] if a.first == "sigma_y" else ["10:0.464", "20:0.464", "10:1.2"]
     start = [tuple(float(v) for v in s.split(":")) for s in a.start]
     points = drops(start)
     around = start[0]
     solution, history = None, []
     status = "not converged" if a.iterations else "start points only"
     for it in range(a.iterations):
-        fit = planes([p for p in points if p["restitution"]], around)
+        fit = planes([p for p in points if p["restitution"]], around, first)
         if fit is None:
             status = "the start points do not span a plane"
             break
         cf, ce, near = fit
-        sigma, x9, kind, sine = next_point(cf, ce, f_t, e_t, around, a.trust)
+        sigma, x9, kind, sine, newton = next_point(cf, ce, f_t, e_t, around, a.trust)
         print(f"iteration {it + 1}: planes through {near} (sine of their gradients' angle {sine:.3f}; "
               f"d ln F / d ln (sigma_y, X9) = {cf[1]:.3f}, {cf[2]:.3f}; d ln e = {ce[1]:.3f}, {ce[2]:.3f}) "
-              f"-> {kind}: sigma_y {sigma:.4g} Pa, X9 {x9:.4g} MN/m^3", flush=True)
+              f"-> {kind}: {first} {sigma:.4g}, X9 {x9:.4g} MN/m^3", flush=True)
         sigma, x9 = float(f"{sigma:.4g}"), float(f"{x9:.4g}")
         new = drops([(sigma, x9), (float(f"{1.1 * sigma:.4g}"), x9)])
         points += new
         solution, around = new[0], (sigma, x9)
         history.append({"iteration": it + 1, "planes_through": near, "dlnF_dln_sigma_X9": cf[1:].tolist(),
                         "dlne_dln_sigma_X9": ce[1:].tolist(), "gradient_sine": sine, "step": kind,
+                        "newton_factors": newton,
                         "dropped": new[0]})
         e_ok = solution["restitution"] and abs(solution["restitution"] - e_t) < a.tol_restitution
         f_ok = abs(solution["stored_N"] / f_t - 1) < a.tol_force
@@ -175,7 +190,8 @@ def main():
             break
         if e_ok and kind == "restitution only":
             status = (f"force out of reach: {solution['stored_N']:.3f} N at the measured restitution, "
-                      f"{100 * (solution['stored_N'] / f_t - 1):+.1f} % from the target")
+                      f"{100 * (solution['stored_N'] / f_t - 1):+.1f} % from the target (Newton's step for "
+                      f"both would change the two parameters by the factors {newton})")
             break
     res = {"targets": {"force_N": f_t, "force_ci_half_width_N": f_hw, "restitution": e_t,
                        "restitution_ci_half_width": e_hw, "drop_height_mm": HEIGHT_MM},
@@ -183,9 +199,12 @@ def main():
            "pot": str(pot), "drops": points, "iterations": history, "status": status,
            "solution": solution,
            "solution_parameters": None if solution is None else dict(
-               fixed, bond_stiffness_MN_per_m3=solution["X9"], bond_compressive_strength_MPa=solution["sigma_y_Pa"] * 1e-6)}
-    dest = Path(a.json) if a.json else ROOT / "benchmarks/results" / ("bond_yield_calibration.json" if a.plate_yield_MPa > 0
-                                          else "bond_yield_calibration_elastic_plate.json")
+               fixed, bond_stiffness_MN_per_m3=solution["X9"],
+               **({"bond_compressive_strength_MPa": solution["sigma_y_Pa"] * 1e-6} if a.first == "sigma_y"
+                  else {"bond_unloading_stiffness_ratio": solution["u"]}))}
+    stem = "bond_yield_calibration" if a.first == "sigma_y" else "bond_hysteresis_calibration"
+    dest = Path(a.json) if a.json else ROOT / "benchmarks/results" / (
+        stem + ("" if a.plate_yield_MPa > 0 else "_elastic_plate") + ".json")
     dest.write_text(json.dumps(res, indent=1) + "\n")
     print(status, "; wrote", dest)
 
