@@ -17,9 +17,10 @@ parameters: the bonds' compressive strength sigma_y (``bond_compressive_strength
 at 350 mm (impacts.csv) and its mean pot-on-steel restitution (bounce.csv, dropped from 350 mm); the other
 heights are not used, so that they can judge the result (``peak_reading_by_height.py --params``).
 
-The search is Newton's in log space.  ln F and ln e are fitted as planes in (ln sigma_y, ln X9) through the
+The search is Newton's in log space.  ln F and ln e are fitted as planes in (ln sigma_y, ln X9) (or ln u with
+``--first u``: the bonds' unloading stiffness ratio instead, sigma_y off) through the
 three drops nearest (in that space) to the last solution; the planes are solved for the targets; the
-solution is dropped, beside a second point 10 % higher in sigma_y that keeps the planes local (two drops at
+solution is dropped, beside a second point 10 % higher in the first parameter that keeps the planes local (two drops at
 a time, one per core).  Where the two planes are nearly parallel (the two parameters move the force and the
 rebound together), Newton's step leaves the region (a factor over --trust in a parameter): the search then
 goes to the nearest point of the target restitution, and reports the force there and its distance from the
@@ -55,8 +56,8 @@ def targets(raw):
 
 
 def planes(points, around, first="sigma_y_Pa"):
-    """ln F and ln e fitted as planes in (ln sigma_y, ln X9) through the three drops nearest to ``around``
-    (log space): (coefficients of ln F, of ln e, the drops used), or None if they do not span a plane."""
+    """ln F and ln e fitted as planes in (ln first, ln X9; first: sigma_y or u) through the three drops
+    nearest to ``around`` (log space): (coefficients of ln F, of ln e, the drops used), or None if they do not span a plane."""
     x = np.log([[p[first], p["X9"]] for p in points])
     near = np.argsort(np.linalg.norm(x - np.log(around), axis=1))[:3]
     a = np.column_stack([np.ones(3), x[near]])
@@ -70,7 +71,7 @@ def planes(points, around, first="sigma_y_Pa"):
 def next_point(cf, ce, f_target, e_target, around, trust):
     """Newton's step on the planes towards both targets, when it stays within a factor ``trust`` of
     ``around`` in each parameter; otherwise the nearest point (log space) on the planes' line of the target
-    restitution (the force is then out of reach on these planes).  Returns (sigma_y, X9, kind, sine of the
+    restitution (the force is then out of reach on these planes).  Returns (first, X9, kind, sine of the
     angle between the two planes' gradients, the factors Newton's step would change the two by)."""
     x0 = np.log(around)
     gf, ge = cf[1:], ce[1:]
@@ -171,16 +172,16 @@ def main():
             status = "the start points do not span a plane"
             break
         cf, ce, near = fit
-        sigma, x9, kind, sine, newton = next_point(cf, ce, f_t, e_t, around, a.trust)
+        value, x9, kind, sine, newton = next_point(cf, ce, f_t, e_t, around, a.trust)
         print(f"iteration {it + 1}: planes through {near} (sine of their gradients' angle {sine:.3f}; "
-              f"d ln F / d ln (sigma_y, X9) = {cf[1]:.3f}, {cf[2]:.3f}; d ln e = {ce[1]:.3f}, {ce[2]:.3f}) "
-              f"-> {kind}: {first} {sigma:.4g}, X9 {x9:.4g} MN/m^3", flush=True)
-        sigma, x9 = float(f"{sigma:.4g}"), float(f"{x9:.4g}")
-        new = drops([(sigma, x9), (float(f"{1.1 * sigma:.4g}"), x9)])
+              f"d ln F / d ln ({a.first}, X9) = {cf[1]:.3f}, {cf[2]:.3f}; d ln e = {ce[1]:.3f}, {ce[2]:.3f}) "
+              f"-> {kind}: {first} {value:.4g}, X9 {x9:.4g} MN/m^3", flush=True)
+        value, x9 = float(f"{value:.4g}"), float(f"{x9:.4g}")
+        new = drops([(value, x9), (float(f"{1.1 * value:.4g}"), x9)])
         points += new
-        solution, around = new[0], (sigma, x9)
-        history.append({"iteration": it + 1, "planes_through": near, "dlnF_dln_sigma_X9": cf[1:].tolist(),
-                        "dlne_dln_sigma_X9": ce[1:].tolist(), "gradient_sine": sine, "step": kind,
+        solution, around = new[0], (value, x9)
+        history.append({"iteration": it + 1, "planes_through": near, "dlnF_dln_first_X9": cf[1:].tolist(),
+                        "dlne_dln_first_X9": ce[1:].tolist(), "first": first, "gradient_sine": sine, "step": kind,
                         "newton_factors": newton,
                         "dropped": new[0]})
         e_ok = solution["restitution"] and abs(solution["restitution"] - e_t) < a.tol_restitution

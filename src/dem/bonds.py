@@ -82,20 +82,25 @@ def bond_block_count(n_bonds):
 def bond_state_array(n_bonds):
     """Zeroed bond state in blocks of 64 bonds: state[b // 64, f, b % 64] with rows f = normal
     force, shear force (3), twisting moment, bending moment (3), and the permanent set of the
-    hysteretic normal force in force units (u S_n A times the set; 0 unless the unloading
+    normal force in force units (u S_n A times the set; 0 unless the bond yields or its unloading
     stiffness ratio u exceeds 1) (see :func:`bond_block`)."""
     return np.zeros((bond_block_count(n_bonds), 9, 64))
 
 
+def _flat_bond_state(state, n_bonds):
+    """The state as one row of its 9 fields per bond (a copy)."""
+    return state.transpose(0, 2, 1).reshape(-1, 9)[:n_bonds]
+
+
 def unpack_bond_state(state, n_bonds):
     """(normal_force (n,), shear_force (n,3), twisting_moment (n,), bending_moment (n,3)) copies."""
-    flat = state.transpose(0, 2, 1).reshape(-1, 9)[:n_bonds]
+    flat = _flat_bond_state(state, n_bonds)
     return flat[:, 0].copy(), flat[:, 1:4].copy(), flat[:, 4].copy(), flat[:, 5:8].copy()
 
 
 def bond_permanent_set_force(state, n_bonds):
     """The permanent set of each bond's hysteretic normal force, in force units (row 8), a copy."""
-    return state.transpose(0, 2, 1).reshape(-1, 9)[:n_bonds, 8].copy()
+    return _flat_bond_state(state, n_bonds)[:, 8].copy()
 
 
 def pack_bond_state(normal_force, shear_force, twisting_moment, bending_moment, permanent_set_force=None):
@@ -132,7 +137,8 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
     """One step of one bond from plain numbers (SI): centre distance (dx, dy, dz) from i to j,
     radii, v_j - v_i, w_i, w_j and the stored normal force fn, shear force fs, twisting moment mn
     and bending moment mb, and the permanent set ``plastic`` of the hysteretic normal force (force
-    units; read and changed only when its unloading ratio u > 1); kn is the loading increment
+    units: u S_n A times the set; it grows on the loading line and at the plateau, and is read only
+    when the unloading ratio u > 1); kn is the loading increment
     S_n A dt; ``compression`` = (yield_force sigma_y A, inf: off; unloading_ratio u, 1: off), one
     tuple so that a call passes at most 30 arguments (more, and Python calls with a packed tuple,
     which numba cannot inline).
@@ -200,13 +206,11 @@ def bond_update(dx, dy, dz, ri, rj, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
             flow = (fn - envelope) * (1.0 - 1.0 / unloading_ratio)
             fn -= flow
             plastic += flow
-        if fn > yield_force:   # and the plateau: flows at its limit
-            plastic += fn - yield_force
-            fn = yield_force
     else:
         fn = fn - kn * vn
-        if fn > yield_force:   # yields in compression: the force stays at its limit (inf: off)
-            fn = yield_force
+    if fn > yield_force:   # yields in compression: the force stays at its limit (inf: off), the set grows
+        plastic += fn - yield_force
+        fn = yield_force
     fsx -= kt * (vrx - vn * nx)
     fsy -= kt * (vry - vn * ny)
     fsz -= kt * (vrz - vn * nz)
