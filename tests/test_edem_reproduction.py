@@ -163,6 +163,26 @@ def test_edem_like_overlay_is_a_valid_config():
     assert dem["seeds"] == CONFIG["dem"]["seeds"]          # merged, not replaced
 
 
+def test_bond_hysteresis_overlay_is_a_valid_config_with_its_calibration_s_values():
+    """config/bond_hysteresis.yaml over edem_like.yaml over config.yaml: valid, the EDEM-like conventions
+    kept, and u and the plate's limiting pressure those of the calibration it names (its JSON)."""
+    import json
+    from potcal.config import check_config
+    from snakemake.utils import update_config, validate
+    cfg = copy.deepcopy(CONFIG)
+    for name in ("edem_like.yaml", "bond_hysteresis.yaml"):
+        update_config(cfg, yaml.safe_load((ROOT / "config" / name).read_text()))
+    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"), set_default=True)
+    check_config(cfg)
+    dem = cfg["dem"]
+    assert dem["contact_while_bonded"] is False and dem["bond_formation_distance_mm"] == 5.12
+    solution = json.loads((ROOT / "benchmarks/results/bond_hysteresis_calibration.json").read_text())
+    solution = solution["solution_parameters"]
+    assert dem["bond_unloading_stiffness_ratio"] == solution["bond_unloading_stiffness_ratio"]
+    assert dem["yield_pressure_pot_steel_MPa"] == solution["yield_pressure_pot_steel_MPa"]
+    assert dem["bond_compressive_strength_MPa"] is None and cfg["results_dir"] == "results_bond_hysteresis"
+
+
 def _pb12():
     pts = er.published_points(PAPER, FACTORS)
     t4 = pts[pts.table == "table4"]

@@ -184,19 +184,24 @@ def test_the_peak_force_setting_picks_the_run_s_impact_force(tmp_path, optimum, 
     assert s["impact_force_N"] == force and s["impact_force_definition"] == key
 
 
-def test_the_bond_compressive_strength_setting_reaches_the_drop_only_when_set(tmp_path, optimum, stub_drop):
-    """config dem.bond_compressive_strength_MPa joins the point's parameters (paper units, as the drop's
-    parameter table names it); null or absent leaves the paper's eleven alone (the bonds stay elastic)."""
+@pytest.mark.parametrize("key, value", [("bond_compressive_strength_MPa", 1e-4),
+                                        ("bond_unloading_stiffness_ratio", 36.16),
+                                        ("yield_pressure_pot_steel_MPa", 0.1)])
+def test_a_model_setting_beyond_the_paper_reaches_the_drop_only_when_set(tmp_path, optimum, stub_drop, key, value):
+    """config dem.<key> joins the point's parameters (paper units, as the drop's parameter table names it);
+    null or absent leaves the paper's eleven alone (the bonds stay elastic, the plate contact Hertzian)."""
     _, out = design(tmp_path, optimum)
     run = f"{POT_IDS[3]}-s1"
-    dem_stage.simulate_point(out, run, tmp_path, FACTORS, dict(SETTINGS, bond_compressive_strength_MPa=1e-4),
-                             350.0, tmp_path / "a")
-    dem_stage.simulate_point(out, run, tmp_path, FACTORS, dict(SETTINGS, bond_compressive_strength_MPa=None),
-                             350.0, tmp_path / "b")
+    dem_stage.simulate_point(out, run, tmp_path, FACTORS, dict(SETTINGS, **{key: value}), 350.0, tmp_path / "a")
+    dem_stage.simulate_point(out, run, tmp_path, FACTORS, dict(SETTINGS, **{key: None}), 350.0, tmp_path / "b")
     dem_stage.simulate_point(out, run, tmp_path, FACTORS, SETTINGS, 350.0, tmp_path / "c")
-    with_yield, null, absent = (c["params"] for c in stub_drop)
-    assert with_yield.pop("bond_compressive_strength_MPa") == 1e-4
-    assert with_yield == null == absent and "bond_compressive_strength_MPa" not in absent
+    with_it, null, absent = (c["params"] for c in stub_drop)
+    from potcal.model.drop import PAPER_OPTIMUM
+    from potcal.model.params import to_si
+    # a parameter the drop's table knows (an unknown name is refused), the rest at the paper's optimum
+    assert len(to_si({**PAPER_OPTIMUM, **with_it})) == len(to_si({**PAPER_OPTIMUM, **absent})) + 1
+    assert with_it.pop(key) == value
+    assert with_it == null == absent and key not in absent
     assert len(absent) == len(FACTORS)
 
 

@@ -52,10 +52,10 @@ def model_conventions(settings: dict) -> dict:
 
 def model_extras(settings: dict) -> dict:
     """The parameters beyond the paper's eleven that config ``dem`` sets for every run (paper units, as the
-    drop test's parameter set names them): the bonds' compressive strength and their unloading stiffness
-    ratio, each absent when null (off)."""
+    drop test's parameter set names them): the bonds' compressive strength, their unloading stiffness
+    ratio and the pot-plate contact's limiting pressure, each absent when null (off)."""
     extras = {}
-    for key in ("bond_compressive_strength_MPa", "bond_unloading_stiffness_ratio"):
+    for key in ("bond_compressive_strength_MPa", "bond_unloading_stiffness_ratio", "yield_pressure_pot_steel_MPa"):
         if settings.get(key) is not None:
             extras[key] = float(settings[key])
     return extras

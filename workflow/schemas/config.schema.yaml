@@ -35,6 +35,7 @@ properties:
               rayleigh_fraction: 0.01, scale_bond_radius: false, start_gap_mm: 0.5, peak_force: instantaneous,
               bond_formation_distance_mm: null, contact_while_bonded: true, rolling_friction_torque: capped,
               bond_compressive_strength_MPa: null, bond_unloading_stiffness_ratio: null,
+              yield_pressure_pot_steel_MPa: null,
               plate: {density_kg_m3: 7850, shear_modulus_MPa: 70000, poisson_ratio: 0.3}}
     additionalProperties: false
     properties:
@@ -137,6 +138,17 @@ properties:
           (1 - 1/u) of its largest compression and dissipates that share of the work done on it, so that the
           force is set by X9 and the rebound by u (about 1/e^2 for one bond). null or 1: off, the bonds stay
           linear elastic as EDEM's manual documents them.
+        default: null
+      yield_pressure_pot_steel_MPa:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        maximum: 100000
+        description: >-
+          Beyond EDEM's documented model: Thornton's limiting contact pressure [MPa] of every sphere-plate
+          contact (Hertz up to the yield overlap, then elastic-perfectly plastic, unloading on Thornton's
+          curve). null: off, Hertz as EDEM's manual documents it. In a bond-carried pot 0.1 MPa takes away
+          the 0.1 ms first-touch spike of the bottom spheres, so that the stored peak is the body's pulse at
+          every height (README, 'Beside EDEM'); the bond calibrations in benchmarks/ use it.
         default: null
       plate:
         type: object
