@@ -48,6 +48,15 @@ EDEM_LIKE = ["--bond-formation-distance-mm", "5.12", "--no-contact-while-bonded"
 HEIGHT_MM = 350
 
 
+def pack_edem_like_pot(out, seed=1):
+    """The paper's pot packed at ``seed`` with the bulk density into folder ``out``, unless it is there."""
+    out = Path(out)
+    if not (out / "pot.json").exists():
+        subprocess.run([sys.executable, "-m", "potcal", "pot", "--seed", str(seed), "-o", str(out), "--bulk-density"],
+                       check=True, stdout=subprocess.DEVNULL)
+    return out
+
+
 def targets(raw):
     """(force N, restitution) measured on the pot at 350 mm, and their 95 % half-widths."""
     _, rec = derive_all(read_raw_dir(raw), target_drop_height_mm=HEIGHT_MM)
@@ -119,11 +128,7 @@ def main():
     work = Path(a.workdir)
     work.mkdir(parents=True, exist_ok=True)
     py = sys.executable
-    pot = a.pot
-    if pot is None:
-        pot = work / "pot"
-        if not (pot / "pot.json").exists():
-            subprocess.run([py, "-m", "potcal", "pot", "--seed", "1", "-o", str(pot), "--bulk-density"], check=True)
+    pot = a.pot or pack_edem_like_pot(work / "pot")
     f_t, f_hw, e_t, e_hw = targets(a.raw)
     print(f"targets at {HEIGHT_MM} mm: force {f_t:.3f} N (+-{f_hw:.3f}), restitution {e_t:.3f} (+-{e_hw:.3f})")
 

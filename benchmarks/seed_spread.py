@@ -20,8 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
+from bond_yield_calibration import EDEM_LIKE, pack_edem_like_pot
+
 ROOT = Path(__file__).resolve().parents[1]
-EDEM_LIKE = ["--bond-formation-distance-mm", "5.12", "--no-contact-while-bonded"]
 
 
 def main():
@@ -39,11 +40,7 @@ def main():
     py = sys.executable
 
     def pot(seed):
-        out = work / f"pot_seed{seed}"
-        if not (out / "pot.json").exists():
-            subprocess.run([py, "-m", "potcal", "pot", "--seed", str(seed), "-o", str(out), "--bulk-density"],
-                           check=True, stdout=subprocess.DEVNULL)
-        return out
+        return pack_edem_like_pot(work / f"pot_seed{seed}", seed)
 
     sets = []
     for i, f in enumerate(a.params):

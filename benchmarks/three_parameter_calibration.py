@@ -34,12 +34,12 @@ from pathlib import Path
 
 import numpy as np
 
+from bond_yield_calibration import EDEM_LIKE, pack_edem_like_pot
 from potcal.model.drop import PAPER_OPTIMUM
 from potcal.properties import derive_all
 from potcal.sheets import read_raw_dir
 
 ROOT = Path(__file__).resolve().parents[1]
-EDEM_LIKE = ["--bond-formation-distance-mm", "5.12", "--no-contact-while-bonded"]
 PARAMETERS = ("X9", "sigma_y_Pa", "u")
 OUTPUTS = ("F350_N", "e350", "F50_N")
 FLAT = 0.05  # smallest singular value over the largest of the four points' spread below which they are flat
@@ -121,11 +121,7 @@ def main():
     work = Path(a.workdir)
     work.mkdir(parents=True, exist_ok=True)
     py = sys.executable
-    pot = a.pot
-    if pot is None:
-        pot = work / "pot"
-        if not (pot / "pot.json").exists():
-            subprocess.run([py, "-m", "potcal", "pot", "--seed", "1", "-o", str(pot), "--bulk-density"], check=True)
+    pot = a.pot or pack_edem_like_pot(work / "pot")
     target, half_width = measured(a.raw)
     print("targets:", {k: round(v, 3) for k, v in target.items()}, "95 % half-widths:",
           {k: round(v, 3) for k, v in half_width.items()})
