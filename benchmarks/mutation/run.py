@@ -39,7 +39,10 @@ MODULES = {
     "optimise": (["src/potcal/optimise.py"], ["tests/test_statistics.py"]),
     "properties": (["src/potcal/properties.py"], ["tests/test_properties.py", "tests/test_seedling_mass.py"]),
     "discrepancy": (["src/potcal/discrepancy/*"], ["tests/test_discrepancy.py"]),
-    "selection": (["src/potcal/discrepancy/selection.py"], ["tests/test_discrepancy.py"]),
+    # the folds, held-out scheme, goodness-of-fit tests, bootstrap and units, on hand-made data (fast);
+    # analyse(), which strings them together, is judged by test_discrepancy.py's planted data sets
+    # (minutes per mutant), so its mutants show as "no tests" here
+    "selection": (["src/potcal/discrepancy/selection.py"], ["tests/test_selection.py"]),
     # the rule that names a cause from the evidence (thresholds, ambiguity, penalty), on hand-made tables
     "naming": (["src/potcal/discrepancy/naming.py"], ["tests/test_naming.py"]),
     "sheets": (["src/potcal/sheets.py"], ["tests/test_sheets.py", "tests/test_malformed_inputs.py"]),

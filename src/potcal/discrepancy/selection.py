@@ -145,6 +145,19 @@ def gof_tests(model: Model, fit: Fit):
     return out
 
 
+def gain_bootstrap(e_base, e_ext, groups, n, seed):
+    """The gain's bootstrap: n resamples of the trials with replacement within each specimen-height group
+    (every resample keeps each group's size), each giving sqrt(mean e_base / mean e_ext) over the resampled
+    trials; e_base and e_ext are the per-trial squared held-out errors of the baseline and the extension."""
+    rng = np.random.default_rng(seed)
+    idx_by_group = [np.flatnonzero(groups == g) for g in np.unique(groups)]
+    ratios = np.empty(n)
+    for b in range(n):
+        pick = np.concatenate([rng.choice(ix, ix.size) for ix in idx_by_group])
+        ratios[b] = math.sqrt(e_base[pick].mean() / max(e_ext[pick].mean(), 1e-300))
+    return ratios
+
+
 def analyse(obs: Observations, emulator: Emulator, settings: Settings = Settings()):
     """The whole stage on one data set: the verdict dict, and tables for the report."""
     fw = Forward(emulator)
@@ -181,13 +194,7 @@ def analyse(obs: Observations, emulator: Emulator, settings: Settings = Settings
     e_base = (y - base_pred) ** 2
     e_ext = (y - ext_pred) ** 2
     rmse_b, rmse_e = float(np.sqrt(e_base.mean())), float(np.sqrt(e_ext.mean()))
-    rng = np.random.default_rng(settings.seed)
-    groups = obs.trials.group.values
-    idx_by_group = [np.flatnonzero(groups == g) for g in np.unique(groups)]
-    ratios = np.empty(settings.bootstrap)
-    for b in range(settings.bootstrap):
-        pick = np.concatenate([rng.choice(ix, ix.size) for ix in idx_by_group])
-        ratios[b] = math.sqrt(e_base[pick].mean() / max(e_ext[pick].mean(), 1e-300))
+    ratios = gain_bootstrap(e_base, e_ext, obs.trials.group.values, settings.bootstrap, settings.seed)
     gain = rmse_b / rmse_e if rmse_e > 0 else float("inf")
     # extrapolation: each drop height predicted by the model fitted to the other heights
     _, base_pred_h = heldout(model, None, "heights")

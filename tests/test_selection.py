@@ -1,0 +1,345 @@
+"""The discrepancy stage's selection, piece by piece (issue 17): the folds, the held-out scheme, the
+goodness-of-fit tests, the gain's bootstrap and the fitted parameters in physical units.
+
+The planted-effect tests (test_discrepancy.py) judge the whole stage in minutes per data set; here each
+piece runs on hand-made data in milliseconds and is compared with an independent value: statsmodels'
+ANOVA and least squares for the tests' statistics, the calibration of their p-values under the null,
+an exact enumeration of the stratified bootstrap, and closed-form impacts for the unit conversion.
+"""
+import itertools
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+import statsmodels.formula.api as smf
+from scipy import stats
+from statsmodels.stats.anova import anova_lm
+
+from potcal.discrepancy.catalogue import CANDIDATES
+from potcal.discrepancy.emulator import Emulator
+from potcal.discrepancy.forward import Forward
+from potcal.discrepancy.likelihood import Fit
+from potcal.discrepancy.observations import Observations
+from potcal.discrepancy.selection import (active_candidates, gain_bootstrap, gof_tests, heldout,
+                                          physical_parameters, trial_folds, untested)
+from potcal.synthesize import REFERENCE_EMULATOR
+
+HEIGHTS = (0.05, 0.15, 0.25, 0.35)
+
+
+def observations(n_per_group=5, heights=HEIGHTS, specimens=("pot",), rebound_heights=HEIGHTS,
+                 rebounds_per_height=5, sigma_force=None, sigma_restitution=None, use_order=False,
+                 use_water=False, seed=0, force_N=None):
+    """Hand-made observations: n_per_group trials at each specimen and height, rebounds at each
+    rebound height; forces lognormal around 5 N unless given."""
+    rng = np.random.default_rng(seed)
+    rows = [(s, h) for s in specimens for h in heights for _ in range(n_per_group)]
+    t = pd.DataFrame(rows, columns=["specimen", "drop_height_m"])
+    t["force_N"] = 5.0 * np.exp(0.05 * rng.standard_normal(len(t))) if force_N is None else force_N
+    t["water_content_pct"] = rng.uniform(20, 40, len(t)) if use_water else np.nan
+    t["order_frac"] = rng.permutation(len(t)) / max(len(t) - 1, 1) if use_order else np.nan
+    t["group"] = t.specimen + "@" + (t.drop_height_m * 1e3).round(1).astype(str)
+    rb = pd.DataFrame({"drop_height_m": np.repeat(rebound_heights, rebounds_per_height)})
+    rb["restitution"] = 0.2 * np.exp(0.05 * rng.standard_normal(len(rb)))
+    return Observations(t, rb, 0.0152, sigma_force, sigma_restitution, use_order, use_water,
+                        20.0 if use_water else 0.0)
+
+
+# --- the folds --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("n_per_group,k", [(5, 5), (7, 5), (12, 5), (3, 5), (6, 4)])
+def test_every_fold_holds_its_share_of_every_condition(n_per_group, k):
+    """Round-robin within each group: each fold gets floor(n/k) or ceil(n/k) of every group's trials
+    (and of every height's rebounds), and the first n mod k folds the larger share."""
+    obs = observations(n_per_group, specimens=("pot", "seedling"), rebounds_per_height=n_per_group)
+    fold_t, fold_r = trial_folds(obs, k, seed=3)
+    for labels, folds in ((obs.trials.group.values, fold_t), (obs.rebounds.drop_height_m.values, fold_r)):
+        for g in np.unique(labels):
+            counts = np.bincount(folds[labels == g], minlength=k)
+            expected = [n_per_group // k + (f < n_per_group % k) for f in range(k)]
+            assert counts.tolist() == expected, (g, counts)
+    assert fold_t.min() >= 0 and fold_t.max() == min(k, n_per_group) - 1
+
+
+def test_the_folds_are_shuffled_by_the_seed():
+    obs = observations(10, rebounds_per_height=10)
+    a_t, a_r = trial_folds(obs, 5, seed=0)
+    b_t, b_r = trial_folds(obs, 5, seed=0)
+    c_t, c_r = trial_folds(obs, 5, seed=1)
+    assert np.array_equal(a_t, b_t) and np.array_equal(a_r, b_r)
+    assert not np.array_equal(a_t, c_t) and not np.array_equal(a_r, c_r)
+    # not the unshuffled deal (0, 1, 2, 3, 4, 0, ...) in every group
+    plain = np.tile(np.arange(10) % 5, len(HEIGHTS))
+    assert not np.array_equal(a_t, plain) and not np.array_equal(a_r, plain)
+
+
+# --- the held-out scheme ----------------------------------------------------------------------------
+
+
+class RecordingModel:
+    """A model whose fit remembers which trials and rebounds it saw, and whose prediction of a held-out
+    trial is the mean force of the trials it was fitted to; its held-out nll is (trials, rebounds) counted
+    as 1 and 1000 each, so the total tells how many of each were scored."""
+
+    def __init__(self, obs):
+        self.obs = obs
+        self.fits = []
+
+    def fit(self, candidate, trials=None, rebounds=None, start=None):
+        f = SimpleNamespace(trials=set(trials.index), rebounds=set(rebounds.index),
+                            mean=float(trials.force_N.mean()), candidate=candidate, start=start)
+        self.fits.append(f)
+        return f
+
+    def predictive(self, fit, trials, rebounds):
+        assert not (set(trials.index) & fit.trials), "a held-out trial was in its own fit"
+        assert not (set(rebounds.index) & fit.rebounds), "a held-out rebound was in its own fit"
+        return len(trials) + 1000.0 * len(rebounds), np.full(len(trials), fit.mean)
+
+
+def test_each_trial_is_predicted_by_the_fit_that_left_its_fold_out():
+    obs = observations(6, specimens=("pot", "seedling"), force_N=np.arange(1.0, 49.0))
+    model = RecordingModel(obs)
+    nll, pred = heldout(model, "plastic_yield", seed=2, start=0.4)
+    fold_t, fold_r = trial_folds(obs, 5, seed=2)
+    assert len(model.fits) == 5
+    assert all(f.candidate == "plastic_yield" and f.start == 0.4 for f in model.fits)
+    every = set(obs.trials.index)
+    for f, fit in enumerate(model.fits):
+        assert fit.trials == every - set(np.flatnonzero(fold_t == f))
+        assert fit.rebounds == set(obs.rebounds.index) - set(np.flatnonzero(fold_r == f))
+        held = fold_t == f
+        assert np.allclose(pred[held], obs.trials.force_N[~held].mean())
+    # every trial and every rebound scored exactly once
+    assert nll == len(obs.trials) + 1000.0 * len(obs.rebounds)
+
+
+def test_leaving_one_height_out_extrapolates_to_it():
+    obs = observations(4, rebound_heights=(0.15, 0.35), rebounds_per_height=3,
+                       force_N=np.repeat([1.0, 2.0, 3.0, 4.0], 4))
+    model = RecordingModel(obs)
+    nll, pred = heldout(model, None, "heights")
+    assert len(model.fits) == len(HEIGHTS)
+    h = obs.trials.drop_height_m.values
+    hr = obs.rebounds.drop_height_m.values
+    for fit, height in zip(model.fits, HEIGHTS):
+        assert fit.trials == set(np.flatnonzero(~np.isclose(h, height)))
+        # the rebounds at the left-out height are held out with its trials; at a height without rebounds
+        # the fit keeps them all
+        assert fit.rebounds == set(np.flatnonzero(~np.isclose(hr, height)))
+    # each height predicted by the mean of the other three
+    assert np.allclose(pred, np.repeat([3.0, 8 / 3, 7 / 3, 2.0], 4))
+    assert nll == len(obs.trials) + 1000.0 * len(obs.rebounds)
+
+
+def test_rebounds_at_one_height_only_stay_in_every_fit():
+    """Leaving out the only rebound height would leave a fit with no restitution at all: those
+    rebounds stay in that fit (and are not scored), while the trials are still held out."""
+    obs = observations(3, rebound_heights=(0.35,), rebounds_per_height=4)
+    model = RecordingModel(obs)
+    nll, _ = heldout(model, None, "heights")
+    assert all(fit.rebounds == set(obs.rebounds.index) for fit in model.fits)
+    assert nll == len(obs.trials)
+
+
+# --- the goodness-of-fit tests ----------------------------------------------------------------------
+
+
+class FixedPrediction:
+    """A forward model predicting one log force for every trial and one log restitution for every rebound
+    (what a fitted level leaves when the emulator has no height dependence)."""
+
+    def __init__(self, loge=0.0):
+        self.loge = loge
+
+    def predict(self, obs, candidate, value, beta, trials=None, rebounds=None):
+        n = len(obs.trials)
+        return np.zeros(n), np.zeros(n), np.ones(n), np.full(len(obs.rebounds), self.loge), None
+
+
+def fitted(obs, candidate=None):
+    """The model above with its level (and the restitution's) fitted by maximum likelihood, as a Fit."""
+    y = np.log(obs.trials.force_N.values)
+    ye = np.log(obs.rebounds.restitution.values)
+    loge = float(ye.mean())
+    s2 = obs.sigma_force ** 2 if obs.sigma_force is not None else float(np.var(y))
+    s2e = obs.sigma_restitution ** 2 if obs.sigma_restitution is not None else float(np.var(ye))
+    model = SimpleNamespace(obs=obs, fw=FixedPrediction(loge))
+    return model, Fit(candidate, 0.0, -0.1, float(y.mean()), s2, s2e, 0.0)
+
+
+def one_way_anova(y, groups):
+    """(F, p) of a one-way ANOVA by statsmodels."""
+    table = anova_lm(smf.ols("y ~ C(g)", data=pd.DataFrame({"y": y, "g": groups})).fit())
+    return float(table.F.iloc[0]), float(table["PR(>F)"].iloc[0])
+
+
+def test_lack_of_fit_is_the_one_way_anova_of_the_standardised_residuals():
+    force = 5.0 * np.exp(np.repeat([0.0, 0.08, 0.15, 0.0], 5) + 0.04 * np.random.default_rng(4).standard_normal(20))
+    obs = observations(5, force_N=force, seed=4)
+    model, fit = fitted(obs)
+    p = gof_tests(model, fit)
+    _, p_force = one_way_anova(np.log(force), obs.trials.group.values)
+    _, p_rest = one_way_anova(np.log(obs.rebounds.restitution.values), obs.rebounds.drop_height_m.values)
+    assert p["lack_of_fit_force"] == pytest.approx(p_force, rel=1e-9)
+    assert p_force < 0.01        # the planted group offsets are found
+    assert p["lack_of_fit_restitution"] == pytest.approx(p_rest, rel=1e-9)
+    # a candidate's parameter costs the lack-of-fit one more degree of freedom
+    f_force, _ = one_way_anova(np.log(force), obs.trials.group.values)
+    _, fit_c = fitted(obs, "plastic_yield")
+    assert gof_tests(model, fit_c)["lack_of_fit_force"] == pytest.approx(stats.f.sf(f_force * 3 / 2, 2, 16), rel=1e-9)
+
+
+def test_no_lack_of_fit_test_without_pure_error_or_enough_groups():
+    one_each = observations(1, rebounds_per_height=1)
+    assert "lack_of_fit_force" not in gof_tests(*fitted(one_each))
+    assert "lack_of_fit_restitution" not in gof_tests(*fitted(one_each))
+    single_height = observations(5, heights=(0.35,), rebound_heights=(0.35,))
+    p = gof_tests(*fitted(single_height))
+    assert "lack_of_fit_force" not in p and "lack_of_fit_restitution" not in p
+    assert "scatter_by_height" not in p
+
+
+@pytest.mark.parametrize("known_scatter", [False, True])
+def test_lack_of_fit_p_values_are_uniform_under_the_null(known_scatter):
+    """With nothing planted and the level fitted, each lack-of-fit p-value is uniform on (0, 1): the
+    degrees of freedom are right (the level costs one, with a known or a fitted scatter)."""
+    s = 0.05
+    p_force, p_rest = [], []
+    for seed in range(400):
+        obs = observations(4, seed=100 + seed, rebounds_per_height=4,
+                           sigma_force=s if known_scatter else None,
+                           sigma_restitution=s if known_scatter else None)
+        p = gof_tests(*fitted(obs))
+        p_force.append(p["lack_of_fit_force"])
+        p_rest.append(p["lack_of_fit_restitution"])
+    for ps in (p_force, p_rest):
+        assert stats.kstest(ps, "uniform").pvalue > 1e-3
+
+
+def test_the_trend_tests_are_the_within_group_least_squares_slopes():
+    obs = observations(6, use_order=True, use_water=True, seed=7)
+    t = obs.trials
+    # plant a drift with the trial order, none with the water content
+    t["force_N"] *= np.exp(0.2 * t.order_frac.values)
+    model, fit = fitted(obs)
+    p = gof_tests(model, fit)
+    z = np.log(t.force_N.values)
+    for key, col in (("trend_order", "order_frac"), ("trend_water_content", "water_content_pct")):
+        ols = smf.ols("z ~ C(g) + x", data=pd.DataFrame({"z": z, "g": t.group.values, "x": t[col].values})).fit()
+        assert p[key] == pytest.approx(float(ols.pvalues["x"]), rel=1e-8)
+    assert p["trend_order"] < 0.01 < p["trend_water_content"]
+    assert "trend_order" not in gof_tests(*fitted(observations(6, use_water=True, seed=7)))
+
+
+def test_scatter_by_height_is_the_brown_forsythe_test():
+    """Levene's test about the median: a one-way ANOVA of |z - median of its group|; planted: a trial
+    scatter that grows with the drop height."""
+    rng = np.random.default_rng(5)
+    scale = np.repeat([0.01, 0.02, 0.06, 0.12], 8)
+    obs = observations(8, force_N=5.0 * np.exp(scale * rng.standard_normal(32)))
+    p = gof_tests(*fitted(obs))["scatter_by_height"]
+    z = np.log(obs.trials.force_N.values)
+    g = obs.trials.group.values
+    dev = np.abs(z - pd.Series(z).groupby(g).transform("median").values)
+    assert p == pytest.approx(one_way_anova(dev, g)[1], rel=1e-9)
+    assert p < 0.01
+
+
+# --- the gain's bootstrap ---------------------------------------------------------------------------
+
+
+def test_a_uniform_gain_is_the_same_in_every_resample():
+    rng = np.random.default_rng(0)
+    e_base = rng.uniform(0.5, 2.0, 20)
+    ratios = gain_bootstrap(e_base, e_base / 4.0, np.repeat(list("abcd"), 5), 300, seed=1)
+    assert ratios.shape == (300,) and np.allclose(ratios, 2.0)
+
+
+def test_the_bootstrap_resamples_within_groups():
+    """Two groups of two trials: each group's two draws with replacement give 4 equally likely ordered
+    outcomes, so the gain takes 16 equally likely values; 20000 resamples must reproduce their
+    frequencies (within 4.5 binomial standard deviations)."""
+    e_base = np.array([1.0, 2.0, 3.0, 5.0])
+    e_ext = np.array([1.0, 1.0, 2.0, 1.0])
+    groups = np.array(["a", "a", "b", "b"])
+    exact = {}
+    for pa in itertools.product([0, 1], repeat=2):
+        for pb in itertools.product([2, 3], repeat=2):
+            pick = list(pa + pb)
+            r = round(math.sqrt(e_base[pick].mean() / e_ext[pick].mean()), 9)
+            exact[r] = exact.get(r, 0.0) + 1 / 16
+    n = 20000
+    ratios = np.round(gain_bootstrap(e_base, e_ext, groups, n, seed=0), 9)
+    values, counts = np.unique(ratios, return_counts=True)
+    assert set(values) == set(exact)
+    for v, c in zip(values, counts):
+        p = exact[v]
+        assert abs(c / n - p) < 4.5 * math.sqrt(p * (1 - p) / n), (v, c / n, p)
+    assert np.array_equal(ratios, np.round(gain_bootstrap(e_base, e_ext, groups, n, seed=0), 9))
+
+
+# --- which candidates the data can test -------------------------------------------------------------
+
+
+def test_the_candidates_the_data_cannot_test_are_named_with_the_reason():
+    bare = observations(5)
+    assert set(active_candidates(bare)) | set(untested(bare)) == set(CANDIDATES)
+    assert not set(active_candidates(bare)) & set(untested(bare))
+    assert set(untested(bare)) == {"water_content", "sensor_drift", "added_mass"}
+    assert "no seedling trials" == untested(bare)["added_mass"]
+    full = observations(5, specimens=("pot", "seedling"), use_order=True, use_water=True)
+    assert set(active_candidates(full)) == set(CANDIDATES) and untested(full) == {}
+    fixed = observations(5, sigma_force=0.05)
+    assert "sensor_sampling" in untested(fixed) and "sensor_sampling" not in active_candidates(fixed)
+
+
+# --- the fitted parameters in physical units -------------------------------------------------------
+
+
+def test_the_effective_stiffness_reproduces_the_fitted_peak_and_duration():
+    """physical_parameters turns the fitted level into a contact stiffness by F ~ K^(1/(n+1)) and
+    T ~ K^(-1/(n+1)) at a fixed impact speed; an emulator given that stiffness must then drop to the
+    fitted level's peak and to the stated contact duration."""
+    em = Emulator.read(REFERENCE_EMULATOR)
+    fw = Forward(em)
+    obs = observations(5)
+    beta = em.damping_ratio
+    ref = fw.reference(beta, obs.pot_mass_kg)
+    for scale in (0.5, 1.7):
+        fit = Fit("added_mass", 0.2, beta, math.log(scale * ref["peak_force"]), 0.0025, 0.0025, 0.0)
+        out = physical_parameters(fw, obs, fit)
+        stiff = Emulator(out["effective_stiffness_N_per_m_n"], em.exponent, beta, em.pot_mass_kg,
+                         em.sensel_fractions, em.sensel_area_m2, em.reference_height_m)
+        again = Forward(stiff).reference(beta, obs.pot_mass_kg)
+        assert again["peak_force"] == pytest.approx(out["elastic_peak_350mm_N"], rel=2e-3)
+        assert again["contact_duration"] == pytest.approx(out["contact_duration_350mm_s"], rel=2e-2)
+        assert out["stiffness_factor"] == pytest.approx(out["effective_stiffness_N_per_m_n"] / em.stiffness)
+        assert out["force_scatter_cv"] == pytest.approx(math.sqrt(math.exp(0.0025) - 1.0))
+        assert out["added_mass_g"] == pytest.approx(0.2 * obs.pot_mass_kg * 1e3)
+
+
+def test_each_candidate_parameter_in_physical_units():
+    em = Emulator.read(REFERENCE_EMULATOR)
+    fw = Forward(em)
+    obs = observations(5)
+    beta = em.damping_ratio
+    level = math.log(6.0)
+
+    def out(candidate, v):
+        return physical_parameters(fw, obs, Fit(candidate, v, beta, level, 0.0025, 0.0025, 0.0))
+
+    t_ref = out(None, 0.0)["contact_duration_350mm_s"]
+    assert out("sensor_sampling", 0.25)["scan_interval_s"] == pytest.approx(0.25 * t_ref)
+    assert out("sensor_sampling", 0.25)["scan_rate_Hz"] == pytest.approx(1.0 / (0.25 * t_ref))
+    assert out("sensor_sampling", 0.0)["scan_rate_Hz"] is None
+    # the saturation pressure is the fraction of the peak force spread over one sensel: kPa
+    assert out("sensor_saturation", 0.5)["saturation_pressure_kPa"] == pytest.approx(0.5 * 6.0 / em.sensel_area_m2 / 1e3)
+    assert out("rate_dependent_damping", 0.3)["damping_time_s"] == pytest.approx(0.3 * t_ref)
+    assert out("plastic_yield", 0.6)["yield_force_N"] == pytest.approx(3.6)
+    assert out("water_content", 0.02)["stiffness_per_pct"] == 0.02
+    assert out("sensor_drift", -0.1)["drift"] == -0.1
+    assert "yield_force_N" not in out(None, 0.0)
