@@ -13,7 +13,6 @@ figure; docs/dem.md quotes them.
 """
 import argparse
 import copy
-import math
 import json
 import sys
 import time
@@ -25,7 +24,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_cluster import scenario  # noqa: E402
 
-from dem.bonds import bond_constants, bond_forces, bond_forces_reference  # noqa: E402
+from dem.bonds import bond_constants, bond_forces, bond_forces_reference, bond_yield_force  # noqa: E402
 from dem.contacts import gather_pair_forces, sphere_contact_forces  # noqa: E402
 from dem.engine import finish_and_start, pair_and_bond_forces  # noqa: E402
 from dem.neighbours import build_pair_list  # noqa: E402
@@ -107,7 +106,7 @@ def step_forces_figures(sim, repeats):
             s.pair_overlap, s.pair_normal, s.bond_i, s.bond_j, s.bond_start, s.bond_index,
             s.bond_chunks, s.bond_cross, s.intact, s.bond_state, *consts,
             float(bp["normal_strength"]), float(bp["shear_strength"]),
-            float(bp["compressive_strength"]) * math.pi * float(bp["radius"]) ** 2,
+            bond_yield_force(float(bp["compressive_strength"]), consts[4]),
             float(bp["unloading_stiffness_ratio"]), 1, s.broken_at, s.bond_f,
             s.bond_ti, s.bond_tj, s.particle_sums)
     sec = seconds_per_call(pair_and_bond_forces, args, repeats)

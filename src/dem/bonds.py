@@ -74,6 +74,13 @@ def bond_constants(normal_stiffness, shear_stiffness, bond_radius, dt):
 
 
 @njit(cache=True, inline="always")
+def bond_yield_force(compressive_strength, inv_area):
+    """The compressive normal force (N) at which a bond yields: its compressive strength (Pa) times its
+    area, from the 1/A of :func:`bond_constants` (inf: never)."""
+    return compressive_strength / inv_area
+
+
+@njit(cache=True, inline="always")
 def bond_block_count(n_bonds):
     """Number of :func:`bond_block` blocks covering n_bonds bonds."""
     return (n_bonds + 63) // 64
@@ -458,7 +465,7 @@ def bond_forces(x, v, w, radius, bond_i, bond_j, intact, state, normal_stiffness
     """
     kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
         normal_stiffness, shear_stiffness, bond_radius, dt)
-    yield_force = compressive_strength / inv_area
+    yield_force = bond_yield_force(compressive_strength, inv_area)
     p_hi = x.shape[0]
     for blk in prange(bond_block_count(bond_i.shape[0])):
         bond_block(blk, p_hi, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist,
@@ -474,7 +481,7 @@ def bond_forces_reference(x, v, w, radius, bond_i, bond_j, intact, state, normal
     """:func:`bond_forces` bond by bond with the exact kernel (for tests and benchmarks)."""
     kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
         normal_stiffness, shear_stiffness, bond_radius, dt)
-    yield_force = compressive_strength / inv_area
+    yield_force = bond_yield_force(compressive_strength, inv_area)
     for b in prange(bond_i.shape[0]):
         bond_force(b, x, v, w, radius, bond_i, bond_j, intact, state, kn, kt, k_twist, k_bend,
                    inv_area, edge_bend, edge_twist, normal_strength, shear_strength, yield_force, unloading_ratio, dt, step,

@@ -13,7 +13,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from .bonds import bond_chunk, bond_constants, bond_run, bond_state_array, unpack_bond_state
+from .bonds import bond_chunk, bond_constants, bond_run, bond_state_array, bond_yield_force, unpack_bond_state
 from .contact_model import HISTORY_WIDTH, LAW_TABLE, LAW_TABLE_DEFAULTS
 from .contacts import pair_chunk
 from .integrator import kick_drift_particle, kick_drift_predict, predict_velocities, reset_forces
@@ -207,8 +207,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     dt_inc = 0.0 if forces_only else dt
     kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
         bond_normal_stiffness, bond_shear_stiffness, bond_radius, dt_inc)
-    # the compressive force at which a bond yields (its strength in compression times its area)
-    yield_force = bond_compressive_strength / inv_area
+    yield_force = bond_yield_force(bond_compressive_strength, inv_area)
     if forces_only:
         predict_velocities(v, w, vp, wp, force, torque, inv_mass, inv_inertia, 0.0)
         reset_forces(force, torque, mass, inv_mass, gravity)
