@@ -17,7 +17,7 @@ import statsmodels.formula.api as smf
 from scipy import stats
 from statsmodels.stats.anova import anova_lm
 
-from potcal.discrepancy.catalogue import CANDIDATES
+from potcal.discrepancy.catalogue import CANDIDATES, CATALOGUE
 from potcal.discrepancy.emulator import Emulator
 from potcal.discrepancy.forward import Forward
 from potcal.discrepancy.likelihood import Fit
@@ -62,6 +62,12 @@ def test_every_fold_holds_its_share_of_every_condition(n_per_group, k):
             expected = [n_per_group // k + (f < n_per_group % k) for f in range(k)]
             assert counts.tolist() == expected, (g, counts)
     assert fold_t.min() >= 0 and fold_t.max() == min(k, n_per_group) - 1
+
+
+def test_the_folds_default_to_five_seeded_by_zero():
+    obs = observations(12, rebounds_per_height=12)
+    a, b = trial_folds(obs), trial_folds(obs, 5, 0)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
 
 
 def test_the_folds_are_shuffled_by_the_seed():
@@ -135,6 +141,22 @@ def test_leaving_one_height_out_extrapolates_to_it():
     assert nll == len(obs.trials) + 1000.0 * len(obs.rebounds)
 
 
+def test_the_default_folds_and_rebounds_beside_the_trial_heights():
+    """heldout's defaults are the selection's: 5 seeded folds (seed 0) by group; by height, a rebound at a
+    height without trials is never held out."""
+    obs = observations(6, force_N=np.arange(1.0, 25.0), rebounds_per_height=6)
+    model = RecordingModel(obs)
+    heldout(model, None)
+    fold_t, _ = trial_folds(obs, 5, 0)
+    assert fold_t.tolist() == trial_folds(obs)[0].tolist()
+    assert [f.trials for f in model.fits] == [set(np.flatnonzero(fold_t != f)) for f in range(5)]
+    obs = observations(3, heights=(0.15, 0.35), rebound_heights=(0.15, 0.25, 0.35), rebounds_per_height=2)
+    model = RecordingModel(obs)
+    heldout(model, None, "heights")
+    at_250 = set(np.flatnonzero(np.isclose(obs.rebounds.drop_height_m.values, 0.25)))
+    assert len(model.fits) == 2 and all(at_250 <= f.rebounds for f in model.fits)
+
+
 def test_rebounds_at_one_height_only_stay_in_every_fit():
     """Leaving out the only rebound height would leave a fit with no restitution at all: those
     rebounds stay in that fit (and are not scored), while the trials are still held out."""
@@ -150,14 +172,19 @@ def test_rebounds_at_one_height_only_stay_in_every_fit():
 
 class FixedPrediction:
     """A forward model predicting one log force for every trial and one log restitution for every rebound
-    (what a fitted level leaves when the emulator has no height dependence)."""
+    (what a fitted level leaves when the emulator has no height dependence), or the given per-trial log
+    force factors and extra variances; it remembers the arguments it was called with."""
 
-    def __init__(self, loge=0.0):
-        self.loge = loge
+    def __init__(self, loge=0.0, logf=None, var=None):
+        self.loge, self.logf, self.var = loge, logf, var
+        self.calls = []
 
     def predict(self, obs, candidate, value, beta, trials=None, rebounds=None):
+        self.calls.append((candidate, value, beta))
         n = len(obs.trials)
-        return np.zeros(n), np.zeros(n), np.ones(n), np.full(len(obs.rebounds), self.loge), None
+        logf = np.zeros(n) if self.logf is None else self.logf
+        var = np.zeros(n) if self.var is None else self.var
+        return logf, var, np.ones(n), np.full(len(obs.rebounds), self.loge), None
 
 
 def fitted(obs, candidate=None):
@@ -169,6 +196,51 @@ def fitted(obs, candidate=None):
     s2e = obs.sigma_restitution ** 2 if obs.sigma_restitution is not None else float(np.var(ye))
     model = SimpleNamespace(obs=obs, fw=FixedPrediction(loge))
     return model, Fit(candidate, 0.0, -0.1, float(y.mean()), s2, s2e, 0.0)
+
+
+def test_the_tests_standardise_by_the_prediction_and_its_variance():
+    """With the scatter known, the lack-of-fit statistic is the chi-square of the standardised group means,
+    sum over groups of n_g mean_g((ln F - ln f - a) / sqrt(s^2 + var))^2 on G - 1 degrees of freedom, here
+    by hand with a per-group prediction ln f and extra variance var; and the model is asked for the fit's
+    own candidate, value and damping."""
+    rng = np.random.default_rng(8)
+    offsets = np.repeat([0.3, -0.2, 0.1, 0.0], 5)
+    extra = np.repeat([0.001, 0.004, 0.002, 0.003], 5)
+    force = 5.0 * np.exp(offsets + 0.06 * rng.standard_normal(20))
+    obs = observations(5, force_N=force, sigma_force=0.05)
+    fw = FixedPrediction(logf=offsets, var=extra)
+    model = SimpleNamespace(obs=obs, fw=fw)
+    fit = Fit("added_mass", 0.25, -0.3, math.log(5.0), 0.05 ** 2, 0.0025, 0.0)
+    p = gof_tests(model, fit)
+    assert fw.calls == [("added_mass", 0.25, -0.3)]
+    z = (np.log(force) - offsets - math.log(5.0)) / np.sqrt(0.05 ** 2 + extra)
+    chi = sum(5 * z[i:i + 5].mean() ** 2 for i in range(0, 20, 5))
+    assert p["lack_of_fit_force"] == pytest.approx(stats.chi2.sf(chi, 4 - 2), rel=1e-9)
+    assert "scatter_by_height" not in p          # with the scatter known, its spread is not evidence
+
+
+def test_the_tests_at_their_smallest_sizes():
+    """Each test runs as soon as it has one degree of freedom of each kind, and not before."""
+    # two groups, one spare trial: lack of fit on (1, 1) degrees of freedom, as statsmodels
+    force = np.array([5.0, 5.1, 5.6])
+    obs = observations(1, heights=(0.15, 0.35), force_N=np.zeros(2) + 1, rebound_heights=(0.15, 0.35))
+    obs.trials = pd.concat([obs.trials, obs.trials.iloc[[1]]], ignore_index=True)
+    obs.trials["force_N"] = force
+    obs.rebounds = pd.DataFrame({"drop_height_m": [0.15, 0.15, 0.35], "restitution": [0.2, 0.21, 0.3]})
+    p = gof_tests(*fitted(obs))
+    assert p["lack_of_fit_force"] == pytest.approx(one_way_anova(np.log(force), obs.trials.group.values)[1])
+    assert p["lack_of_fit_restitution"] == pytest.approx(
+        one_way_anova(np.log(obs.rebounds.restitution.values), obs.rebounds.drop_height_m.values)[1])
+    # a single group: no lack of fit, not even with the scatter known
+    single = observations(3, heights=(0.35,), sigma_force=0.05, sigma_restitution=0.05)
+    assert "lack_of_fit_force" not in gof_tests(*fitted(single))
+    two = observations(3, heights=(0.15, 0.35), sigma_force=0.05)
+    assert "lack_of_fit_force" in gof_tests(*fitted(two))
+    # identical trials within every group (no pure error; four, so that their mean is exact): no F test
+    flat = observations(4, force_N=np.repeat([4.0, 5.0, 6.0, 7.0], 4), rebounds_per_height=4)
+    flat.rebounds["restitution"] = np.repeat([0.3, 0.25, 0.22, 0.2], 4)
+    p = gof_tests(*fitted(flat))
+    assert "lack_of_fit_force" not in p and "lack_of_fit_restitution" not in p
 
 
 def one_way_anova(y, groups):
@@ -235,6 +307,57 @@ def test_the_trend_tests_are_the_within_group_least_squares_slopes():
     assert "trend_order" not in gof_tests(*fitted(observations(6, use_water=True, seed=7)))
 
 
+def test_the_trend_tests_at_their_edges():
+    obs = observations(4, use_order=True, seed=9)
+    t = obs.trials
+    # a covariate that is constant within each group carries no within-group trend: no test
+    t["order_frac"] = np.repeat([0.1, 0.4, 0.6, 0.9], 4)
+    assert "trend_order" not in gof_tests(*fitted(obs))
+    # a narrow covariate (sum of its squared deviations far below 1) is still tested
+    t["order_frac"] = np.tile([0.0, 0.01, 0.02, 0.03], 4)
+    z = np.log(t.force_N.values)
+    ols = smf.ols("z ~ C(g) + x", data=pd.DataFrame({"z": z, "g": t.group.values, "x": t.order_frac.values})).fit()
+    assert gof_tests(*fitted(obs))["trend_order"] == pytest.approx(float(ols.pvalues["x"]), rel=1e-8)
+    # one residual degree of freedom (N = G + 2), as statsmodels
+    small = observations(1, heights=(0.15, 0.35), use_order=True)
+    small.trials = pd.concat([small.trials] * 2, ignore_index=True)
+    small.trials["force_N"] = [5.0, 6.0, 5.3, 6.4]
+    small.trials["order_frac"] = [0.0, 0.2, 1.0, 0.7]
+    t = small.trials
+    ols = smf.ols("z ~ C(g) + x", data=pd.DataFrame({"z": np.log(t.force_N.values), "g": t.group.values,
+                                                     "x": t.order_frac.values})).fit()
+    assert ols.df_resid == 1
+    assert gof_tests(*fitted(small))["trend_order"] == pytest.approx(float(ols.pvalues["x"]), rel=1e-8)
+    # an exact within-group line is a trend (p 0); a flat one is none (p 1)
+    line = observations(4, use_order=True)
+    line.trials["order_frac"] = np.tile([0.0, 0.25, 0.5, 0.75], 4)
+    line.trials["force_N"] = 5.0 * np.exp(np.repeat([0.0, 0.1, 0.2, 0.3], 4) + 0.2 * line.trials.order_frac)
+    assert gof_tests(*fitted(line))["trend_order"] < 1e-100
+    line.trials["force_N"] = 5.0 * np.exp(np.repeat([0.0, 0.1, 0.2, 0.3], 4))
+    assert gof_tests(*fitted(line))["trend_order"] == 1.0
+
+
+def test_the_scatter_test_needs_two_groups_of_two():
+    """Groups of one trial have no scatter and are left out; with fewer than two groups left, no test."""
+    two = observations(2, heights=(0.15, 0.35), force_N=[5.0, 5.2, 6.0, 6.9])
+    z = np.log([5.0, 5.2, 6.0, 6.9])
+    g = two.trials.group.values
+    dev = np.abs(z - pd.Series(z).groupby(g).transform("median").values)
+    assert gof_tests(*fitted(two))["scatter_by_height"] == pytest.approx(one_way_anova(dev, g)[1], rel=1e-9)
+    # a singleton group beside two pairs: the test on the pairs alone
+    three = observations(2, heights=(0.05, 0.15, 0.35), force_N=[5.0, 5.2, 6.0, 6.9, 7.0, 7.7])
+    three.trials = three.trials.drop(index=1).reset_index(drop=True)
+    z = np.log(three.trials.force_N.values)
+    g = three.trials.group.values
+    keep = g != g[0]
+    dev = np.abs(z - pd.Series(z).groupby(g).transform("median").values)
+    assert gof_tests(*fitted(three))["scatter_by_height"] == pytest.approx(one_way_anova(dev[keep], g[keep])[1],
+                                                                            rel=1e-9)
+    one_pair = observations(2, heights=(0.15, 0.35), force_N=[5.0, 5.2, 6.0, 6.9])
+    one_pair.trials = one_pair.trials.drop(index=3).reset_index(drop=True)
+    assert "scatter_by_height" not in gof_tests(*fitted(one_pair))
+
+
 def test_scatter_by_height_is_the_brown_forsythe_test():
     """Levene's test about the median: a one-way ANOVA of |z - median of its group|; planted: a trial
     scatter that grows with the drop height."""
@@ -260,16 +383,16 @@ def test_a_uniform_gain_is_the_same_in_every_resample():
 
 
 def test_the_bootstrap_resamples_within_groups():
-    """Two groups of two trials: each group's two draws with replacement give 4 equally likely ordered
-    outcomes, so the gain takes 16 equally likely values; 20000 resamples must reproduce their
-    frequencies (within 4.5 binomial standard deviations)."""
-    e_base = np.array([1.0, 2.0, 3.0, 5.0])
-    e_ext = np.array([1.0, 1.0, 2.0, 1.0])
-    groups = np.array(["a", "a", "b", "b"])
+    """Groups of one, two and two trials: each group's draws with replacement give 1, 4 and 4 equally
+    likely ordered outcomes, so the gain takes 16 equally likely values; 20000 resamples must reproduce
+    their frequencies (within 4.5 binomial standard deviations)."""
+    e_base = np.array([4.0, 1.0, 2.0, 3.0, 5.0])
+    e_ext = np.array([1.0, 1.0, 1.0, 2.0, 1.0])
+    groups = np.array(["c", "a", "a", "b", "b"])
     exact = {}
-    for pa in itertools.product([0, 1], repeat=2):
-        for pb in itertools.product([2, 3], repeat=2):
-            pick = list(pa + pb)
+    for pa in itertools.product([1, 2], repeat=2):
+        for pb in itertools.product([3, 4], repeat=2):
+            pick = [0, *pa, *pb]
             r = round(math.sqrt(e_base[pick].mean() / e_ext[pick].mean()), 9)
             exact[r] = exact.get(r, 0.0) + 1 / 16
     n = 20000
@@ -295,6 +418,20 @@ def test_the_candidates_the_data_cannot_test_are_named_with_the_reason():
     assert set(active_candidates(full)) == set(CANDIDATES) and untested(full) == {}
     fixed = observations(5, sigma_force=0.05)
     assert "sensor_sampling" in untested(fixed) and "sensor_sampling" not in active_candidates(fixed)
+    assert untested(bare) == {"water_content": "no measured water content per trial",
+                              "sensor_drift": "no measured trial order", "added_mass": "no seedling trials"}
+    assert untested(fixed)["sensor_sampling"] == ("its signature is the trial-to-trial scatter, which is not "
+                                                  "measured here")
+
+
+@pytest.mark.parametrize("missing", ["sensor_sampling", "added_mass", "water_content", "sensor_drift"])
+def test_one_untestable_candidate_leaves_the_others_in_catalogue_order(missing):
+    kw = dict(specimens=("pot", "seedling"), use_order=True, use_water=True)
+    kw.update({"sensor_sampling": {"sigma_force": 0.05}, "added_mass": {"specimens": ("pot",)},
+               "water_content": {"use_water": False}, "sensor_drift": {"use_order": False}}[missing])
+    obs = observations(5, **kw)
+    assert active_candidates(obs) == [c.name for c in CATALOGUE if c.name != missing]
+    assert list(untested(obs)) == [missing]
 
 
 # --- the fitted parameters in physical units -------------------------------------------------------
@@ -320,6 +457,9 @@ def test_the_effective_stiffness_reproduces_the_fitted_peak_and_duration():
         assert out["stiffness_factor"] == pytest.approx(out["effective_stiffness_N_per_m_n"] / em.stiffness)
         assert out["force_scatter_cv"] == pytest.approx(math.sqrt(math.exp(0.0025) - 1.0))
         assert out["added_mass_g"] == pytest.approx(0.2 * obs.pot_mass_kg * 1e3)
+        assert out["added_mass_rel"] == 0.2
+        assert (out["exponent"], out["damping_ratio"]) == (em.exponent, beta)
+        assert out["restitution_350mm"] == ref["restitution"]
 
 
 def test_each_candidate_parameter_in_physical_units():
@@ -336,6 +476,9 @@ def test_each_candidate_parameter_in_physical_units():
     assert out("sensor_sampling", 0.25)["scan_interval_s"] == pytest.approx(0.25 * t_ref)
     assert out("sensor_sampling", 0.25)["scan_rate_Hz"] == pytest.approx(1.0 / (0.25 * t_ref))
     assert out("sensor_sampling", 0.0)["scan_rate_Hz"] is None
+    for candidate, key in (("sensor_sampling", "scan_interval_rel"), ("sensor_saturation", "saturation_rel"),
+                           ("rate_dependent_damping", "damping_time_rel"), ("plastic_yield", "yield_force_rel")):
+        assert out(candidate, 0.35)[key] == 0.35
     # the saturation pressure is the fraction of the peak force spread over one sensel: kPa
     assert out("sensor_saturation", 0.5)["saturation_pressure_kPa"] == pytest.approx(0.5 * 6.0 / em.sensel_area_m2 / 1e3)
     assert out("rate_dependent_damping", 0.3)["damping_time_s"] == pytest.approx(0.3 * t_ref)

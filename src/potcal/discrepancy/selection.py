@@ -81,7 +81,7 @@ def heldout(model: Model, candidate, scheme="groups", k=5, seed=0, start=None):
     for f in range(n_folds):
         tr = fold_t != f
         rr = fold_r != f
-        if not rr.any() or not (~rr).any() and scheme == "heights":
+        if not rr.any():
             rr = np.ones(len(obs.rebounds), bool)  # rebounds at this height only: keep them in the fit
         held_r = obs.rebounds[~rr]
         fit = model.fit(candidate, obs.trials[tr], obs.rebounds[rr], start=start)
@@ -137,7 +137,10 @@ def gof_tests(model: Model, fit: Fit):
                 resid = r - slope * xc
                 dof = N - G - 1
                 se = math.sqrt(np.sum(resid ** 2) / dof / np.sum(xc ** 2)) if dof > 0 else np.inf
-                out[name] = float(2 * stats.t.sf(abs(slope / se), dof)) if se > 0 else 1.0
+                if se > 0:
+                    out[name] = float(2 * stats.t.sf(abs(slope / se), dof))
+                else:  # an exact line: a trend if it slopes at all
+                    out[name] = 0.0 if slope != 0 else 1.0
     if obs.sigma_force is None and G > 1:
         samples = [z[groups == g] for g in ng.index if (groups == g).sum() > 1]
         if len(samples) > 1:
