@@ -155,6 +155,8 @@ def test_the_default_folds_and_rebounds_beside_the_trial_heights():
     heldout(model, None, "heights")
     at_250 = set(np.flatnonzero(np.isclose(obs.rebounds.drop_height_m.values, 0.25)))
     assert len(model.fits) == 2 and all(at_250 <= f.rebounds for f in model.fits)
+    with pytest.raises(ValueError, match="scheme 'folds', expected 'groups' or 'heights'"):
+        heldout(model, None, "folds")
 
 
 def test_rebounds_at_one_height_only_stay_in_every_fit():
@@ -222,7 +224,7 @@ def test_the_tests_standardise_by_the_prediction_and_its_variance():
 def test_the_tests_at_their_smallest_sizes():
     """Each test runs as soon as it has one degree of freedom of each kind, and not before."""
     # two groups, one spare trial: lack of fit on (1, 1) degrees of freedom, as statsmodels
-    force = np.array([5.0, 5.1, 5.6])
+    force = np.array([5.0, 5.55, 5.6])         # a pure-error sum of squares far below 1 in z units
     obs = observations(1, heights=(0.15, 0.35), force_N=np.zeros(2) + 1, rebound_heights=(0.15, 0.35))
     obs.trials = pd.concat([obs.trials, obs.trials.iloc[[1]]], ignore_index=True)
     obs.trials["force_N"] = force
@@ -328,34 +330,49 @@ def test_the_trend_tests_at_their_edges():
                                                      "x": t.order_frac.values})).fit()
     assert ols.df_resid == 1
     assert gof_tests(*fitted(small))["trend_order"] == pytest.approx(float(ols.pvalues["x"]), rel=1e-8)
-    # an exact within-group line is a trend (p 0); a flat one is none (p 1)
-    line = observations(4, use_order=True)
-    line.trials["order_frac"] = np.tile([0.0, 0.25, 0.5, 0.75], 4)
-    line.trials["force_N"] = 5.0 * np.exp(np.repeat([0.0, 0.1, 0.2, 0.3], 4) + 0.2 * line.trials.order_frac)
-    assert gof_tests(*fitted(line))["trend_order"] < 1e-100
-    line.trials["force_N"] = 5.0 * np.exp(np.repeat([0.0, 0.1, 0.2, 0.3], 4))
-    assert gof_tests(*fitted(line))["trend_order"] == 1.0
+    # no residual degree of freedom left (N = G + 1): no trend test
+    none_left = observations(1, heights=(0.15, 0.35), use_order=True)
+    none_left.trials = pd.concat([none_left.trials, none_left.trials.iloc[[1]]], ignore_index=True)
+    none_left.trials["force_N"] = [5.0, 6.0, 6.3]
+    none_left.trials["order_frac"] = [0.0, 0.2, 1.0]
+    assert "trend_order" not in gof_tests(*fitted(none_left))
+    # an exact within-group line is a trend (p 0), a flat one none (p 1): readings of 1 N and predictions
+    # in binary fractions, so that every residual is exact
+    line = observations(4, use_order=True, force_N=np.ones(16))
+    x = np.tile([0.0, 0.5, 1.0, 1.5], 4)
+    line.trials["order_frac"] = x
+    for slope, p in ((0.5, 0.0), (0.0, 1.0)):
+        fw = FixedPrediction(logf=-(np.repeat([0.0, 0.25, 0.5, 0.75], 4) + slope * x))
+        fit = Fit(None, 0.0, -0.1, 0.0, 1.0, 0.0025, 0.0)
+        assert gof_tests(SimpleNamespace(obs=line, fw=fw), fit)["trend_order"] == p
 
 
 def test_the_scatter_test_needs_two_groups_of_two():
     """Groups of one trial have no scatter and are left out; with fewer than two groups left, no test."""
-    two = observations(2, heights=(0.15, 0.35), force_N=[5.0, 5.2, 6.0, 6.9])
-    z = np.log([5.0, 5.2, 6.0, 6.9])
-    g = two.trials.group.values
-    dev = np.abs(z - pd.Series(z).groupby(g).transform("median").values)
-    assert gof_tests(*fitted(two))["scatter_by_height"] == pytest.approx(one_way_anova(dev, g)[1], rel=1e-9)
-    # a singleton group beside two pairs: the test on the pairs alone
-    three = observations(2, heights=(0.05, 0.15, 0.35), force_N=[5.0, 5.2, 6.0, 6.9, 7.0, 7.7])
-    three.trials = three.trials.drop(index=1).reset_index(drop=True)
-    z = np.log(three.trials.force_N.values)
-    g = three.trials.group.values
-    keep = g != g[0]
-    dev = np.abs(z - pd.Series(z).groupby(g).transform("median").values)
-    assert gof_tests(*fitted(three))["scatter_by_height"] == pytest.approx(one_way_anova(dev[keep], g[keep])[1],
-                                                                            rel=1e-9)
-    one_pair = observations(2, heights=(0.15, 0.35), force_N=[5.0, 5.2, 6.0, 6.9])
-    one_pair.trials = one_pair.trials.drop(index=3).reset_index(drop=True)
-    assert "scatter_by_height" not in gof_tests(*fitted(one_pair))
+    forces = [5.0, 5.2, 5.5, 6.0, 6.9, 6.1, 7.0, 7.7, 7.1]
+
+    def brown_forsythe(obs):
+        z = np.log(obs.trials.force_N.values)
+        g = obs.trials.group.values
+        dev = np.abs(z - pd.Series(z).groupby(g).transform("median").values)
+        return one_way_anova(dev, g)[1]
+
+    two = observations(3, heights=(0.15, 0.35), force_N=forces[:6])
+    assert gof_tests(*fitted(two))["scatter_by_height"] == pytest.approx(brown_forsythe(two), rel=1e-9, abs=0)
+    # a singleton group beside two groups of three: the test on those two alone
+    three = observations(3, heights=(0.05, 0.15, 0.35), force_N=forces)
+    three.trials = three.trials.drop(index=[1, 2]).reset_index(drop=True)
+    pairs = three.trials[three.trials.group != three.trials.group[0]]
+    assert gof_tests(*fitted(three))["scatter_by_height"] == pytest.approx(
+        brown_forsythe(SimpleNamespace(trials=pairs)), rel=1e-9, abs=0)
+    assert gof_tests(*fitted(three))["scatter_by_height"] != pytest.approx(brown_forsythe(three), rel=1e-3)
+    # a group of two counts (the others of three)
+    mixed = observations(3, heights=(0.05, 0.15, 0.35), force_N=forces)
+    mixed.trials = mixed.trials.drop(index=[8]).reset_index(drop=True)
+    assert gof_tests(*fitted(mixed))["scatter_by_height"] == pytest.approx(brown_forsythe(mixed), rel=1e-9, abs=0)
+    one_group = observations(3, heights=(0.15, 0.35), force_N=forces[:6])
+    one_group.trials = one_group.trials.drop(index=[4, 5]).reset_index(drop=True)
+    assert "scatter_by_height" not in gof_tests(*fitted(one_group))
 
 
 def test_scatter_by_height_is_the_brown_forsythe_test():
@@ -486,3 +503,95 @@ def test_each_candidate_parameter_in_physical_units():
     assert out("water_content", 0.02)["stiffness_per_pct"] == 0.02
     assert out("sensor_drift", -0.1)["drift"] == -0.1
     assert "yield_force_N" not in out(None, 0.0)
+
+
+# --- the stage put together -------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def small_planted(tmp_path_factory):
+    """A small synthetic data set (3 trials per specimen and height, 3 rebounds per height, no water
+    content or trial order) with added mass planted, analysed with a short bootstrap."""
+    from potcal.discrepancy import analyse, observations as read_observations
+    from potcal.discrepancy.naming import Settings
+    from potcal.sheets import read_raw_dir
+    from potcal.synthesize import synthesize
+
+    raw = tmp_path_factory.mktemp("small")
+    em = Emulator.read(REFERENCE_EMULATOR)
+    synthesize("added_mass", 0.3, 4, 0.03, raw / "sheets", raw / "truth.json", em, trials_per_height=3,
+               rebounds_per_height=3, n_pots=3, columns=("pot_id",))
+    obs = read_observations(read_raw_dir(raw / "sheets"), raw / "sheets")
+    settings = Settings(bootstrap=200, seed=3)
+    return (obs, em, settings) + analyse(obs, em, settings)
+
+
+def test_the_stage_composes_its_parts(small_planted):
+    """The verdict and the tables of analyse() are its parts put together as documented: each candidate's
+    held-out nll is heldout()'s, its evidence the baseline's minus its own minus the ln(N)/2 penalty, the
+    goodness-of-fit columns gof_tests()'s, the gain the ratio of the held-out RMS errors and its interval
+    the 2.5 and 97.5 % quantiles of gain_bootstrap() over them, the extrapolated predictions heldout()'s
+    by height."""
+    from potcal.discrepancy.likelihood import Model
+
+    obs, em, settings, verdict, table, residuals = small_planted
+    model = Model(Forward(em), obs)
+    n_obs = len(obs.trials) + len(obs.rebounds)
+    assert (verdict["n_trials"], verdict["n_rebounds"]) == (len(obs.trials), len(obs.rebounds)) == (24, 12)
+    assert verdict["candidates_tested"] == active_candidates(obs) == table.candidate.tolist()[1:]
+    assert set(untested(obs)) == {"water_content", "sensor_drift"}
+    assert all(any(n.startswith(c + " is not tested") for n in verdict["notes"]) for c in untested(obs))
+    base_nll, base_pred = heldout(model, None, seed=settings.seed)
+    row = table.set_index("candidate")
+    assert row.loc["baseline", "heldout_nll"] == pytest.approx(base_nll, rel=1e-12)
+    assert row.loc["baseline", "penalty"] == 0.0 and row.loc["baseline", "evidence_nats"] == 0.0
+    y = obs.trials.force_N.values
+    for name in active_candidates(obs):
+        fit = model.fit(name)
+        r = row.loc[name]
+        if name == "added_mass":   # (each candidate's held-out refits cost seconds: the named one here)
+            nll, _ = heldout(model, name, seed=settings.seed, start=fit.value)
+            assert r.heldout_nll == pytest.approx(nll, rel=1e-9)
+        assert r.penalty == pytest.approx(0.5 * math.log(n_obs))
+        assert r.score == pytest.approx(r.heldout_nll + r.penalty)
+        assert r.evidence_nats == pytest.approx(base_nll - r.heldout_nll - r.penalty, abs=1e-6)
+        assert r.fit_nll == pytest.approx(fit.nll, rel=1e-9)
+        assert r.value == pytest.approx(fit.value, rel=1e-9)
+        assert r.parameter == CANDIDATES[name].parameters[0].name
+        assert verdict["evidence"][name]["score"] == pytest.approx(r.evidence_nats)
+        assert verdict["evidence"][name]["gof_pass"] == bool(r.gof_pass)
+        for key, p in gof_tests(model, fit).items():
+            assert r["gof_" + key] == pytest.approx(p, rel=1e-6)
+        assert r.gof_pass == (min(p for p in gof_tests(model, fit).values()) >= settings.gof_alpha)
+    # the planted cause is named, and the gain is measured on the trials held out
+    assert verdict["cause"] == "added_mass"
+    assert np.allclose(residuals.baseline_heldout_N, base_pred)
+    named_fit = model.fit("added_mass")
+    ext_pred = heldout(model, "added_mass", seed=settings.seed, start=named_fit.value)[1]
+    assert np.allclose(residuals.extended_heldout_N, ext_pred, rtol=1e-9)
+    rmse_b, rmse_e = np.sqrt(np.mean((y - base_pred) ** 2)), np.sqrt(np.mean((y - ext_pred) ** 2))
+    assert verdict["baseline_heldout_rmse_N"] == pytest.approx(rmse_b)
+    assert verdict["extended_heldout_rmse_N"] == pytest.approx(rmse_e, rel=1e-9)
+    assert verdict["gain"] == pytest.approx(rmse_b / rmse_e, rel=1e-9) and verdict["gain"] > 1.2
+    ratios = gain_bootstrap((y - base_pred) ** 2, (y - ext_pred) ** 2, obs.trials.group.values, 200, 3)
+    assert verdict["gain_ci"] == pytest.approx(list(np.quantile(ratios, [0.025, 0.975])), rel=1e-9)
+    # extrapolation to each height from the others
+    base_h = heldout(model, None, "heights")[1]
+    ext_h = heldout(model, "added_mass", "heights", start=named_fit.value)[1]
+    assert np.allclose(residuals.baseline_heldout_height_N, base_h)
+    assert np.allclose(residuals.extended_heldout_height_N, ext_h, rtol=1e-9)
+    assert verdict["baseline_heldout_height_rmse_N"] == pytest.approx(np.sqrt(np.mean((y - base_h) ** 2)))
+    assert verdict["gain_heldout_height"] == pytest.approx(
+        np.sqrt(np.mean((y - base_h) ** 2)) / np.sqrt(np.mean((y - ext_h) ** 2)), rel=1e-9)
+    # the parameters before and after, and the in-sample fits
+    assert verdict["parameters_before"] == pytest.approx(physical_parameters(model.fw, obs, model.fit(None)),
+                                                        rel=1e-6)
+    assert verdict["parameters_after"]["added_mass_rel"] == pytest.approx(named_fit.value, rel=1e-9)
+    base_fit = model.fit(None)
+    mean = model.fw.predict(obs, None, 0.0, base_fit.beta)[2]
+    assert np.allclose(residuals.baseline_fit_N, math.exp(base_fit.log_level) * mean)
+    mean = model.fw.predict(obs, "added_mass", named_fit.value, named_fit.beta)[2]
+    assert np.allclose(residuals.extended_fit_N, math.exp(named_fit.log_level) * mean, rtol=1e-9)
+    assert verdict["rules"]["penalty_nats_per_parameter"] == pytest.approx(0.5 * math.log(n_obs))
+    assert verdict["separated_by"] == {"added_mass": CANDIDATES["added_mass"].separated_by}
+    assert verdict["closest_candidate"] == "added_mass"

@@ -66,6 +66,8 @@ def heldout(model: Model, candidate, scheme="groups", k=5, seed=0, start=None):
     score the selection uses); "heights": leave one drop height out (extrapolation to a height
     the model was not fitted to)."""
     obs = model.obs
+    if scheme not in ("groups", "heights"):
+        raise ValueError(f"heldout: scheme {scheme!r}, expected 'groups' or 'heights'")
     if scheme == "heights":
         hs = np.round(obs.trials.drop_height_m.values, 9)
         hr = np.round(obs.rebounds.drop_height_m.values, 9)
@@ -132,11 +134,11 @@ def gof_tests(model: Model, fit: Fit):
             x = t[col].values
             r = z - means.reindex(groups).values  # within-group: the trend is not the height's
             xc = x - pd.Series(x).groupby(groups).transform("mean").values
-            if np.sum(xc ** 2) > 0:
+            dof = N - G - 1
+            if dof > 0 and np.sum(xc ** 2) > 0:
                 slope = np.sum(xc * r) / np.sum(xc ** 2)
                 resid = r - slope * xc
-                dof = N - G - 1
-                se = math.sqrt(np.sum(resid ** 2) / dof / np.sum(xc ** 2)) if dof > 0 else np.inf
+                se = math.sqrt(np.sum(resid ** 2) / dof / np.sum(xc ** 2))
                 if se > 0:
                     out[name] = float(2 * stats.t.sf(abs(slope / se), dof))
                 else:  # an exact line: a trend if it slopes at all
