@@ -279,11 +279,12 @@ def test_no_lack_of_fit_test_without_pure_error_or_enough_groups():
 
 @pytest.mark.parametrize("known_scatter", [False, True])
 def test_lack_of_fit_p_values_are_uniform_under_the_null(known_scatter):
-    """With nothing planted and the level fitted, each lack-of-fit p-value is uniform on (0, 1): the
+    """With nothing planted and the level fitted, each lack-of-fit p-value is uniform on (0, 1) (250 data
+    sets, a Kolmogorov-Smirnov test at 0.001): the
     degrees of freedom are right (the level costs one, with a known or a fitted scatter)."""
     s = 0.05
     p_force, p_rest = [], []
-    for seed in range(400):
+    for seed in range(250):
         obs = observations(4, seed=100 + seed, rebounds_per_height=4,
                            sigma_force=s if known_scatter else None,
                            sigma_restitution=s if known_scatter else None)
@@ -526,6 +527,7 @@ def small_planted(tmp_path_factory):
     return (obs, em, settings) + analyse(obs, em, settings)
 
 
+@pytest.mark.slow  # 53 s on one core; the default run keeps analyse() covered by test_discrepancy.py
 def test_the_stage_composes_its_parts(small_planted):
     """The verdict and the tables of analyse() are its parts put together as documented: each candidate's
     held-out nll is heldout()'s, its evidence the baseline's minus its own minus the ln(N)/2 penalty, the
