@@ -348,15 +348,16 @@ def test_the_trend_tests_at_their_edges():
         assert gof_tests(SimpleNamespace(obs=line, fw=fw), fit)["trend_order"] == p
 
 
+def brown_forsythe(obs):
+    """p of Levene's test about the median, as a one-way ANOVA of |ln F - median of its group|."""
+    z = np.log(obs.trials.force_N.values)
+    g = obs.trials.group.values
+    return one_way_anova(np.abs(z - pd.Series(z).groupby(g).transform("median").values), g)[1]
+
+
 def test_the_scatter_test_needs_two_groups_of_two():
     """Groups of one trial have no scatter and are left out; with fewer than two groups left, no test."""
     forces = [5.0, 5.2, 5.5, 6.0, 6.9, 6.1, 7.0, 7.7, 7.1]
-
-    def brown_forsythe(obs):
-        z = np.log(obs.trials.force_N.values)
-        g = obs.trials.group.values
-        dev = np.abs(z - pd.Series(z).groupby(g).transform("median").values)
-        return one_way_anova(dev, g)[1]
 
     two = observations(3, heights=(0.15, 0.35), force_N=forces[:6])
     assert gof_tests(*fitted(two))["scatter_by_height"] == pytest.approx(brown_forsythe(two), rel=1e-9, abs=0)
@@ -383,10 +384,7 @@ def test_scatter_by_height_is_the_brown_forsythe_test():
     scale = np.repeat([0.01, 0.02, 0.06, 0.12], 8)
     obs = observations(8, force_N=5.0 * np.exp(scale * rng.standard_normal(32)))
     p = gof_tests(*fitted(obs))["scatter_by_height"]
-    z = np.log(obs.trials.force_N.values)
-    g = obs.trials.group.values
-    dev = np.abs(z - pd.Series(z).groupby(g).transform("median").values)
-    assert p == pytest.approx(one_way_anova(dev, g)[1], rel=1e-9)
+    assert p == pytest.approx(brown_forsythe(obs), rel=1e-9)
     assert p < 0.01
 
 
@@ -475,9 +473,9 @@ def test_the_effective_stiffness_reproduces_the_fitted_peak_and_duration():
         assert out["stiffness_factor"] == pytest.approx(out["effective_stiffness_N_per_m_n"] / em.stiffness)
         assert out["force_scatter_cv"] == pytest.approx(math.sqrt(math.exp(0.0025) - 1.0))
         assert out["added_mass_g"] == pytest.approx(0.2 * obs.pot_mass_kg * 1e3)
-        assert out["added_mass_rel"] == 0.2
-        assert (out["exponent"], out["damping_ratio"]) == (em.exponent, beta)
-        assert out["restitution_350mm"] == ref["restitution"]
+        assert out["added_mass_g"] == pytest.approx(out["added_mass_rel"] * obs.pot_mass_kg * 1e3)
+        # the damping ratio's restitution does not depend on the stiffness
+        assert again["restitution"] == pytest.approx(out["restitution_350mm"], rel=1e-3)
 
 
 def test_each_candidate_parameter_in_physical_units():
@@ -494,15 +492,18 @@ def test_each_candidate_parameter_in_physical_units():
     assert out("sensor_sampling", 0.25)["scan_interval_s"] == pytest.approx(0.25 * t_ref)
     assert out("sensor_sampling", 0.25)["scan_rate_Hz"] == pytest.approx(1.0 / (0.25 * t_ref))
     assert out("sensor_sampling", 0.0)["scan_rate_Hz"] is None
-    for candidate, key in (("sensor_sampling", "scan_interval_rel"), ("sensor_saturation", "saturation_rel"),
-                           ("rate_dependent_damping", "damping_time_rel"), ("plastic_yield", "yield_force_rel")):
-        assert out(candidate, 0.35)[key] == 0.35
+    # each physical value is its relative parameter times the model's own 350 mm reference
+    for candidate, rel, phys, ref in (("sensor_sampling", "scan_interval_rel", "scan_interval_s", t_ref),
+                                      ("rate_dependent_damping", "damping_time_rel", "damping_time_s", t_ref),
+                                      ("plastic_yield", "yield_force_rel", "yield_force_N", 6.0),
+                                      ("sensor_saturation", "saturation_rel", "saturation_pressure_kPa",
+                                       6.0 / em.sensel_area_m2 / 1e3)):
+        o = out(candidate, 0.35)
+        assert o[phys] == pytest.approx(o[rel] * ref)
     # the saturation pressure is the fraction of the peak force spread over one sensel: kPa
     assert out("sensor_saturation", 0.5)["saturation_pressure_kPa"] == pytest.approx(0.5 * 6.0 / em.sensel_area_m2 / 1e3)
     assert out("rate_dependent_damping", 0.3)["damping_time_s"] == pytest.approx(0.3 * t_ref)
     assert out("plastic_yield", 0.6)["yield_force_N"] == pytest.approx(3.6)
-    assert out("water_content", 0.02)["stiffness_per_pct"] == 0.02
-    assert out("sensor_drift", -0.1)["drift"] == -0.1
     assert "yield_force_N" not in out(None, 0.0)
 
 

@@ -135,10 +135,11 @@ def gof_tests(model: Model, fit: Fit):
             r = z - means.reindex(groups).values  # within-group: the trend is not the height's
             xc = x - pd.Series(x).groupby(groups).transform("mean").values
             dof = N - G - 1
-            if dof > 0 and np.sum(xc ** 2) > 0:
-                slope = np.sum(xc * r) / np.sum(xc ** 2)
+            sxx = np.sum(xc ** 2)
+            if dof > 0 and sxx > 0:
+                slope = np.sum(xc * r) / sxx
                 resid = r - slope * xc
-                se = math.sqrt(np.sum(resid ** 2) / dof / np.sum(xc ** 2))
+                se = math.sqrt(np.sum(resid ** 2) / dof / sxx)
                 if se > 0:
                     out[name] = float(2 * stats.t.sf(abs(slope / se), dof))
                 else:  # an exact line: a trend if it slopes at all
