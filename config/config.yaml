@@ -6,20 +6,29 @@ results_dir: results         # output root
 paper_dir: data/raw/paper    # the paper's tables (replay mode and side-by-side comparison)
 responses: dem               # dem: run our DEM drop test per design point and seed; paper: replay the paper's Tables 4, 6, 8
 
-# The DEM model (responses: dem): the paper's resolution and its 1 % time-step policy.
+# The DEM model (responses: dem): the paper's resolution and its 1 % time-step policy, a bond-carried pot
+# (issue 13; README, "Beside EDEM"). The conventions EDEM leaves unstated are those identified on the paper's
+# Table 4 alone (benchmarks/edem_settings_scan.py); the bonds are hysteretic in compression, with u from the
+# 350 mm calibration (benchmarks/bond_yield_calibration.py, benchmarks/results/bond_hysteresis_calibration.json).
+# Our earlier pot, whose touching spheres' Hertz contacts carry the load: config/touching_spheres.yaml;
+# the EDEM-like pot with EDEM's documented (elastic) bonds: config/edem_like.yaml.
 dem:
   seeds: [1, 2, 3]
   n_particles: null            # null: fill the measured pot (pots.csv) at the paper's solid fraction (2587 here)
   particle_radius_mm: 1.3
-  use_bulk_density: false
-  rayleigh_fraction: 0.01     # benchmarks/dem/results/timestep.json: the only step within 1 % of the 1 % result
+  use_bulk_density: true       # particle density = Table 1's bulk density (357 kg/m^3)
+  rayleigh_fraction: 0.01     # the paper's "time step was 1%"
   scale_bond_radius: false   # true for a coarse pot: bond radius scaled by sphere radius / 1.3 mm
   start_gap_mm: 0.5
-  peak_force: instantaneous   # or `stored`: the peak of the force saved every 1e-4 s (the paper's EDEM)
+  peak_force: stored          # the peak on the 1e-4 s save grid, as EDEM writes it (or `instantaneous`)
   # conventions EDEM leaves unstated (issue 13; the schema says what EDEM's manual documents for each)
-  bond_formation_distance_mm: null  # null: bonds below 2 R_B (the count follows X11); a number: one fixed distance
-  contact_while_bonded: true        # false: an intact bond alone carries its pair (no Hertz between them)
+  bond_formation_distance_mm: 5.12  # one fixed distance: the paper's 42 027 bonds on the seed-1 packing, at every X11
+  contact_while_bonded: false       # an intact bond alone carries its pair (no Hertz between them)
   rolling_friction_torque: capped   # or `uncapped`: EDEM's constant torque without our I|w|/dt cap
+  # beyond EDEM's documented model (README, "Beside EDEM")
+  bond_compressive_strength_MPa: null     # no compressive yield plateau
+  bond_unloading_stiffness_ratio: 36.16   # hysteretic bonds: unloading stiffness u times the loading one X9
+  yield_pressure_pot_steel_MPa: 0.1       # Thornton's limit on the sphere-plate contacts: no first-touch spike
   plate: {density_kg_m3: 7850, shear_modulus_MPa: 70000, poisson_ratio: 0.3}   # the paper's steel plate
 
 edem_reproduction:            # beyond the paper: our DEM at EDEM's 35 published points (Tables 4, 6, 8)

@@ -148,39 +148,72 @@ def test_config_checks():
     check_config(few)
 
 
-def test_edem_like_overlay_is_a_valid_config():
-    """config/edem_like.yaml (the settings identified on Table 4) merged over config.yaml as Snakemake
-    does: valid against the schema and the config checks, with the conventions it names."""
+def _merged(*overlays):
+    """config.yaml with the overlays merged over it as Snakemake does, validated and checked."""
     from potcal.config import check_config
     from snakemake.utils import update_config, validate
     cfg = copy.deepcopy(CONFIG)
-    update_config(cfg, yaml.safe_load((ROOT / "config" / "edem_like.yaml").read_text()))
-    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"), set_default=True)
-    check_config(cfg)
-    dem = cfg["dem"]
-    assert dem["contact_while_bonded"] is False and dem["use_bulk_density"] is True
-    assert dem["peak_force"] == "stored" and dem["bond_formation_distance_mm"] == 5.12
-    assert dem["seeds"] == CONFIG["dem"]["seeds"]          # merged, not replaced
-
-
-def test_bond_hysteresis_overlay_is_a_valid_config_with_its_calibration_s_values():
-    """config/bond_hysteresis.yaml over edem_like.yaml over config.yaml: valid, the EDEM-like conventions
-    kept, and u and the plate's limiting pressure those of the calibration it names (its JSON)."""
-    import json
-    from potcal.config import check_config
-    from snakemake.utils import update_config, validate
-    cfg = copy.deepcopy(CONFIG)
-    for name in ("edem_like.yaml", "bond_hysteresis.yaml"):
+    for name in overlays:
         update_config(cfg, yaml.safe_load((ROOT / "config" / name).read_text()))
     validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"), set_default=True)
     check_config(cfg)
-    dem = cfg["dem"]
-    assert dem["contact_while_bonded"] is False and dem["bond_formation_distance_mm"] == 5.12
+    return cfg
+
+
+def test_the_default_is_the_edem_like_pot_with_its_calibration_s_hysteretic_bonds():
+    """config.yaml: the conventions identified on Table 4 (a fixed formation distance, no Hertz between
+    bonded spheres, the bulk density, the save-grid peak), and u and the plate's limiting pressure those
+    of the calibration it names (its JSON)."""
+    import json
+    dem = _merged()["dem"]
+    assert dem["contact_while_bonded"] is False and dem["use_bulk_density"] is True
+    assert dem["peak_force"] == "stored" and dem["bond_formation_distance_mm"] == 5.12
     solution = json.loads((ROOT / "benchmarks/results/bond_hysteresis_calibration.json").read_text())
     solution = solution["solution_parameters"]
     assert dem["bond_unloading_stiffness_ratio"] == solution["bond_unloading_stiffness_ratio"]
     assert dem["yield_pressure_pot_steel_MPa"] == solution["yield_pressure_pot_steel_MPa"]
-    assert dem["bond_compressive_strength_MPa"] is None and cfg["results_dir"] == "results_bond_hysteresis"
+    assert dem["bond_compressive_strength_MPa"] is None
+
+
+def test_the_schema_s_defaults_are_the_default_study():
+    """A dem block left out entirely gets the schema's default: the same model as config.yaml's."""
+    from jsonschema import Draft202012Validator
+    schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    dem_schema = schema["properties"]["dem"]
+    assert dem_schema["default"] == CONFIG["dem"]
+    for key, node in dem_schema["properties"].items():
+        assert node["default"] == CONFIG["dem"][key], key
+    Draft202012Validator(schema).validate(CONFIG)
+
+
+@pytest.mark.parametrize("overlay, results_dir, formation, bonded_hertz, bulk, peak, u, plate_yield", [
+    ("edem_like.yaml", "results_edem_like", 5.12, False, True, "stored", None, None),
+    ("touching_spheres.yaml", "results_touching_spheres", None, True, False, "instantaneous", None, None),
+])
+def test_the_overlays_are_valid_configs_with_the_conventions_they_name(overlay, results_dir, formation,
+                                                                        bonded_hertz, bulk, peak, u, plate_yield):
+    """edem_like.yaml (EDEM's elastic bonds on the Table 4 conventions) and touching_spheres.yaml (our
+    pot before issue 13) over config.yaml: valid, merged rather than replacing (the seeds kept)."""
+    cfg = _merged(overlay)
+    dem = cfg["dem"]
+    assert cfg["results_dir"] == results_dir
+    assert (dem["bond_formation_distance_mm"], dem["contact_while_bonded"], dem["use_bulk_density"],
+            dem["peak_force"]) == (formation, bonded_hertz, bulk, peak)
+    assert (dem["bond_unloading_stiffness_ratio"], dem["yield_pressure_pot_steel_MPa"]) == (u, plate_yield)
+    assert dem["bond_compressive_strength_MPa"] is None
+    assert dem["seeds"] == CONFIG["dem"]["seeds"]          # merged, not replaced
+
+
+def test_the_quick_pot_keeps_the_touching_sphere_conventions():
+    """quick.yaml's coarse pot: the conventions of touching_spheres.yaml (the default's fixed formation
+    distance and u are the 2587-sphere pot's), at its own resolution."""
+    quick = _merged("quick.yaml")["dem"]
+    touching = _merged("touching_spheres.yaml")["dem"]
+    conventions = ("bond_formation_distance_mm", "contact_while_bonded", "use_bulk_density", "peak_force",
+                   "bond_compressive_strength_MPa", "bond_unloading_stiffness_ratio",
+                   "yield_pressure_pot_steel_MPa", "rolling_friction_torque")
+    assert {k: quick[k] for k in conventions} == {k: touching[k] for k in conventions}
+    assert quick["n_particles"] == 300 and quick["scale_bond_radius"] is True
 
 
 def _pb12():

@@ -31,11 +31,11 @@ properties:
   dem:
     type: object
     description: The DEM model of the pot and its drop test (responses = dem).
-    default: {seeds: [1, 2, 3], n_particles: null, particle_radius_mm: 1.3, use_bulk_density: false,
-              rayleigh_fraction: 0.01, scale_bond_radius: false, start_gap_mm: 0.5, peak_force: instantaneous,
-              bond_formation_distance_mm: null, contact_while_bonded: true, rolling_friction_torque: capped,
-              bond_compressive_strength_MPa: null, bond_unloading_stiffness_ratio: null,
-              yield_pressure_pot_steel_MPa: null,
+    default: {seeds: [1, 2, 3], n_particles: null, particle_radius_mm: 1.3, use_bulk_density: true,
+              rayleigh_fraction: 0.01, scale_bond_radius: false, start_gap_mm: 0.5, peak_force: stored,
+              bond_formation_distance_mm: 5.12, contact_while_bonded: false, rolling_friction_torque: capped,
+              bond_compressive_strength_MPa: null, bond_unloading_stiffness_ratio: 36.16,
+              yield_pressure_pot_steel_MPa: 0.1,
               plate: {density_kg_m3: 7850, shear_modulus_MPa: 70000, poisson_ratio: 0.3}}
     additionalProperties: false
     properties:
@@ -62,8 +62,10 @@ properties:
         default: 1.3
       use_bulk_density:
         type: boolean
-        description: Particle density = bulk density of the pot (what EDEM users often do) instead of pot mass / sphere volume.
-        default: false
+        description: >-
+          Particle density = bulk density of the pot (Table 1's 357 kg/m^3, what EDEM users often do) instead
+          of pot mass / sphere volume (false).
+        default: true
       rayleigh_fraction:
         type: number
         exclusiveMinimum: 0
@@ -90,7 +92,7 @@ properties:
           starts at the release; or that stored peak averaged over 64 phases of the grid (what the
           grid stores in expectation: the paper does not tie its save grid to the impact, and one
           phase catches a spike shorter than the interval at some heights only).
-        default: instantaneous
+        default: stored
       bond_formation_distance_mm:
         type: [number, "null"]
         exclusiveMinimum: 0
@@ -98,17 +100,19 @@ properties:
           Centre distance [mm] below which two spheres are bonded when the drop starts; null: twice the
           bond radius (the bond disc's diameter, our rule, so the bond count follows X11). EDEM bonds the
           pairs "in contact" by a contact radius that its manual says must be set larger than the physical
-          radius; the paper states neither it nor the rule, and reports 42 027 bonds for every design.
-          Scaled with the bond radius when scale_bond_radius is true.
-        default: null
+          radius; the paper states neither it nor the rule, and reports 42 027 bonds for every design
+          (5.12 mm gives that count on the seed-1 packing). Scaled with the bond radius when
+          scale_bond_radius is true.
+        default: 5.12
       contact_while_bonded:
         type: boolean
         description: >-
           Whether two spheres joined by an intact bond also push on each other through Hertz-Mindlin where
-          they overlap (true: both act, our default) or the bond alone carries them (false). EDEM's manual
-          says the bond acts in addition to the base model and that broken-bond particles interact as hard
-          spheres; it does not say whether the base model acts between bonded spheres.
-        default: true
+          they overlap (true: both act, our pot before issue 13) or the bond alone carries them (false, what
+          Table 4 identifies). EDEM's manual says the bond acts in addition to the base model and that
+          broken-bond particles interact as hard spheres; it does not say whether the base model acts
+          between bonded spheres.
+        default: false
       rolling_friction_torque:
         type: string
         enum: [capped, uncapped]
@@ -137,8 +141,9 @@ properties:
           one, X9 (Walton and Braun's hysteresis, in a bond). A compressed bond keeps the permanent set
           (1 - 1/u) of its largest compression and dissipates that share of the work done on it, so that the
           force is set by X9 and the rebound by u (about 1/e^2 for one bond). null or 1: off, the bonds stay
-          linear elastic as EDEM's manual documents them.
-        default: null
+          linear elastic as EDEM's manual documents them. 36.16: the 350 mm calibration's value
+          (benchmarks/results/bond_hysteresis_calibration.json).
+        default: 36.16
       yield_pressure_pot_steel_MPa:
         type: [number, "null"]
         exclusiveMinimum: 0
@@ -149,7 +154,7 @@ properties:
           curve). null: off, Hertz as EDEM's manual documents it. In a bond-carried pot 0.1 MPa takes away
           the 0.1 ms first-touch spike of the bottom spheres, so that the stored peak is the body's pulse at
           every height (README, 'Beside EDEM'); the bond calibrations in benchmarks/ use it.
-        default: null
+        default: 0.1
       plate:
         type: object
         description: >-
