@@ -60,11 +60,11 @@ def test_every_catalogue_entry_has_magnitudes():
     assert set(MAGNITUDES) == {c.name for c in CATALOGUE}
 
 
-# in the default run, four causes about twice their detection limit: a sensor effect read per trial
-# (drift), the seedlings' own (added mass), a covariate's (water content) and a per-sensel one (saturation);
-# the other three, and every cause at its detection limit, run with -m slow (each data set's analysis
-# takes about a minute)
-DEFAULT_RUN = ("sensor_drift", "added_mass", "water_content", "sensor_saturation")
+# in the default run, two causes about twice their detection limit: the seedlings' own (added mass) and a
+# per-sensel one (saturation), the closest candidates on the shipped data; the other five (the trends with
+# trial order and water content among them, whose tests tests/test_selection.py checks piece by piece),
+# and every cause at its detection limit, run with -m slow (each data set's analysis takes 20 s to a minute)
+DEFAULT_RUN = ("added_mass", "sensor_saturation")
 
 
 @pytest.mark.parametrize("effect, which", [
