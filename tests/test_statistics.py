@@ -473,6 +473,25 @@ def test_solution_rows_by_hand():
     assert not t.match[0]
 
 
+def test_edge_flags_at_the_tolerance_exactly():
+    """The tolerances are closed: |c| exactly 1 - EDGE_TOL is at the edge, exactly 1 + EDGE_TOL is at the edge
+    but not outside; one ulp further in is not at the edge, one ulp further out is outside."""
+    fit = PlaneFit([1.0, 0.0], 5.0)
+    fs = [designs.Factor("X1", "a", "-", 0.0, 2.0), designs.Factor("X2", "b", "-", 10.0, 20.0)]
+    tol = optimise.EDGE_TOL
+    assert 1.0 - (1.0 - tol) == tol and (1.0 + tol) - 1.0 == tol   # exact in binary
+
+    def flags(c):
+        r = optimise._row("p", [c, 0.0], fit, fs, 5.0, 10.0)
+        return r["at_range_edge"], r["outside_design_region"], r["match"]
+
+    for sign in (1.0, -1.0):
+        assert flags(sign * (1.0 - tol)) == (True, False, False)
+        assert flags(sign * np.nextafter(1.0 - tol, 0.0)) == (False, False, True)
+        assert flags(sign * (1.0 + tol)) == (True, False, False)
+        assert flags(sign * np.nextafter(1.0 + tol, 2.0)) == (True, True, False)
+
+
 # ------------------------------------------------------------------ the response surface's remaining paths (mutation testing)
 
 

@@ -15,7 +15,9 @@ import numpy as np
 import pandas as pd
 from scipy import optimize
 
-EDGE_TOL = 1e-3
+# about 1e-3 of the half-range; a binary fraction, so that 1 - EDGE_TOL and 1 + EDGE_TOL are exact and a
+# coded value exactly at either tolerance is classified as documented (at the edge; not outside)
+EDGE_TOL = 2.0 ** -10
 
 
 def grid(n_factors: int, points_per_axis: int = 41) -> np.ndarray:
