@@ -8,16 +8,21 @@ invalidate across files).  A mutant is killed when a test fails, survives when t
 "invalid" when numba refuses to compile it (a typing error: not a program, left out of the score).
 
     .venv/bin/python benchmarks/mutation/kernels.py [bonds ...] [--sample N] [--seed S] [--timeout S]
-                                                    [--only I ...] [--list] [--keep DIR]
+                                                    [--only I ...] [--jobs J] [--list] [--keep DIR]
 
-Each mutant recompiles the engine (about a minute on this 2-core machine), so ``--sample N`` tests N
-mutants drawn at random (seeded) and reports the score with its 95 % (Wilson) interval.  Writes
+Each mutant recompiles what its change can reach, so ``--sample N`` tests N mutants drawn at random
+(seeded) and reports the score with its 95 % (Wilson) interval.  Only what can reach it: each mutant's
+cache starts as a copy of the unmutated baseline's, less the kernels of the mutated file and of every
+module that imports it, directly or through others (an inlined callee is compiled into its caller's cache
+entry, so those must go; a module that cannot import the mutated one cannot contain its code).
+``--jobs J`` tests J mutants at a time, each in its own copy of the repository.  Writes
 benchmarks/mutation/results/kernels_<module>.json with every mutant tested and its outcome.
 """
 from __future__ import annotations
 
 import argparse
 import ast
+import hashlib
 import json
 import math
 import os
@@ -27,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -114,7 +120,69 @@ def apply(source: str, mutant: dict) -> str:
     return source[:mutant["start"]] + mutant["replacement"] + source[mutant["end"]:]
 
 
-def run_tests(work: Path, tests, timeout, cache: Path):
+def module_name(path: Path, src: Path) -> str:
+    """The dotted module name of a file below ``src`` (src/dem/bonds.py -> dem.bonds)."""
+    parts = list(path.relative_to(src).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imported_modules(path: Path, src: Path) -> set[str]:
+    """The modules below ``src`` that the file imports (absolute or relative; ``from . import x`` counts
+    as importing the submodule x where one exists)."""
+    here = module_name(path, src)
+    package = here if path.name == "__init__.py" else here.rpartition(".")[0]
+    known = {module_name(f, src) for f in src.rglob("*.py")}
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")
+                anchor = anchor[:len(anchor) - (node.level - 1)]
+                base = ".".join(anchor + ([base] if base else []))
+            names = [base] + [f"{base}.{a.name}" for a in node.names]
+        else:
+            continue
+        out.update(n for n in names if n in known)
+    return out
+
+
+def dependents(mutated: Path, src: Path) -> set[Path]:
+    """The mutated file and every file below ``src`` that imports it, directly or through other modules:
+    the files whose compiled kernels may contain the mutated code."""
+    files = {module_name(f, src): f for f in src.rglob("*.py")}
+    imports = {name: imported_modules(f, src) for name, f in files.items()}
+    reach = {module_name(mutated, src)}
+    grew = True
+    while grew:
+        grew = False
+        for name, deps in imports.items():
+            if name not in reach and deps & reach:
+                reach.add(name)
+                grew = True
+    return {files[n] for n in reach}
+
+
+def cache_entries(cache: Path, source: Path) -> list[Path]:
+    """numba's cache files for the kernels of one source file under ``NUMBA_CACHE_DIR=cache``: they lie in
+    ``<parent dir>_<sha1 of the dir>/`` and are named ``<file stem>.<function>-<line>.py<ver>...``."""
+    folder = source.resolve().parent
+    sub = cache / f"{folder.name}_{hashlib.sha1(str(folder).encode()).hexdigest()}"
+    return sorted(sub.glob(f"{source.stem}.*")) if sub.is_dir() else []
+
+
+def seed_cache(baseline: Path, cache: Path, stale: set[Path]):
+    """``cache`` as a copy of the baseline's, less the entries of the ``stale`` source files."""
+    shutil.rmtree(cache, ignore_errors=True)
+    shutil.copytree(baseline, cache)
+    for f in stale:
+        for entry in cache_entries(cache, f):
+            entry.unlink()
+
+
+def run_tests(work: Path, tests, timeout, cache: Path, keep_cache: bool = False):
     """(outcome, seconds): 'passed', 'failed', 'invalid' (numba could not compile it) or 'timeout'."""
     env = dict(os.environ, PYTHONPATH=str(work / "src"), NUMBA_CACHE_DIR=str(cache))
     cmd = [sys.executable, "-m", "pytest", "-q", "-x", "-n", "0", "-p", "no:cacheprovider", *tests]
@@ -124,7 +192,8 @@ def run_tests(work: Path, tests, timeout, cache: Path):
     except subprocess.TimeoutExpired:
         return "timeout", time.perf_counter() - t0
     finally:
-        shutil.rmtree(cache, ignore_errors=True)
+        if not keep_cache:
+            shutil.rmtree(cache, ignore_errors=True)
     seconds = time.perf_counter() - t0
     if res.returncode == 0:
         return "passed", seconds
@@ -143,7 +212,7 @@ def wilson(k, n, z=1.96):
     return (centre - half, centre + half)
 
 
-def run_module(name, work: Path, sample, seed, timeout, only=None):
+def run_module(name, work: Path, sample, seed, timeout, only=None, jobs=1):
     path, tests = KERNELS[name]
     original = (ROOT / path).read_text()
     points = mutation_points(original)
@@ -153,24 +222,44 @@ def run_module(name, work: Path, sample, seed, timeout, only=None):
         picked = sorted(random.Random(seed).sample(range(len(points)), sample))
     else:
         picked = list(range(len(points)))
-    copy_tree(work)
-    base, base_s = run_tests(work, tests, timeout, work / ".nc-baseline")
-    if base != "passed":
-        raise RuntimeError(f"{name}: the tests fail on the unmutated copy ({base})")
-    rows = []
-    target = work / path
-    try:
-        for k, i in enumerate(picked):
-            m = points[i]
+    slots = [work / f"slot{j}" for j in range(max(1, min(jobs, len(picked))))]
+
+    def baseline(slot):
+        copy_tree(slot)
+        return run_tests(slot, tests, timeout, slot / ".nc-baseline", keep_cache=True)
+
+    with ThreadPoolExecutor(len(slots)) as pool:
+        bases = list(pool.map(baseline, slots))
+    if any(b != "passed" for b, _ in bases):
+        raise RuntimeError(f"{name}: the tests fail on the unmutated copy ({[b for b, _ in bases]})")
+    base_s = max(s for _, s in bases)
+    stale_rel = sorted(str(f.relative_to(ROOT)) for f in dependents(ROOT / path, ROOT / "src"))
+    free = list(slots)
+    rows = [None] * len(picked)
+    done = [0]
+
+    def one(k):
+        slot = free.pop()
+        i = picked[k]
+        m = points[i]
+        target = slot / path
+        try:
             target.write_text(apply(original, m))
-            outcome, s = run_tests(work, tests, timeout, work / f".nc-{i}")
-            status = {"passed": "survived", "failed": "killed"}.get(outcome, outcome)
-            rows.append({**{k2: m[k2] for k2 in ("function", "line", "original", "replacement")}, "index": i,
-                         "status": status, "seconds": round(s, 1)})
-            print(f"[{k + 1}/{len(picked)}] {name}:{m['line']} {m['function']}: {m['original']!r} -> "
-                  f"{m['replacement']!r}: {status} ({s:.0f} s)", flush=True)
-    finally:
-        target.write_text(original)
+            cache = slot / f".nc-{i}"
+            seed_cache(slot / ".nc-baseline", cache, {slot / f for f in stale_rel})
+            outcome, s = run_tests(slot, tests, timeout, cache)
+        finally:
+            target.write_text(original)
+            free.append(slot)
+        status = {"passed": "survived", "failed": "killed"}.get(outcome, outcome)
+        rows[k] = {**{k2: m[k2] for k2 in ("function", "line", "original", "replacement")}, "index": i,
+                   "status": status, "seconds": round(s, 1)}
+        done[0] += 1
+        print(f"[{done[0]}/{len(picked)}] {name}:{m['line']} {m['function']}: {m['original']!r} -> "
+              f"{m['replacement']!r}: {status} ({s:.0f} s)", flush=True)
+
+    with ThreadPoolExecutor(len(slots)) as pool:
+        list(pool.map(one, range(len(picked))))
     killed = sum(r["status"] == "killed" for r in rows)
     timeouts = sum(r["status"] == "timeout" for r in rows)
     valid = sum(r["status"] in ("killed", "survived", "timeout") for r in rows)
@@ -181,7 +270,8 @@ def run_module(name, work: Path, sample, seed, timeout, only=None):
             "killed": killed, "timeout": timeouts, "survived": sum(r["status"] == "survived" for r in rows),
             "invalid": sum(r["status"] == "invalid" for r in rows),
             "score": caught / valid if valid else None, "score_ci95": [lo, hi],
-            "baseline_seconds": round(base_s, 1), "mutants": rows}
+            "baseline_seconds": round(base_s, 1), "recompiled": stale_rel, "jobs": len(slots),
+            "mutants": rows}
 
 
 def main(argv=None):
@@ -192,6 +282,7 @@ def main(argv=None):
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per mutant's test run")
     ap.add_argument("--list", action="store_true", help="print the mutation points and stop")
     ap.add_argument("--only", type=int, nargs="+", default=None, help="test these mutants (--list's numbers)")
+    ap.add_argument("--jobs", type=int, default=1, help="mutants tested at a time, each in its own copy")
     ap.add_argument("--keep", default=None, help="work in DIR/<module> and keep it")
     args = ap.parse_args(argv)
     for name in args.modules:
@@ -204,7 +295,7 @@ def main(argv=None):
         work = Path(args.keep) / name if args.keep else Path(tempfile.mkdtemp(prefix=f"kernels-{name}-"))
         work.mkdir(parents=True, exist_ok=True)
         try:
-            row = run_module(name, work, args.sample, args.seed, args.timeout, args.only)
+            row = run_module(name, work, args.sample, args.seed, args.timeout, args.only, args.jobs)
         finally:
             if not args.keep:
                 shutil.rmtree(work, ignore_errors=True)
