@@ -403,3 +403,62 @@ def test_unloading_stiffness_ratio_below_one_is_refused():
     sc["bonds"]["unloading_stiffness_ratio"] = 0.5
     with pytest.raises(ScenarioError, match=r"bonds.unloading_stiffness_ratio: 0.5 is out of range \(must be >= 1\)"):
         simulation(sc)
+
+
+# ------------------------------------------------------------------ a rigidly moving pair carries its bond's state
+
+
+def _carry(d_of, w_of, dv_of, fs, mb, n_steps, dt):
+    """Step one bond with ``bond_update`` while the pair moves rigidly (no relative motion at the bond point:
+    no increments), from the stored shear force ``fs`` and bending moment ``mb``; returns them after."""
+    from dem.bonds import bond_update
+    fs, mb = list(fs), list(mb)
+    series = True
+    for k in range(1, n_steps + 1):
+        d, w, dv = d_of(k), w_of(k), dv_of(k)
+        # stiffnesses 0: the increments' round-off (|v| ~ 100 m/s here) stays out of the carried vectors
+        out = bond_update(*d, R, R, *dv, *w, *w, 0.0, *fs, 0.0, *mb, 0.0, 0.0, 0.0, 0.0, 0.0,
+                          (math.inf, 1.0), dt, True)
+        fs, mb = list(out[1:4]), list(out[5:8])
+        series = series and out[-1]
+    return np.array(fs), np.array(mb), series
+
+
+def test_a_pair_spun_about_its_bond_axis_turns_the_stored_vectors_with_it():
+    """Both spheres spin at Omega about the line of centres: the stored shear force and bending moment turn
+    by Omega t about it and keep their length (the turn's series, used for |Omega dt| < 1e-3, to round-off
+    over 1e5 steps; a term of the series off changes the length by 1e-10 or the angle by 1e-5)."""
+    dt, theta, n = 1.0e-7, 9.9e-4, 100_000
+    omega = theta / dt
+    fs, mb, series = _carry(lambda k: (GAP_DISTANCE, 0.0, 0.0), lambda k: (omega, 0.0, 0.0),
+                            lambda k: (0.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 3.0e-3), n, dt)
+    assert series
+    turn = n * theta
+    np.testing.assert_allclose(fs, [0.0, 2.0 * math.cos(turn), 2.0 * math.sin(turn)], rtol=0, atol=2.0 * 2e-11)
+    np.testing.assert_allclose(mb, [0.0, -3.0e-3 * math.sin(turn), 3.0e-3 * math.cos(turn)], rtol=0,
+                               atol=3.0e-3 * 2e-11)
+    assert np.linalg.norm(fs) == pytest.approx(2.0, rel=2e-11)
+    assert np.linalg.norm(mb) == pytest.approx(3.0e-3, rel=2e-11)
+
+
+def test_a_tumbling_pair_carries_the_stored_vectors_with_its_bond_frame():
+    """The pair turns rigidly at Omega about z, perpendicular to the bond: the stored shear force and bending
+    moment, both in the plane of the turn, stay perpendicular to the bond and keep their length (the
+    projection's rescaling series sqrt(1 + e), used for e < 1e-4, to round-off over 2e4 steps)."""
+    dt, theta, n = 1.0e-7, 8.0e-3, 20_000
+    omega = theta / dt
+
+    def d_of(k):
+        return (GAP_DISTANCE * math.cos(k * theta), GAP_DISTANCE * math.sin(k * theta), 0.0)
+
+    def dv_of(k):      # v_j - v_i = Omega x d
+        x, y, _ = d_of(k)
+        return (-omega * y, omega * x, 0.0)
+
+    fs, mb, series = _carry(d_of, lambda k: (0.0, 0.0, omega), dv_of, (0.0, 2.0, 0.0), (0.0, -3.0e-3, 0.0),
+                            n, dt)
+    assert series
+    turn = n * theta
+    tangent = np.array([-math.sin(turn), math.cos(turn), 0.0])
+    np.testing.assert_allclose(fs, 2.0 * tangent, rtol=0, atol=2.0 * 1e-10)
+    np.testing.assert_allclose(mb, -3.0e-3 * tangent, rtol=0, atol=3.0e-3 * 1e-10)
