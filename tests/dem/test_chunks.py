@@ -99,13 +99,30 @@ def test_results_do_not_depend_on_the_split_bitwise():
             assert np.array_equal(getattr(sim, name), getattr(ref, name)), name
 
 
-@pytest.mark.parametrize("n_chunks", [1, 3])
-def test_bond_chunks_equal_the_gathered_per_bond_outputs(n_chunks):
+def chain_bonds():
+    """Four spheres in a bent chain, bonded 0-1, 1-2, 2-3 and loaded: in three chunks the second starts at
+    bond 1, so its first particle must gather the share of bond 0, owned by the first chunk."""
+    rng = np.random.default_rng(11)
+    x = np.array([[0.0, 0.0, 0.0], [2.1 * R, 0.0, 0.0], [3.0 * R, 1.9 * R, 0.0], [3.5 * R, 3.0 * R, 1.2 * R]])
+    i, j = np.array([0, 1, 2]), np.array([1, 2, 3])
+    nrm = (x[j] - x[i]) / np.linalg.norm(x[j] - x[i], axis=1)[:, None]
+    ft, mt = rng.normal(0.0, 0.3, (3, 3)), rng.normal(0.0, 1e-4, (3, 3))
+    ft -= np.sum(ft * nrm, axis=1)[:, None] * nrm
+    mt -= np.sum(mt * nrm, axis=1)[:, None] * nrm
+    return dict(x=x, v=rng.normal(0.0, 0.5, (4, 3)), w=rng.normal(0.0, 50.0, (4, 3)), radius=np.full(4, R),
+                bond_i=i, bond_j=j, intact=np.ones(3, np.uint8), fn=rng.normal(0.0, 1.0, 3), ft=ft,
+                mn=rng.normal(0.0, 1e-4, 3), mt=mt, strength=1e12)
+
+
+@pytest.mark.parametrize("bonds, n_chunks", [("random", 1), ("random", 3), ("chain", 3)])
+def test_bond_chunks_equal_the_gathered_per_bond_outputs(bonds, n_chunks):
     """bond_chunk's sums (whole blocks, single bonds at chunk edges, cross bonds done first)
     against bond_forces' per-bond outputs gathered per particle, to the last bit; the state too."""
-    st = random_bonds(3)
+    st = random_bonds(3) if bonds == "random" else chain_bonds()
     n, nb = st["x"].shape[0], st["bond_i"].shape[0]
     start, index = incident_lists(n, st["bond_i"], st["bond_j"])
+    if bonds == "chain":
+        assert item_chunks(st["bond_i"], st["bond_j"], n, n_chunks)[0][1].tolist() == [0, 1, 2, 3]
 
     def fresh():
         return (st["intact"].copy(), pack_bond_state(st["fn"], st["ft"], st["mn"], st["mt"]),
