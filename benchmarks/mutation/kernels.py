@@ -8,14 +8,16 @@ invalidate across files).  A mutant is killed when a test fails, survives when t
 "invalid" when numba refuses to compile it (a typing error: not a program, left out of the score).
 
     .venv/bin/python benchmarks/mutation/kernels.py [bonds ...] [--sample N] [--seed S] [--timeout S]
-                                                    [--only I ...] [--jobs J] [--list] [--keep DIR]
+                                                    [--only I ...] [--jobs J] [--more] [--list] [--keep DIR]
 
 Each mutant recompiles what its change can reach, so ``--sample N`` tests N mutants drawn at random
 (seeded) and reports the score with its 95 % (Wilson) interval.  Only what can reach it: each mutant's
 cache starts as a copy of the unmutated baseline's, less the kernels of the mutated file and of every
 module that imports it, directly or through others (an inlined callee is compiled into its caller's cache
 entry, so those must go; a module that cannot import the mutated one cannot contain its code).
-``--jobs J`` tests J mutants at a time, each in its own copy of the repository.  Writes
+``--jobs J`` tests J mutants at a time, each in its own copy of the repository.  ``--more`` draws the sample
+from the mutants the module's results file has not tested yet and adds them to it (the two draws together
+are one simple random sample), so a score can be tightened run by run.  Writes
 benchmarks/mutation/results/kernels_<module>.json with every mutant tested and its outcome.
 """
 from __future__ import annotations
@@ -212,16 +214,76 @@ def wilson(k, n, z=1.96):
     return (centre - half, centre + half)
 
 
-def run_module(name, work: Path, sample, seed, timeout, only=None, jobs=1):
+def earlier_run(name, points) -> dict | None:
+    """The record of an earlier run (results/kernels_<name>.json), its mutants checked against today's
+    mutation points (a kernel edited since would make its indices name other mutants)."""
+    f = RESULTS / f"kernels_{name}.json"
+    if not f.exists():
+        return None
+    old = json.loads(f.read_text())
+    for r in old["mutants"]:
+        i = r["index"]
+        if not (0 <= i < len(points) and all(points[i][k] == r[k] for k in ("function", "line", "original",
+                                                                             "replacement"))):
+            raise SystemExit(f"{f}: mutant {i} ({r['function']}:{r['line']}) is not today's mutant {i}; "
+                             f"the kernel changed since that run: run without --more")
+    return old
+
+
+def equivalents(name) -> list[dict]:
+    """Survivors judged equivalent, from benchmarks/mutation/equivalent.json under ``kernels_<name>``: each
+    {function, source (the mutated line, stripped), original, replacement, reason}."""
+    path = Path(__file__).resolve().parent / "equivalent.json"
+    return json.loads(path.read_text()).get(f"kernels_{name}", []) if path.exists() else []
+
+
+def triage(rows, known):
+    """Mark each survivor with the reason of the equivalent.json entry it matches (or None)."""
+    for r in rows:
+        if r["status"] == "survived":
+            r["equivalent"] = next((e["reason"] for e in known if all(
+                e[k] == r.get(k) for k in ("function", "source", "original", "replacement"))), None)
+    return rows
+
+
+def score(rows):
+    killed = sum(r["status"] == "killed" for r in rows)
+    timeouts = sum(r["status"] == "timeout" for r in rows)
+    valid = sum(r["status"] in ("killed", "survived", "timeout") for r in rows)
+    caught = killed + timeouts   # a mutant that hangs the tests is caught (their timeout), as mutmut counts it
+    lo, hi = wilson(caught, valid)
+    equivalent = sum(bool(r.get("equivalent")) for r in rows if r["status"] == "survived")
+    lo2, hi2 = wilson(caught, valid - equivalent)
+    return {"killed": killed, "timeout": timeouts, "survived": sum(r["status"] == "survived" for r in rows),
+            "invalid": sum(r["status"] == "invalid" for r in rows), "equivalent": equivalent,
+            "score": caught / valid if valid else None, "score_ci95": [lo, hi],
+            # caught / (valid - survivors triaged as equivalent): the usual mutation score
+            "score_without_equivalent": caught / (valid - equivalent) if valid > equivalent else None,
+            "score_without_equivalent_ci95": [lo2, hi2]}
+
+
+def run_module(name, work: Path, sample, seed, timeout, only=None, jobs=1, more=False, survivors=False):
+    """Test the picked mutants of one kernel file.  With ``more``, the ``sample`` is drawn from the mutants an
+    earlier run (its results file) did not test, and the result holds both runs' mutants: together a simple
+    random sample of the mutation points, drawn in two steps without replacement.  With ``survivors``, the
+    earlier run's survivors are tested again (after tests were added) and their rows replaced."""
     path, tests = KERNELS[name]
     original = (ROOT / path).read_text()
     points = mutation_points(original)
+    earlier = earlier_run(name, points) if (more or survivors) else None
+    before = earlier["mutants"] if earlier else []
+    if survivors:
+        only = [r["index"] for r in before if r["status"] == "survived"]
+        before = [r for r in before if r["status"] != "survived"]
+        if not only:
+            raise SystemExit(f"{name}: the results file has no survivors to test again")
+    untested = sorted(set(range(len(points))) - {r["index"] for r in before})
     if only:
         picked = sorted(only)
-    elif sample and sample < len(points):
-        picked = sorted(random.Random(seed).sample(range(len(points)), sample))
+    elif sample and sample < len(untested):
+        picked = sorted(random.Random(seed).sample(untested, sample))
     else:
-        picked = list(range(len(points)))
+        picked = untested
     slots = [work / f"slot{j}" for j in range(max(1, min(jobs, len(picked))))]
 
     def baseline(slot):
@@ -253,23 +315,24 @@ def run_module(name, work: Path, sample, seed, timeout, only=None, jobs=1):
             free.append(slot)
         status = {"passed": "survived", "failed": "killed"}.get(outcome, outcome)
         rows[k] = {**{k2: m[k2] for k2 in ("function", "line", "original", "replacement")}, "index": i,
-                   "status": status, "seconds": round(s, 1)}
+                   "source": original.splitlines()[m["line"] - 1].strip(), "status": status,
+                   "seconds": round(s, 1)}
         done[0] += 1
         print(f"[{done[0]}/{len(picked)}] {name}:{m['line']} {m['function']}: {m['original']!r} -> "
               f"{m['replacement']!r}: {status} ({s:.0f} s)", flush=True)
 
     with ThreadPoolExecutor(len(slots)) as pool:
         list(pool.map(one, range(len(picked))))
-    killed = sum(r["status"] == "killed" for r in rows)
-    timeouts = sum(r["status"] == "timeout" for r in rows)
-    valid = sum(r["status"] in ("killed", "survived", "timeout") for r in rows)
-    caught = killed + timeouts   # a mutant that hangs the tests is caught (their timeout), as mutmut counts it
-    lo, hi = wilson(caught, valid)
+    seeds = (earlier.get("sample_seeds", [earlier.get("sample_seed")]) if earlier else []) + [
+        seed if (len(picked) < len(untested) and not only) else None]
+    for r in rows:
+        r["run"] = len(seeds) - 1          # which of the runs (0, 1, ...) tested it last
+    lines = original.splitlines()
+    for r in before:                       # rows of a run before the line was recorded
+        r.setdefault("source", lines[r["line"] - 1].strip())
+    rows = triage(sorted(before + rows, key=lambda r: r["index"]), equivalents(name))
     return {"module": name, "mutated": path, "tests": tests, "mutation_points": len(points),
-            "tested": len(rows), "sample_seed": seed if (len(picked) < len(points) and not only) else None,
-            "killed": killed, "timeout": timeouts, "survived": sum(r["status"] == "survived" for r in rows),
-            "invalid": sum(r["status"] == "invalid" for r in rows),
-            "score": caught / valid if valid else None, "score_ci95": [lo, hi],
+            "tested": len(rows), "sample_seeds": seeds, **score(rows),
             "baseline_seconds": round(base_s, 1), "recompiled": stale_rel, "jobs": len(slots),
             "mutants": rows}
 
@@ -283,6 +346,12 @@ def main(argv=None):
     ap.add_argument("--list", action="store_true", help="print the mutation points and stop")
     ap.add_argument("--only", type=int, nargs="+", default=None, help="test these mutants (--list's numbers)")
     ap.add_argument("--jobs", type=int, default=1, help="mutants tested at a time, each in its own copy")
+    ap.add_argument("--more", action="store_true",
+                    help="draw the sample from the mutants the results file has not tested, and add them to it")
+    ap.add_argument("--survivors", action="store_true",
+                    help="test the results file's survivors again (after adding tests) and replace their rows")
+    ap.add_argument("--rescore", action="store_true",
+                    help="only score the results file again (after editing equivalent.json)")
     ap.add_argument("--keep", default=None, help="work in DIR/<module> and keep it")
     args = ap.parse_args(argv)
     for name in args.modules:
@@ -292,21 +361,39 @@ def main(argv=None):
             for i, m in enumerate(mutation_points((ROOT / KERNELS[name][0]).read_text())):
                 print(f"{i:4d} {name}:{m['line']} {m['function']}: {m['original']!r} -> {m['replacement']!r}")
             continue
-        work = Path(args.keep) / name if args.keep else Path(tempfile.mkdtemp(prefix=f"kernels-{name}-"))
-        work.mkdir(parents=True, exist_ok=True)
-        try:
-            row = run_module(name, work, args.sample, args.seed, args.timeout, args.only, args.jobs)
-        finally:
-            if not args.keep:
-                shutil.rmtree(work, ignore_errors=True)
+        if args.rescore:
+            path = KERNELS[name][0]
+            original = (ROOT / path).read_text()
+            row = earlier_run(name, mutation_points(original))
+            if row is None:
+                raise SystemExit(f"{name}: no results file to score again")
+            lines = original.splitlines()
+            for r in row["mutants"]:
+                r.setdefault("source", lines[r["line"] - 1].strip())
+            row.update(score(triage(row["mutants"], equivalents(name))))
+        else:
+            work = Path(args.keep) / name if args.keep else Path(tempfile.mkdtemp(prefix=f"kernels-{name}-"))
+            work.mkdir(parents=True, exist_ok=True)
+            try:
+                row = run_module(name, work, args.sample, args.seed, args.timeout, args.only, args.jobs,
+                                 args.more, args.survivors)
+            finally:
+                if not args.keep:
+                    shutil.rmtree(work, ignore_errors=True)
         RESULTS.mkdir(parents=True, exist_ok=True)
         (RESULTS / f"kernels_{name}.json").write_text(json.dumps(row, indent=1) + "\n")
-        lo, hi = row["score_ci95"]
         print(json.dumps({k: row[k] for k in ("module", "mutation_points", "tested", "killed", "timeout",
-                                              "survived", "invalid", "score")}), flush=True)
+                                              "survived", "invalid", "equivalent", "score",
+                                              "score_without_equivalent")}), flush=True)
         if row["score"] is not None:
-            print(f"{name}: score {100 * row['score']:.1f} % of {row['tested'] - row['invalid']} valid mutants "
+            valid = row["tested"] - row["invalid"]
+            lo, hi = row["score_ci95"]
+            print(f"{name}: score {100 * row['score']:.1f} % of {valid} valid mutants "
                   f"(95 % interval {100 * lo:.0f}-{100 * hi:.0f} %)")
+            if row["equivalent"] and row["score_without_equivalent"] is not None:
+                lo, hi = row["score_without_equivalent_ci95"]
+                print(f"{name}: without the {row['equivalent']} equivalent, "
+                      f"{100 * row['score_without_equivalent']:.1f} % (95 % interval {100 * lo:.0f}-{100 * hi:.0f} %)")
 
 
 if __name__ == "__main__":
