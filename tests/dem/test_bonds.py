@@ -424,28 +424,34 @@ def _carry(d_of, w_of, dv_of, fs, mb, n_steps, dt):
     return np.array(fs), np.array(mb), series
 
 
-def test_a_pair_spun_about_its_bond_axis_turns_the_stored_vectors_with_it():
+@pytest.mark.parametrize("theta, n, series_expected", [(9.9e-4, 100_000, True), (0.3, 2_000, False)])
+def test_a_pair_spun_about_its_bond_axis_turns_the_stored_vectors_with_it(theta, n, series_expected):
     """Both spheres spin at Omega about the line of centres: the stored shear force and bending moment turn
-    by Omega t about it and keep their length (the turn's series, used for |Omega dt| < 1e-3, to round-off
-    over 1e5 steps; a term of the series off changes the length by 1e-10 or the angle by 1e-5)."""
-    dt, theta, n = 1.0e-7, 9.9e-4, 100_000
+    by Omega t about it and keep their length to round-off: by the turn's series where |Omega dt| < 1e-3
+    (over 1e5 steps; a term of the series off changes the length by 1e-10 or the angle by 1e-5), in full
+    above (at 0.3 rad a step the series would be 1e-6 off a step)."""
+    dt = 1.0e-7
     omega = theta / dt
     fs, mb, series = _carry(lambda k: (GAP_DISTANCE, 0.0, 0.0), lambda k: (omega, 0.0, 0.0),
                             lambda k: (0.0, 0.0, 0.0), (0.0, 2.0, 0.0), (0.0, 0.0, 3.0e-3), n, dt)
-    assert series
     turn = n * theta
     np.testing.assert_allclose(fs, [0.0, 2.0 * math.cos(turn), 2.0 * math.sin(turn)], rtol=0, atol=2.0 * 2e-11)
     np.testing.assert_allclose(mb, [0.0, -3.0e-3 * math.sin(turn), 3.0e-3 * math.cos(turn)], rtol=0,
                                atol=3.0e-3 * 2e-11)
     assert np.linalg.norm(fs) == pytest.approx(2.0, rel=2e-11)
     assert np.linalg.norm(mb) == pytest.approx(3.0e-3, rel=2e-11)
+    assert series == series_expected
 
 
-def test_a_tumbling_pair_carries_the_stored_vectors_with_its_bond_frame():
-    """The pair turns rigidly at Omega about z, perpendicular to the bond: the stored shear force and bending
-    moment, both in the plane of the turn, stay perpendicular to the bond and keep their length (the
-    projection's rescaling series sqrt(1 + e), used for e < 1e-4, to round-off over 2e4 steps)."""
-    dt, theta, n = 1.0e-7, 8.0e-3, 20_000
+@pytest.mark.parametrize("in_plane", ["both", "shear", "bending"])
+@pytest.mark.parametrize("theta, n, series_expected", [(8.0e-3, 20_000, True), (0.3, 2_000, False)])
+def test_a_tumbling_pair_carries_the_stored_vectors_with_its_bond_frame(theta, n, series_expected, in_plane):
+    """The pair turns rigidly at Omega about z, perpendicular to the bond: a stored vector in the plane of the
+    turn stays perpendicular to the bond and keeps its length to round-off, one along z stays as it is: by
+    the projection's rescaling series sqrt(1 + e) where e = tan^2(Omega dt) < 1e-4 (over 2e4 steps), in
+    full above (at 0.3 rad a step, e = 0.096, the series would be 3e-6 off a step); the shear force and
+    the bending moment each decide the series for themselves."""
+    dt = 1.0e-7
     omega = theta / dt
 
     def d_of(k):
@@ -455,10 +461,12 @@ def test_a_tumbling_pair_carries_the_stored_vectors_with_its_bond_frame():
         x, y, _ = d_of(k)
         return (-omega * y, omega * x, 0.0)
 
-    fs, mb, series = _carry(d_of, lambda k: (0.0, 0.0, omega), dv_of, (0.0, 2.0, 0.0), (0.0, -3.0e-3, 0.0),
-                            n, dt)
-    assert series
+    fs0 = (0.0, 2.0, 0.0) if in_plane in ("both", "shear") else (0.0, 0.0, 2.0)
+    mb0 = (0.0, -3.0e-3, 0.0) if in_plane in ("both", "bending") else (0.0, 0.0, -3.0e-3)
+    fs, mb, series = _carry(d_of, lambda k: (0.0, 0.0, omega), dv_of, fs0, mb0, n, dt)
     turn = n * theta
     tangent = np.array([-math.sin(turn), math.cos(turn), 0.0])
-    np.testing.assert_allclose(fs, 2.0 * tangent, rtol=0, atol=2.0 * 1e-10)
-    np.testing.assert_allclose(mb, -3.0e-3 * tangent, rtol=0, atol=3.0e-3 * 1e-10)
+    z = np.array([0.0, 0.0, 1.0])
+    np.testing.assert_allclose(fs, 2.0 * (tangent if fs0[1] else z), rtol=0, atol=2.0 * 1e-10)
+    np.testing.assert_allclose(mb, -3.0e-3 * (tangent if mb0[1] else z), rtol=0, atol=3.0e-3 * 1e-10)
+    assert series == series_expected
