@@ -470,3 +470,18 @@ def test_a_tumbling_pair_carries_the_stored_vectors_with_its_bond_frame(theta, n
     np.testing.assert_allclose(fs, 2.0 * (tangent if fs0[1] else z), rtol=0, atol=2.0 * 1e-10)
     np.testing.assert_allclose(mb, -3.0e-3 * (tangent if mb0[1] else z), rtol=0, atol=3.0e-3 * 1e-10)
     assert series == series_expected
+
+
+def test_bond_stresses_at_the_disc_edge_by_hand():
+    """sigma = -Fn/A + M_b R_B / I and tau = |F_s|/A + M_t R_B / J for a solid disc (I = pi R^4/4, J = 2 I),
+    each load alone and all together (Fn > 0 compressive: sigma is tensile-positive)."""
+    rb = BOND_RADIUS
+    area, inertia = math.pi * rb ** 2, math.pi * rb ** 4 / 4.0
+    assert bond_section(rb) == pytest.approx((area, 2.0 * inertia), rel=1e-15)
+    assert bond_stresses(3.0, 0.0, 0.0, 0.0, rb) == pytest.approx((-3.0 / area, 0.0), rel=1e-14)
+    assert bond_stresses(0.0, 2.0, 0.0, 0.0, rb) == pytest.approx((0.0, 2.0 / area), rel=1e-14)
+    assert bond_stresses(0.0, 0.0, 5e-4, 0.0, rb) == pytest.approx((0.0, 5e-4 * rb / (2.0 * inertia)), rel=1e-14)
+    assert bond_stresses(0.0, 0.0, 0.0, 7e-4, rb) == pytest.approx((7e-4 * rb / inertia, 0.0), rel=1e-14)
+    sigma, tau = bond_stresses(-3.0, 2.0, 5e-4, 7e-4, rb)
+    assert sigma == pytest.approx(3.0 / area + 7e-4 * rb / inertia, rel=1e-14)
+    assert tau == pytest.approx(2.0 / area + 5e-4 * rb / (2.0 * inertia), rel=1e-14)
