@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from dem.contact_laws import tangential_force_damped
@@ -68,3 +69,18 @@ def test_coulomb_limit_compares_magnitudes_far_from_one_newton(spring_limit, h, 
         assert fx == pytest.approx(-limit, rel=1e-12) and hx == pytest.approx(limit / 1000.0, rel=1e-12)
     else:
         assert fx == pytest.approx(-1000.0 * h, rel=1e-12) and hx == h
+
+
+def test_the_history_is_turned_into_the_tangent_plane_with_its_length():
+    """A stored tangential displacement off the current tangent plane (the contact normal turned) is
+    projected onto it and rescaled to its old length before the step's increment: h' = |h| h_t / |h_t|."""
+    n = np.array([0.36, -0.48, 0.8])                      # a unit normal with no zero component
+    h = np.array([2.0e-5, 1.5e-5, -0.7e-5])
+    t = h - np.dot(h, n) * n
+    expected = np.linalg.norm(h) * t / np.linalg.norm(t)
+    k = 1000.0
+    fx, fy, fz, hx, hy, hz = tangential_force_damped(*n, *h, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1e-4, k, 2.0,
+                                                     1.0e3, 0)
+    np.testing.assert_allclose([hx, hy, hz], expected, rtol=1e-13, atol=0)
+    assert abs(np.dot([hx, hy, hz], n)) < 1e-18
+    np.testing.assert_allclose([fx, fy, fz], -k * expected, rtol=1e-13, atol=0)

@@ -438,3 +438,26 @@ def test_cli_negative_added_mass_refused(tmp_path_factory, tmp_path):
     assert main(["drop", "--pot", d, "--params", str(params), "--drop-height-mm", "50", "-o", str(out),
                  "--added-mass-g", "-1"]) == 2
     assert "--added-mass-g" in (out / "run_failed.txt").read_text()
+
+
+@pytest.mark.parametrize("branch", ["hertz", "plastic loading", "unloading"])
+def test_thornton_stiffness_is_the_slope_of_its_force(branch):
+    """The tangent stiffness thornton_normal returns is dF/d(overlap) of the force it returns, on each
+    branch (central differences; on plastic loading each point at its own largest overlap, elsewhere at a
+    fixed one; the damping laws read this stiffness)."""
+    p_y = 2.0e6
+    d_y = (math.pi * p_y / (2.0 * E_STAR)) ** 2 * R
+    d, d_max = {"hertz": (0.5 * d_y, 0.0), "plastic loading": (3.0 * d_y, 3.0 * d_y),
+                "unloading": (2.6 * d_y, 3.0 * d_y)}[branch]
+    h = 1e-6 * d
+
+    f, s_n, _ = thornton_normal(E_STAR, R, p_y, d, d_max)
+    assert f > 0.0 and s_n > 0.0
+    if branch == "plastic loading":   # the largest overlap moves with the overlap: the loading line
+        assert s_n == pytest.approx(math.pi * p_y * R, rel=1e-12)
+        slope = (thornton_normal(E_STAR, R, p_y, d + h, d + h)[0]
+                 - thornton_normal(E_STAR, R, p_y, d - h, d - h)[0]) / (2.0 * h)
+    else:
+        slope = (thornton_normal(E_STAR, R, p_y, d + h, d_max)[0]
+                 - thornton_normal(E_STAR, R, p_y, d - h, d_max)[0]) / (2.0 * h)
+    assert s_n == pytest.approx(slope, rel=1e-6)
