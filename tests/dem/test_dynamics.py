@@ -147,3 +147,27 @@ def test_neighbour_search_cost_linear_in_n():
         per_particle.append(checks / len(x))
     assert per_particle[1] == pytest.approx(per_particle[0], rel=0.3)
     assert per_particle[1] < 100                    # a handful of cells, not all N particles
+
+
+def test_gravity_on_heavy_free_spheres_and_none_on_fixed_ones():
+    """Free fall is exact under velocity Verlet (z = z0 - g t^2 / 2, v = -g t) for a sphere of any mass, a
+    heavy one (5 kg) as a light one, and a fixed sphere carries no gravity force (its force is 0)."""
+    g, dt, n = 9.81, 1.0e-5, 5000
+    spheres = [("heavy", 0.05, 9549.3), ("light", 1.0e-3, 1000.0), ("fixed", 1.0e-3, 1000.0)]
+    scenario = {
+        "time_step": dt, "duration": 1.0, "gravity": [0, 0, -g], "output_interval": 1.0,
+        "materials": {m: {"density": rho, "youngs_modulus": 1e7, "poisson": 0.3} for m, _, rho in spheres},
+        "interactions": [{"materials": [a, b], "restitution": 0.5, "static_friction": 0.5, "rolling_friction": 0.0}
+                         for k, (a, _, _) in enumerate(spheres) for (b, _, _) in spheres[k:]],
+        "particles": [{"position": [1.0 * k, 0.0, 1.0], "radius": r, "material": m, "fixed": m == "fixed"}
+                      for k, (m, r, _) in enumerate(spheres)],
+    }
+    _, sim = simulation(scenario)
+    assert 4.0 / 3.0 * math.pi * 0.05 ** 3 * 9549.3 == pytest.approx(5.0, rel=1e-4)
+    sim.run_steps(n)
+    t = n * dt
+    for k in (0, 1):
+        assert sim.x[k, 2] == pytest.approx(1.0 - 0.5 * g * t * t, rel=1e-11)
+        assert sim.v[k, 2] == pytest.approx(-g * t, rel=1e-11)
+    assert sim.x[2].tolist() == [2.0, 0.0, 1.0] and not np.any(sim.v[2])
+    assert not np.any(sim.force[2]) and np.any(sim.force[0])
