@@ -80,6 +80,7 @@ def mutation_points(source: str) -> list[dict]:
     def at(line, col):
         return starts[line - 1] + col
 
+    lines = source.splitlines()
     out = []
     for fn in ast.walk(tree):
         if not (isinstance(fn, ast.FunctionDef) and any(_is_njit(d) for d in fn.decorator_list)):
@@ -112,8 +113,9 @@ def mutation_points(source: str) -> list[dict]:
                 if source[lo] == "-":
                     spans.append((lo, op_lo, ""))
             for lo, hi, new in spans:
-                out.append({"function": fn.name, "line": source.count("\n", 0, lo) + 1, "start": lo, "end": hi,
-                            "original": source[lo:hi], "replacement": new})
+                line = source.count("\n", 0, lo) + 1
+                out.append({"function": fn.name, "line": line, "start": lo, "end": hi,
+                            "original": source[lo:hi], "replacement": new, "source": lines[line - 1].strip()})
     out.sort(key=lambda m: (m["start"], m["replacement"]))
     return out
 
@@ -227,6 +229,7 @@ def earlier_run(name, points) -> dict | None:
                                                                              "replacement"))):
             raise SystemExit(f"{f}: mutant {i} ({r['function']}:{r['line']}) is not today's mutant {i}; "
                              f"the kernel changed since that run: run without --more")
+        r.setdefault("source", points[i]["source"])   # rows of a run before the line was recorded
     return old
 
 
@@ -314,9 +317,8 @@ def run_module(name, work: Path, sample, seed, timeout, only=None, jobs=1, more=
             target.write_text(original)
             free.append(slot)
         status = {"passed": "survived", "failed": "killed"}.get(outcome, outcome)
-        rows[k] = {**{k2: m[k2] for k2 in ("function", "line", "original", "replacement")}, "index": i,
-                   "source": original.splitlines()[m["line"] - 1].strip(), "status": status,
-                   "seconds": round(s, 1)}
+        rows[k] = {**{k2: m[k2] for k2 in ("function", "line", "original", "replacement", "source")},
+                   "index": i, "status": status, "seconds": round(s, 1)}
         done[0] += 1
         print(f"[{done[0]}/{len(picked)}] {name}:{m['line']} {m['function']}: {m['original']!r} -> "
               f"{m['replacement']!r}: {status} ({s:.0f} s)", flush=True)
@@ -327,9 +329,6 @@ def run_module(name, work: Path, sample, seed, timeout, only=None, jobs=1, more=
         seed if (len(picked) < len(untested) and not only) else None]
     for r in rows:
         r["run"] = len(seeds) - 1          # which of the runs (0, 1, ...) tested it last
-    lines = original.splitlines()
-    for r in before:                       # rows of a run before the line was recorded
-        r.setdefault("source", lines[r["line"] - 1].strip())
     rows = triage(sorted(before + rows, key=lambda r: r["index"]), equivalents(name))
     return {"module": name, "mutated": path, "tests": tests, "mutation_points": len(points),
             "tested": len(rows), "sample_seeds": seeds, **score(rows),
@@ -362,14 +361,9 @@ def main(argv=None):
                 print(f"{i:4d} {name}:{m['line']} {m['function']}: {m['original']!r} -> {m['replacement']!r}")
             continue
         if args.rescore:
-            path = KERNELS[name][0]
-            original = (ROOT / path).read_text()
-            row = earlier_run(name, mutation_points(original))
+            row = earlier_run(name, mutation_points((ROOT / KERNELS[name][0]).read_text()))
             if row is None:
                 raise SystemExit(f"{name}: no results file to score again")
-            lines = original.splitlines()
-            for r in row["mutants"]:
-                r.setdefault("source", lines[r["line"] - 1].strip())
             row.update(score(triage(row["mutants"], equivalents(name))))
         else:
             work = Path(args.keep) / name if args.keep else Path(tempfile.mkdtemp(prefix=f"kernels-{name}-"))
