@@ -1,10 +1,16 @@
 """Round-off check (the brief: nothing may pass or fail by it): the paper pot packed with its radius one ulp
 up (seed 1) and with another seed (4), the 350 mm drop at the paper's optimum on the perturbed pot, and the
 own-pot test's coarse packing (tests/test_own_pot.py) at its radius and one ulp either side, with the
-quantities that test asserts.
+quantities that test asserts; then the default study's pot (bulk density) packed with the radius one ulp
+up (seed 1) and dropped from 350 mm with config/config.yaml's conventions at the verification point
+(the optimum of a command-1 run, read from RESULTS/dem/runs/val04-*-s1/summary.json, with its peak
+beside: the two packings differ, so the peaks may differ within the seeds' spread, not beyond it).
 
-    .venv/bin/python benchmarks/roundoff_packing.py        # about 1.5 min
+    .venv/bin/python benchmarks/roundoff_packing.py [RESULTS]   # about 2.5 min; RESULTS default results
 """
+import glob
+import json
+import sys
 import time
 
 import numpy as np
@@ -31,3 +37,24 @@ for k, r in enumerate((r0, np.nextafter(r0, 1.0), np.nextafter(r0, 0.0))):
     through = int((wall_distances(x, Frustum())[:, 1:] < rr * (1 - 0.011)).any(axis=1).sum())
     print(f"own pot, radius {r!r}: inside its frustum {inside}, {through} spheres through the paper pot's sides "
           f"(the test asks >= 10), fill {1e3 * (np.max(x[:, 2]) + rr):.2f} mm")
+
+
+import yaml  # noqa: E402
+
+from potcal.dem_stage import model_conventions, model_extras  # noqa: E402
+
+results = sys.argv[1] if len(sys.argv) > 1 else "results"
+ref_files = sorted(glob.glob(f"{results}/dem/runs/val04-*-s1/summary.json"))
+if not ref_files:
+    sys.exit(f"{results}/dem/runs/val04-*-s1/summary.json: not found; run command 1 first")
+ref = json.load(open(ref_files[0]))
+settings = yaml.safe_load(open("config/config.yaml"))["dem"]
+build_pot("/tmp/roundoff_default", n_particles=None, radius=np.nextafter(PAPER_RADIUS, 1.0), seed=1, mass=0.015,
+          use_bulk_density=True)
+res = run_drop("/tmp/roundoff_default", {**ref["parameters"], **model_extras(settings)}, 0.35,
+               rayleigh_fraction=float(settings["rayleigh_fraction"]), start_gap=float(settings["start_gap_mm"]) * 1e-3,
+               **model_conventions(settings))
+s = res.summary
+print(f"default study, 350 mm at the verification point, +1 ulp pot: stored peak {s['peak_force_stored_N']:.3f} N, "
+      f"restitution {s['restitution']:.4f}, {s['bonds_formed']} bonds; the run's seed 1: "
+      f"{ref['peak_force_stored_N']:.3f} N, {ref['restitution']:.4f}, {ref['bonds_formed']} bonds", flush=True)
