@@ -26,7 +26,6 @@ import argparse
 import ast
 import hashlib
 import json
-import math
 import os
 import random
 import shutil
@@ -38,7 +37,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from run import RESULTS, ROOT, copy_tree  # noqa: E402
+from run import RESULTS, ROOT, copy_tree, wilson  # noqa: E402
 
 # module -> (the kernel file mutated, the tests meant for it)
 KERNELS = {
@@ -47,7 +46,7 @@ KERNELS = {
     "contact_laws": ("src/dem/contact_laws.py", ["tests/dem/test_contact_laws_tangential_limit.py",
                                                  "tests/dem/test_rolling_friction.py",
                                                  "tests/dem/test_plastic_viscous.py", "tests/dem/test_chung_ooi.py"]),
-    "integrator": ("src/dem/integrator.py", ["tests/dem/test_dynamics.py"]),
+    "integrator": ("src/dem/integrator.py", ["tests/dem/test_integrator.py", "tests/dem/test_dynamics.py"]),
 }
 
 SWAP_BINOP = {ast.Add: ("+", "-"), ast.Sub: ("-", "+"), ast.Mult: ("*", "/"), ast.Div: ("/", "*")}
@@ -205,15 +204,6 @@ def run_tests(work: Path, tests, timeout, cache: Path, keep_cache: bool = False)
     if "TypingError" in text or "numba.core.errors" in text or "UnsupportedError" in text:
         return "invalid", seconds
     return "failed", seconds
-
-
-def wilson(k, n, z=1.96):
-    if n == 0:
-        return (None, None)
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (centre - half, centre + half)
 
 
 def earlier_run(name, points) -> dict | None:
