@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import random
 import re
 import shutil
 import subprocess
@@ -46,7 +48,19 @@ MODULES = {
     # the rule that names a cause from the evidence (thresholds, ambiguity, penalty), on hand-made tables
     "naming": (["src/potcal/discrepancy/naming.py"], ["tests/test_naming.py"]),
     "sheets": (["src/potcal/sheets.py"], ["tests/test_sheets.py", "tests/test_malformed_inputs.py"]),
+    # analyse() alone (selection.py's mutants of that function; the rest of the file is "selection"), against
+    # the test that checks its verdict and tables are its parts put together (-m slow, 53 s) and the default
+    # run's planted-effect tests; about a minute a mutant, so run with --sample
+    "analyse": (["src/potcal/discrepancy/selection.py"],
+                ["tests/test_selection.py::test_the_stage_composes_its_parts",
+                 "tests/test_discrepancy.py::test_planted_cause_is_named[added_mass-clear]",
+                 "tests/test_discrepancy.py::test_planted_cause_is_named[sensor_saturation-clear]",
+                 "tests/test_discrepancy.py::test_nothing_planted_gives_none[108]"]),
 }
+# the functions a module's mutants are drawn from (default: every function of its files)
+FUNCTIONS = {"analyse": ["analyse"]}
+# pytest's marker expression for a module's tests (default: pyproject's, 'not slow')
+MARKERS = {"analyse": "not slow or slow"}
 STATES = ("killed", "survived", "no tests", "timeout", "suspicious", "skipped", "segfault", "not checked")
 
 
@@ -60,8 +74,9 @@ def copy_tree(dest: Path):
             shutil.copy2(src, dest / f)
 
 
-def configure(work: Path, mutate, tests):
-    """[tool.mutmut] of the copy: mutate only `mutate`, run only `tests`."""
+def configure(work: Path, mutate, tests, markers=None):
+    """[tool.mutmut] of the copy: mutate only `mutate`, run only `tests` (selected by the marker expression
+    ``markers``, default pyproject's)."""
     py = work / "pyproject.toml"
     text = py.read_text()
     text += ("\n[tool.mutmut]\nsource_paths = [\"src/\"]\n"
@@ -69,26 +84,70 @@ def configure(work: Path, mutate, tests):
              "also_copy = [\"data/\", \"config/\", \"workflow/\", \"examples/\", \"Snakefile\"]\n"
              f"pytest_add_cli_args_test_selection = {json.dumps(tests)}\n"
              # -n 0: pytest-xdist (the default run's -n 2) off; mutmut runs each mutant's tests itself
-             "pytest_add_cli_args = [\"-p\", \"no:cacheprovider\", \"-q\", \"-x\", \"-n\", \"0\"]\n")
+             "pytest_add_cli_args = [\"-p\", \"no:cacheprovider\", \"-q\", \"-x\", \"-n\", \"0\""
+             + (f", \"-m\", {json.dumps(markers)}" if markers else "") + "]\n")
     py.write_text(text)
 
 
-def run_module(name, work: Path, max_children: int, rescore: bool = False) -> dict:
-    """Mutate and test one module in ``work``; with ``rescore``, only read the results of an earlier run kept
-    there (after editing equivalent.json)."""
-    mutate, tests = MODULES[name]
-    mutmut = [sys.executable, "-m", "mutmut"]
-    env = {k: v for k, v in __import__("os").environ.items() if k != "PYTHONPATH"}
-    if not rescore:
-        copy_tree(work)
-        configure(work, mutate, tests)
-        run = subprocess.run(mutmut + ["run", "--max-children", str(max_children)], cwd=work, env=env,
-                             capture_output=True, text=True)
-        if run.returncode != 0:
-            raise RuntimeError(f"mutmut run ({name}) failed: {(run.stdout + run.stderr)[-2000:]}")
+def _mutmut_status(mutmut, work, env) -> dict:
     res = subprocess.run(mutmut + ["results", "--all", "true"], cwd=work, env=env, capture_output=True, text=True)
     rows = [re.match(r"\s*(\S+): (.+)$", line) for line in res.stdout.splitlines()]
-    status = {m.group(1): m.group(2).strip() for m in rows if m}
+    return {m.group(1): m.group(2).strip() for m in rows if m}
+
+
+def _of_functions(names, functions):
+    """The mutants (mutmut's names, ``module.x_<function>__mutmut_<k>``) of the given functions."""
+    return [n for n in names if re.sub(r"__mutmut_\d+$", "", n.split(".")[-1]).removeprefix("x_") in functions]
+
+
+def wilson(k, n, z=1.96):
+    """95 % (Wilson) interval of a proportion k / n."""
+    if n == 0:
+        return (None, None)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (centre - half, centre + half)
+
+
+def run_module(name, work: Path, max_children: int, rescore: bool = False, sample=None, seed=0) -> dict:
+    """Mutate and test one module in ``work``; with ``rescore``, only read the results of an earlier run kept
+    there (after editing equivalent.json).  A module with FUNCTIONS, or ``sample`` N: the mutants are those of
+    its functions, N of them drawn at random (seeded), and the score comes with its 95 % (Wilson) interval."""
+    mutate, tests = MODULES[name]
+    functions = FUNCTIONS.get(name)
+    mutmut = [sys.executable, "-m", "mutmut"]
+    env = {k: v for k, v in __import__("os").environ.items() if k != "PYTHONPATH"}
+    picked = None
+    if not rescore:
+        copy_tree(work)
+        configure(work, mutate, tests, MARKERS.get(name))
+
+        def mutmut_run(names):
+            run = subprocess.run(mutmut + ["run", "--max-children", str(max_children), *names], cwd=work, env=env,
+                                 capture_output=True, text=True)
+            if run.returncode != 0:
+                raise RuntimeError(f"mutmut run ({name}) failed: {(run.stdout + run.stderr)[-2000:]}")
+
+        if functions or sample:
+            # mutmut makes every mutant (and the tests' coverage) on its first run: run one, then list them all
+            first = f"*.x_{functions[0]}__mutmut_1" if functions else "*__mutmut_1"
+            mutmut_run([first])
+            population = sorted(_of_functions(_mutmut_status(mutmut, work, env), functions) if functions
+                                else _mutmut_status(mutmut, work, env))
+            picked = sorted(random.Random(seed).sample(population, sample)) if sample and sample < len(population) \
+                else population
+            (work / "picked.json").write_text(json.dumps({"population": len(population), "seed": seed,
+                                                          "picked": picked}))
+            mutmut_run(picked)
+        else:
+            mutmut_run([])
+    elif (work / "picked.json").exists():
+        picked = json.loads((work / "picked.json").read_text())["picked"]
+    status = _mutmut_status(mutmut, work, env)
+    population = len(_of_functions(status, functions)) if functions else len(status)
+    if picked is not None:
+        status = {k: status[k] for k in picked}
     counts = {s: sum(1 for v in status.values() if v == s) for s in STATES}
     total = len(status)
     survivors = [describe(mutmut, work, env, k) for k in sorted(k for k, v in status.items() if v == "survived")]
@@ -96,14 +155,19 @@ def run_module(name, work: Path, max_children: int, rescore: bool = False) -> di
     for sv in survivors:
         sv["equivalent"] = next((t["reason"] for t in triage if matches(t, sv)), None)
     equivalent = sum(1 for sv in survivors if sv["equivalent"])
-    return {"module": name, "mutated": mutate, "tests": tests, "mutants": total, **counts,
-            "equivalent": equivalent,
-            "score": counts["killed"] / total if total else None,
-            "score_of_covered": (counts["killed"] / (total - counts["no tests"])) if total > counts["no tests"] else None,
-            # killed / (mutants - survivors triaged as equivalent in equivalent.json): the usual mutation score
-            "score_without_equivalent": counts["killed"] / (total - equivalent) if total > equivalent else None,
-            "survivors": survivors,
-            "not_covered": sorted(k for k, v in status.items() if v == "no tests")}
+    row = {"module": name, "mutated": mutate, "tests": tests, "mutants": total, **counts,
+           "equivalent": equivalent,
+           "score": counts["killed"] / total if total else None,
+           "score_of_covered": (counts["killed"] / (total - counts["no tests"])) if total > counts["no tests"] else None,
+           # killed / (mutants - survivors triaged as equivalent in equivalent.json): the usual mutation score
+           "score_without_equivalent": counts["killed"] / (total - equivalent) if total > equivalent else None,
+           "survivors": survivors,
+           "not_covered": sorted(k for k, v in status.items() if v == "no tests")}
+    if picked is not None:
+        row.update({"functions": functions, "population": population, "sample_seed": seed,
+                    "score_ci95": wilson(counts["killed"], total),
+                    "score_without_equivalent_ci95": wilson(counts["killed"], total - equivalent)})
+    return row
 
 
 def describe(mutmut, work, env, mutant):
@@ -136,6 +200,9 @@ def main(argv=None):
     ap.add_argument("--rescore", action="store_true",
                     help="with --keep: do not run mutmut again, score the run kept in DIR/<module> (after "
                          "editing equivalent.json)")
+    ap.add_argument("--sample", type=int, default=None,
+                    help="test this many of a module's mutants, drawn at random (analyse: about a minute each)")
+    ap.add_argument("--seed", type=int, default=0, help="the sample's seed")
     args = ap.parse_args(argv)
     if args.rescore and not args.keep:
         ap.error("--rescore needs --keep DIR (the folder of the run to score)")
@@ -147,7 +214,8 @@ def main(argv=None):
         work = Path(args.keep) / name if args.keep else Path(tempfile.mkdtemp(prefix=f"mutmut-{name}-"))
         work.mkdir(parents=True, exist_ok=True)
         try:
-            row = run_module(name, work, args.max_children, rescore=args.rescore)
+            row = run_module(name, work, args.max_children, rescore=args.rescore, sample=args.sample,
+                             seed=args.seed)
         finally:
             if not args.keep:
                 shutil.rmtree(work, ignore_errors=True)
