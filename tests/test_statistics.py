@@ -609,6 +609,31 @@ def test_central_solution_takes_the_nearest_of_several_contour_points():
     assert not above["reached"] and above["coded"][0] == pytest.approx(1.0) and above["predicted"] == pytest.approx(1.1)
 
 
+def test_a_target_near_a_peak_between_grid_points_is_reached():
+    """y = -(x - 0.03)^2 peaks at x = 0.03, between the grid points (0 and 0.05 on the level set's 41,
+    0 and 0.1 on the solver's 21), where the grid's largest prediction is -4e-4: a target of -1e-4 lies
+    inside the range the surface reaches (up to 0), on the contour x = 0.03 -/+ 0.01, of which 0.02 is
+    nearer the centre; a target above the peak is not reached, and its nearest prediction is the peak."""
+    fit = ParabolaFit(-1.0, 0.06, -0.0009)
+    _, s = optimise.level_set(fit, -1e-4, 0.0)
+    assert s["target_reachable"]
+    assert s["reachable_max_N"] == pytest.approx(0.0, abs=1e-12)
+    assert s["reachable_min_N"] == pytest.approx(-(1.03 ** 2))   # at x = -1, a grid point
+    sol = optimise.central_solution(fit, -1e-4)
+    assert sol["reached"] and sol["coded"][0] == pytest.approx(0.02, abs=1e-6)
+    above = optimise.central_solution(fit, 1e-4)
+    assert not above["reached"] and above["coded"][0] == pytest.approx(0.03, abs=1e-4)
+    assert above["predicted"] == pytest.approx(0.0, abs=1e-12)
+    assert not optimise.level_set(fit, 1e-4, 0.0)[1]["target_reachable"]
+
+
+def test_the_range_is_the_grid_s_at_the_corners():
+    """A plane's extremes are at corners, which are grid points: the refined range is the grid's exactly."""
+    fit = PlaneFit([1.5, -0.5, 0.25], 2.0)
+    X = optimise.grid(3, 5)
+    assert optimise.prediction_range(fit, X, fit.predict(X)) == (-0.25, 4.25)
+
+
 def test_target_at_the_end_of_the_range_is_reached():
     """The range's ends are reachable (the corner where the plane takes its largest and smallest value)."""
     a = np.array([1.5, -0.5, 0.25])

@@ -25,10 +25,33 @@ def grid(n_factors: int, points_per_axis: int = 41) -> np.ndarray:
     return np.array(list(itertools.product(axis, repeat=n_factors)))
 
 
+def extremes(fit, X: np.ndarray, yhat: np.ndarray) -> tuple[np.ndarray, float, np.ndarray, float]:
+    """(x_min, y_min, x_max, y_max): where over the coded cube [-1, 1]^k the prediction is smallest and
+    largest, and those predictions: the grid X's lowest and highest point (predictions yhat), refined by a
+    bounded search (L-BFGS-B) from there, so that an extremum between grid points (a quadratic's interior
+    peak, say) counts; at a corner, a grid point, the grid's point is kept.  (L-BFGS-B projects its
+    iterates onto the bounds, so its point lies in the cube.)"""
+    bounds = [(-1.0, 1.0)] * X.shape[1]
+    out = []
+    for sign, i in ((1.0, int(np.argmin(yhat))), (-1.0, int(np.argmax(yhat)))):
+        r = optimize.minimize(lambda x: sign * float(fit.predict(x)[0]), X[i], method="L-BFGS-B", bounds=bounds)
+        y = float(fit.predict(r.x)[0])
+        out += [r.x, y] if sign * y < sign * float(yhat[i]) else [X[i].astype(float), float(yhat[i])]
+    return tuple(out)
+
+
+def prediction_range(fit, X: np.ndarray, yhat: np.ndarray) -> tuple[float, float]:
+    """The smallest and largest prediction over the coded cube (:func:`extremes`)."""
+    _, y_min, _, y_max = extremes(fit, X, yhat)
+    return y_min, y_max
+
+
 def level_set(fit, target: float, half_width: float, points_per_axis: int = 41) -> tuple[pd.DataFrame, dict]:
-    """Grid points whose prediction is within +/- half_width of target, and a summary."""
+    """Grid points whose prediction is within +/- half_width of target, and a summary (the range reached
+    over the cube: :func:`prediction_range`)."""
     X = grid(len(fit.factors), points_per_axis)
     yhat = fit.predict(X)
+    y_min, y_max = prediction_range(fit, X, yhat)
     inside = np.abs(yhat - target) <= half_width
     df = pd.DataFrame(X[inside], columns=[f"{f}_coded" for f in fit.factors])
     df["predicted_force_N"] = yhat[inside]
@@ -37,9 +60,9 @@ def level_set(fit, target: float, half_width: float, points_per_axis: int = 41) 
         "half_width_N": half_width,
         "grid_points_per_axis": points_per_axis,
         "fraction_of_design_region": float(inside.mean()),
-        "reachable_min_N": float(yhat.min()),
-        "reachable_max_N": float(yhat.max()),
-        "target_reachable": bool(yhat.min() <= target <= yhat.max()),
+        "reachable_min_N": y_min,
+        "reachable_max_N": y_max,
+        "target_reachable": bool(y_min <= target <= y_max),
         "extent_coded": {f: [float(df[f"{f}_coded"].min()), float(df[f"{f}_coded"].max())] if inside.any() else None
                          for f in fit.factors},
     }
@@ -50,7 +73,7 @@ def central_solution(fit, target: float, starts: np.ndarray | None = None) -> di
     """Point with prediction == target minimising the coded distance to the centre, within [-1, 1]^k.
 
     If the target is not reachable inside the cube, returns the point whose prediction is nearest to the
-    target, with ``reached = False``.
+    target (where the prediction is largest or smallest: :func:`extremes`), with ``reached = False``.
     """
     k = len(fit.factors)
     bounds = [(-1.0, 1.0)] * k
@@ -62,7 +85,8 @@ def central_solution(fit, target: float, starts: np.ndarray | None = None) -> di
         central = close[np.argsort(np.linalg.norm(coarse[close], axis=1))][:10]
         starts = np.vstack([coarse[central], np.zeros(k)])
     best = None
-    reachable = yc.min() <= target <= yc.max()
+    x_min, y_min, x_max, y_max = extremes(fit, coarse, yc)
+    reachable = y_min <= target <= y_max
     if not reachable:
         starts = starts[:0]
     cons = {"type": "eq", "fun": lambda x: float(fit.predict(x)[0] - target)}
@@ -76,11 +100,12 @@ def central_solution(fit, target: float, starts: np.ndarray | None = None) -> di
     if best is not None:
         x = np.clip(best.x, -1, 1)
         return {"coded": x, "predicted": float(fit.predict(x)[0]), "reached": True}
-    # unreachable: minimise |yhat - target|
-    i = int(np.argmin(np.abs(yc - target)))
-    r = optimize.minimize(lambda x: float((fit.predict(x)[0] - target) ** 2), coarse[i], method="L-BFGS-B",
-                          bounds=bounds)
-    return {"coded": np.clip(r.x, -1, 1), "predicted": float(fit.predict(r.x)[0]), "reached": False}
+    if reachable:   # every start failed (a guard; not seen on a quadratic): the grid point nearest the target
+        i = int(np.argmin(np.abs(yc - target)))
+        return {"coded": coarse[i], "predicted": float(yc[i]), "reached": False}
+    # unreachable: the nearest prediction is the end of the range on the target's side
+    x, y = (x_max, y_max) if target > y_max else (x_min, y_min)
+    return {"coded": x, "predicted": y, "reached": False}
 
 
 def solutions_table(fit, factors, target: float, half_width: float, named_points: dict) -> pd.DataFrame:
