@@ -62,13 +62,18 @@ def damping_for_restitution(restitution, exponent, mass=0.015, stiffness=1e6, he
 def build_emulator(summaries, plate_contacts=None, sensor_spec=None):
     """Fit the effective contact to DEM validation runs (summary dicts, pot only: added mass 0).
 
-    plate_contacts: the plate contacts (npz dict) of the run at the largest height, for the load
-    distribution over the sensels at the peak."""
+    The force fitted is the one the calibration used, each run's ``impact_force_N`` (config
+    ``dem.peak_force``: the peak on the save grid or at every step; ``peak_force_N``, the every-step peak,
+    for a record without it).  plate_contacts: the plate contacts (npz dict) of the run at the largest
+    height, for the load distribution over the sensels at the peak."""
     from potcal.model.effective_contact import fit_power_law
     from potcal.model.sensor import TEKSCAN_5250, load_contacts, sensel_loads
 
-    df = pd.DataFrame([{"h": s["drop_height_mm"] * 1e-3, "F": s["peak_force_N"], "e": s["restitution"],
-                        "T": s.get("contact_duration_s"), "m": s["pot_mass_kg"]} for s in summaries])
+    df = pd.DataFrame([{"h": s["drop_height_mm"] * 1e-3, "F": s.get("impact_force_N", s["peak_force_N"]),
+                        "e": s["restitution"], "T": s.get("contact_duration_s"), "m": s["pot_mass_kg"]}
+                       for s in summaries])
+    definitions = sorted({s.get("impact_force_definition", "peak_force_N") if "impact_force_N" in s
+                          else "peak_force_N" for s in summaries})
     if df.h.nunique() < 2:
         raise InputError("config", "DEM validation runs at two or more drop heights for the emulator",
                          key="validation.drop_heights_mm")
@@ -95,7 +100,8 @@ def build_emulator(summaries, plate_contacts=None, sensor_spec=None):
     source = {"heights_mm": list(g.h * 1e3), "dem_peak_force_N": list(g.F),
               "emulator_peak_force_N": [r["peak_force"] for r in fit], "relative_error": list(rel),
               "dem_contact_duration_s": list(g["T"]), "emulator_contact_duration_s": [r["contact_duration"] for r in fit],
-              "dem_restitution": e_dem, "emulator_restitution": fit[-1]["restitution"], "n_runs": int(len(df))}
+              "dem_restitution": e_dem, "emulator_restitution": fit[-1]["restitution"], "n_runs": int(len(df)),
+              "dem_force_definition": definitions}
     return Emulator(k, n, beta, mass, fractions, spec.sensel_area, float(g.h.max()), source)
 
 
