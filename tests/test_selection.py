@@ -22,7 +22,7 @@ from potcal.discrepancy.emulator import Emulator
 from potcal.discrepancy.forward import Forward
 from potcal.discrepancy.likelihood import Fit
 from potcal.discrepancy.observations import Observations
-from potcal.discrepancy.selection import (active_candidates, gain_bootstrap, gof_tests, heldout,
+from potcal.discrepancy.selection import (active_candidates, gain_bootstrap, gof_tests, heldout, rmse_gain,
                                           physical_parameters, trial_folds, untested)
 from potcal.synthesize import REFERENCE_EMULATOR
 
@@ -507,6 +507,15 @@ def test_each_candidate_parameter_in_physical_units():
     assert "yield_force_N" not in out(None, 0.0)
 
 
+def test_the_gain_is_the_ratio_of_the_held_out_errors():
+    """gain = baseline RMS error / extended RMS error; an extended model that predicts every held-out trial
+    exactly has an infinite gain (not a division error)."""
+    assert rmse_gain(0.6, 0.4) == pytest.approx(1.5, rel=1e-15)
+    assert rmse_gain(0.4, 0.6) == pytest.approx(2.0 / 3.0, rel=1e-15)
+    assert rmse_gain(0.3, 0.0) == math.inf
+    assert rmse_gain(0.3, 1e-300) == pytest.approx(3e299)
+
+
 # --- the stage put together -------------------------------------------------------------------------
 
 
@@ -545,8 +554,21 @@ def test_the_stage_composes_its_parts(small_planted):
     assert set(untested(obs)) == {"water_content", "sensor_drift"}
     assert all(any(n.startswith(c + " is not tested") for n in verdict["notes"]) for c in untested(obs))
     base_nll, base_pred = heldout(model, None, seed=settings.seed)
+    # the evidence table's columns, in order: the baseline's row has no parameter and no value
+    gof_keys = sorted({k for name in [None] + active_candidates(obs) for k in gof_tests(model, model.fit(name))})
+    assert sorted(c for c in table.columns if c.startswith("gof_") and c != "gof_pass") == \
+        ["gof_" + k for k in gof_keys]
+    assert [c for c in table.columns if not c.startswith("gof_")] == [
+        "candidate", "heldout_nll", "penalty", "score", "evidence_nats", "parameter", "value", "fit_nll",
+        "heldout_rmse_N"]
+    assert table.columns[-1] == "gof_pass"
     row = table.set_index("candidate")
+    assert row.loc["baseline", "parameter"] == "" and np.isnan(row.loc["baseline", "value"])
+    assert row.loc["baseline", "fit_nll"] == pytest.approx(model.fit(None).nll, rel=1e-12)
+    assert row.loc["baseline", "heldout_rmse_N"] == pytest.approx(
+        np.sqrt(np.mean((obs.trials.force_N.values - base_pred) ** 2)), rel=1e-12)
     assert row.loc["baseline", "heldout_nll"] == pytest.approx(base_nll, rel=1e-12)
+    assert row.loc["baseline", "score"] == row.loc["baseline", "heldout_nll"]
     assert row.loc["baseline", "penalty"] == 0.0 and row.loc["baseline", "evidence_nats"] == 0.0
     y = obs.trials.force_N.values
     for name in active_candidates(obs):
@@ -595,6 +617,17 @@ def test_the_stage_composes_its_parts(small_planted):
     assert np.allclose(residuals.baseline_fit_N, math.exp(base_fit.log_level) * mean)
     mean = model.fw.predict(obs, "added_mass", named_fit.value, named_fit.beta)[2]
     assert np.allclose(residuals.extended_fit_N, math.exp(named_fit.log_level) * mean, rtol=1e-9)
-    assert verdict["rules"]["penalty_nats_per_parameter"] == pytest.approx(0.5 * math.log(n_obs))
+    assert verdict["rules"] == {
+        "threshold_nats": settings.threshold_nats, "threshold_misfit_nats": settings.threshold_misfit_nats,
+        "ambiguity_nats": settings.ambiguity_nats, "gof_alpha": settings.gof_alpha,
+        "penalty_nats_per_parameter": pytest.approx(0.5 * math.log(n_obs)),
+        "heldout": "5 folds of trials stratified by specimen and height; also leave one height out"}
+    assert set(verdict) == {
+        "cause", "ambiguous_with", "closest_candidate", "separated_by", "evidence", "baseline_heldout_rmse_N",
+        "extended_heldout_rmse_N", "gain", "gain_ci", "heldout", "baseline_heldout_height_rmse_N",
+        "extended_heldout_height_rmse_N", "gain_heldout_height", "parameters_before", "parameters_after",
+        "baseline_gof", "rules", "candidates_tested", "notes", "n_trials", "n_rebounds"}
+    assert verdict["baseline_gof"] == {k[4:]: pytest.approx(v) for k, v in row.loc["baseline"].items()
+                                       if k.startswith("gof_") and k != "gof_pass" and pd.notna(v)}
     assert verdict["separated_by"] == {"added_mass": CANDIDATES["added_mass"].separated_by}
     assert verdict["closest_candidate"] == "added_mass"

@@ -164,6 +164,11 @@ def gain_bootstrap(e_base, e_ext, groups, n, seed):
     return ratios
 
 
+def rmse_gain(rmse_base: float, rmse_extended: float) -> float:
+    """The extended model's gain: the baseline's held-out RMS error over its own (inf when its own is 0)."""
+    return rmse_base / rmse_extended if rmse_extended > 0 else math.inf
+
+
 def analyse(obs: Observations, emulator: Emulator, settings: Settings = Settings()):
     """The whole stage on one data set: the verdict dict, and tables for the report."""
     fw = Forward(emulator)
@@ -201,7 +206,7 @@ def analyse(obs: Observations, emulator: Emulator, settings: Settings = Settings
     e_ext = (y - ext_pred) ** 2
     rmse_b, rmse_e = float(np.sqrt(e_base.mean())), float(np.sqrt(e_ext.mean()))
     ratios = gain_bootstrap(e_base, e_ext, obs.trials.group.values, settings.bootstrap, settings.seed)
-    gain = rmse_b / rmse_e if rmse_e > 0 else float("inf")
+    gain = rmse_gain(rmse_b, rmse_e)
     # extrapolation: each drop height predicted by the model fitted to the other heights
     _, base_pred_h = heldout(model, None, "heights")
     ext_pred_h = base_pred_h if named is None else heldout(model, named, "heights", start=fits[named].value)[1]
@@ -224,7 +229,7 @@ def analyse(obs: Observations, emulator: Emulator, settings: Settings = Settings
         "gain": gain, "gain_ci": [float(np.quantile(ratios, 0.025)), float(np.quantile(ratios, 0.975))],
         "heldout": "5 folds of trials, each with a share of every specimen and height",
         "baseline_heldout_height_rmse_N": rmse_bh, "extended_heldout_height_rmse_N": rmse_eh,
-        "gain_heldout_height": rmse_bh / rmse_eh if rmse_eh > 0 else float("inf"),
+        "gain_heldout_height": rmse_gain(rmse_bh, rmse_eh),
         "parameters_before": physical_parameters(fw, obs, base_fit),
         "parameters_after": physical_parameters(fw, obs, fits[named]),
         "baseline_gof": {k[4:]: float(v) for k, v in table.iloc[0][gof_cols].items() if pd.notna(v)},
