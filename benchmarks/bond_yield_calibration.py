@@ -121,7 +121,8 @@ def main():
     ap.add_argument("--trust", type=float, default=3.0,
                     help="largest factor a Newton step may change a parameter by")
     ap.add_argument("--json", help="output file (default: benchmarks/results/bond_yield_calibration.json, "
-                                   "_elastic_plate.json with --plate-yield-MPa 0)")
+                                   "_elastic_plate.json with --plate-yield-MPa 0, bond_hysteresis_calibration"
+                                   ".json with --first u; in --workdir for another --pot or --raw)")
     ap.add_argument("--tol-force", type=float, default=0.02, help="relative")
     ap.add_argument("--tol-restitution", type=float, default=0.01, help="absolute")
     a = ap.parse_args()
@@ -209,8 +210,10 @@ def main():
                **({"bond_compressive_strength_MPa": solution["sigma_y_Pa"] * 1e-6} if a.first == "sigma_y"
                   else {"bond_unloading_stiffness_ratio": solution["u"]}))}
     stem = "bond_yield_calibration" if a.first == "sigma_y" else "bond_hysteresis_calibration"
-    dest = Path(a.json) if a.json else ROOT / "benchmarks/results" / (
-        stem + ("" if a.plate_yield_MPa > 0 else "_elastic_plate") + ".json")
+    name = stem + ("" if a.plate_yield_MPa > 0 else "_elastic_plate") + ".json"
+    shipped = a.pot is None and Path(a.raw).resolve() == (ROOT / "data/raw").resolve()
+    # the repository's record is of the paper's pot and sheets; another pot's or sheets' goes to the workdir
+    dest = Path(a.json) if a.json else (ROOT / "benchmarks/results" / name if shipped else work / name)
     dest.write_text(json.dumps(res, indent=1) + "\n")
     print(status, "; wrote", dest)
 

@@ -1,6 +1,10 @@
 # A worked example: a made-up pot, 25 % larger in every dimension than the paper's (50/25/56 mm, about
-# 30 g), with its own sheets (examples/own_pot/raw/) and another bond-stiffness range; nothing else changes.
-# The DEM pot is packed in this pot's shape (pots.csv), filled at the paper's solid fraction.
+# 30 g), with its own sheets (examples/own_pot/raw/) and another bond-stiffness range.
+# The DEM pot is packed in this pot's shape (pots.csv), filled at the paper's solid fraction.  The `dem` block is
+# config.yaml's: the spheres take this pot's bulk density, bonds form below 5.12 mm (a property of the 1.3 mm
+# spheres' packing, not of the pot's size), and the hysteretic bonds keep u = 36.16, which was calibrated on the
+# paper's pot (this example's bounce sheets are the paper's); for a pot of your own, recalibrate u or set
+# dem.bond_unloading_stiffness_ratio to null (README, "Your own pot").
 #   snakemake --cores 2 --configfile examples/own_pot/config.yaml                     # paper resolution
 #   snakemake --cores 2 --configfile config/quick.yaml examples/own_pot/config.yaml \
 #       --config results_dir=results_own_pot_quick                                   # quick resolution

@@ -22,19 +22,19 @@ INTRO = """# Configuration: every key, by stage
 *Written by `python -m potcal.config_doc` from `workflow/schemas/config.schema.yaml`; edit the schema,
 not this page (a test checks the two agree).*
 
-`config/config.yaml` is the study as the paper ran it (paper resolution, the shipped sheets), on the
-bond-carried pot that reproduces the paper's EDEM (the conventions identified on its Table 4, hysteretic
-bonds); Snakemake reads it by itself. Three overlays change part of it and are merged over it:
+`config/config.yaml` is the study at the paper's resolution on the shipped sheets, on the bond-carried pot:
+the conventions EDEM leaves unstated as identified on the paper's Table 4, and hysteretic bonds (beyond
+EDEM's documented model); Snakemake reads it by itself. Three overlays change part of it and are merged over it:
 
 * `config/quick.yaml`: a coarse pot (300 spheres, the touching-sphere conventions) and one seed, minutes
-  instead of an hour and a half: `snakemake --cores 2 --configfile config/quick.yaml`;
+  instead of half an hour to an hour and a half: `snakemake --cores 2 --configfile config/quick.yaml`;
 * `config/edem_like.yaml`: the Table 4 conventions with EDEM's documented elastic bonds, results in
   `results_edem_like/`;
 * `config/touching_spheres.yaml`: our pot before issue 13 (touching spheres' Hertz contacts carry the
   load), results in `results_touching_spheres/`.
 
 Any key can also be set on the command line, nested ones too:
-`snakemake --cores 2 --config results_dir=mine 'dem={n_particles: 300, seeds: [1]}'` (values are read by
+`snakemake --cores 2 --config results_dir=mine 'dem={seeds: [1]}'` (values are read by
 the type this page gives them). The configuration is checked against the schema and the cross-key rules
 (`potcal/config.py`) before any job runs; a refusal names the key. Units are the paper's (mm, MPa,
 MN/m³) where a key's name says so; everything inside the DEM engine is SI.

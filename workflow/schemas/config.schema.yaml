@@ -102,7 +102,7 @@ properties:
           pairs "in contact" by a contact radius that its manual says must be set larger than the physical
           radius; the paper states neither it nor the rule, and reports 42 027 bonds for every design
           (5.12 mm gives 41 950, 41 908 and 41 568 bonds on the
-          three shipped packings, within 1.1 % of it). Scaled with the bond radius when
+          packings of seeds 1-3 at the paper's resolution, within 1.1 % of it). Scaled with the bond radius when
           scale_bond_radius is true.
         default: 5.12
       contact_while_bonded:
