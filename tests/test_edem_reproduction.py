@@ -160,7 +160,7 @@ def _merged(*overlays):
     return cfg
 
 
-def test_the_default_is_the_edem_like_pot_with_its_calibration_s_hysteretic_bonds():
+def test_the_default_is_the_table_4_pot_with_its_calibration_s_hysteretic_bonds():
     """config.yaml: the conventions identified on Table 4 (a fixed formation distance, no Hertz between
     bonded spheres, the bulk density, the save-grid peak), and u and the plate's limiting pressure those
     of the calibration it names (its JSON)."""
@@ -176,14 +176,27 @@ def test_the_default_is_the_edem_like_pot_with_its_calibration_s_hysteretic_bond
 
 
 def test_the_schema_s_defaults_are_the_default_study():
-    """A dem block left out entirely gets the schema's default: the same model as config.yaml's."""
+    """A dem block left out entirely gets the schema's default: the same model as config.yaml's (and so does
+    each key left out of it)."""
+    import copy
+
     from jsonschema import Draft202012Validator
-    schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    from snakemake.utils import validate
+    schema_path = ROOT / "workflow" / "schemas" / "config.schema.yaml"
+    schema = yaml.safe_load(schema_path.read_text())
     dem_schema = schema["properties"]["dem"]
     assert dem_schema["default"] == CONFIG["dem"]
     for key, node in dem_schema["properties"].items():
         assert node["default"] == CONFIG["dem"][key], key
     Draft202012Validator(schema).validate(CONFIG)
+    left_out = copy.deepcopy(CONFIG)
+    del left_out["dem"]
+    validate(left_out, str(schema_path), set_default=True)
+    assert left_out["dem"] == CONFIG["dem"]
+    partial = copy.deepcopy(CONFIG)
+    partial["dem"] = {"seeds": [1]}
+    validate(partial, str(schema_path), set_default=True)
+    assert partial["dem"] == dict(CONFIG["dem"], seeds=[1])
 
 
 @pytest.mark.parametrize("overlay, results_dir, formation, bonded_hertz, bulk, peak, u, plate_yield", [

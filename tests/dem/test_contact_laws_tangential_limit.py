@@ -84,3 +84,14 @@ def test_the_history_is_turned_into_the_tangent_plane_with_its_length():
     np.testing.assert_allclose([hx, hy, hz], expected, rtol=1e-13, atol=0)
     assert abs(np.dot([hx, hy, hz], n)) < 1e-18
     np.testing.assert_allclose([fx, fy, fz], -k * expected, rtol=1e-13, atol=0)
+    # with a tangential velocity (in the plane) the increment vt dt comes after the turn, not before it:
+    # turned first, h' = |h| h_t/|h_t| + vt dt; the damping -c vt acts on top of the spring
+    vt = np.array([0.8, 0.6, 0.0])                        # vt . n = 0
+    dt, c = 1e-5, 2.0
+    fx, fy, fz, hx, hy, hz = tangential_force_damped(*n, *h, *vt, *vt, dt, k, c, 1.0e3, 0)
+    turned_first = expected + vt * dt
+    np.testing.assert_allclose([hx, hy, hz], turned_first, rtol=1e-13, atol=0)
+    incremented_first = h + vt * dt
+    t2 = incremented_first - np.dot(incremented_first, n) * n
+    assert np.linalg.norm(turned_first - np.linalg.norm(incremented_first) * t2 / np.linalg.norm(t2)) > 1e-8
+    np.testing.assert_allclose([fx, fy, fz], -k * turned_first - c * vt, rtol=1e-13, atol=0)

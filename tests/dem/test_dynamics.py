@@ -163,7 +163,7 @@ def test_gravity_on_heavy_free_spheres_and_none_on_fixed_ones():
                       for k, (m, r, _) in enumerate(spheres)],
     }
     _, sim = simulation(scenario)
-    assert 4.0 / 3.0 * math.pi * 0.05 ** 3 * 9549.3 == pytest.approx(5.0, rel=1e-4)
+    assert sim.mass[0] == pytest.approx(5.0, rel=1e-4) and 0.0 < sim.inv_mass[0] < 1.0   # heavy: 1/m below 1
     sim.run_steps(n)
     t = n * dt
     for k in (0, 1):
