@@ -12,8 +12,8 @@ GRAVITY = np.array([0.3, -1.1, -9.81])
 
 
 def _state(seed=3):
-    """Four spheres, light, heavy (5 kg: inverse mass below 1) and fixed, with forces and torques on every
-    component, none zero."""
+    """Four spheres: two light ones, a heavy one (5 kg: inverse mass below 1) and a fixed one (the last), with
+    forces and torques on every component, none zero."""
     rng = np.random.default_rng(seed)
     n = 4
     mass = np.array([2.0e-5, 7.0e-4, 5.0, 3.0e-3])
