@@ -634,6 +634,36 @@ def test_the_range_is_the_grid_s_at_the_corners():
     assert optimise.prediction_range(fit, X, fit.predict(X)) == (-0.25, 4.25)
 
 
+def test_the_range_is_searched_from_the_grid_s_extremes():
+    """y = -x^2 - 0.1 x is lowest at x = +1 (-1.1) and has a second, higher minimum at the other end of the
+    range (x = -1: -0.9), where a bounded search started there would stay: the range is found from the
+    grid's own lowest and highest points, [-1.1, 0.0025] (the top at x = -0.05)."""
+    fit = ParabolaFit(-1.0, -0.1)
+    X = optimise.grid(1, 41)
+    y_min, y_max = optimise.prediction_range(fit, X, fit.predict(X))
+    assert y_min == pytest.approx(-1.1, abs=1e-12) and y_max == pytest.approx(0.0025, abs=1e-12)
+    x_min, _, x_max, _ = optimise.extremes(fit, X, fit.predict(X))
+    assert x_min[0] == 1.0 and x_max[0] == pytest.approx(-0.05, abs=1e-6)
+
+
+class JumpFit:
+    """y = x below x = 0.3 and x + 0.6 from there: a surface (not a quadratic) with a jump over 0.3-0.9."""
+    factors = ["X1"]
+
+    def predict(self, coded):
+        x = np.atleast_2d(np.asarray(coded, float))[:, 0]
+        return np.where(x < 0.3, x, x + 0.6)
+
+
+def test_a_target_inside_the_range_on_no_contour_is_not_reached():
+    """A target inside the range the surface reaches (-1 ... 1.6) that no point takes (0.5, in the jump):
+    every start fails, and the point returned is the grid point nearest the target (x = 0.2, predicting 0.2;
+    x = 0.3 predicts 0.9), not reached."""
+    sol = optimise.central_solution(JumpFit(), 0.5)
+    assert sol == {"coded": pytest.approx([0.2], abs=1e-12), "predicted": pytest.approx(0.2, abs=1e-12),
+                   "reached": False}
+
+
 def test_target_at_the_end_of_the_range_is_reached():
     """The range's ends are reachable (the corner where the plane takes its largest and smallest value)."""
     a = np.array([1.5, -0.5, 0.25])

@@ -29,14 +29,14 @@ def extremes(fit, X: np.ndarray, yhat: np.ndarray) -> tuple[np.ndarray, float, n
     """(x_min, y_min, x_max, y_max): where over the coded cube [-1, 1]^k the prediction is smallest and
     largest, and those predictions: the grid X's lowest and highest point (predictions yhat), refined by a
     bounded search (L-BFGS-B) from there, so that an extremum between grid points (a quadratic's interior
-    peak, say) counts; at a corner, a grid point, the grid's point is kept.  (L-BFGS-B projects its
-    iterates onto the bounds, so its point lies in the cube.)"""
+    peak, say) counts; at a corner, a grid point, the search stays where it starts.  (L-BFGS-B projects
+    its iterates onto the bounds and never ends above its start, so its point lies in the cube and is no
+    worse than the grid's.)"""
     bounds = [(-1.0, 1.0)] * X.shape[1]
     out = []
     for sign, i in ((1.0, int(np.argmin(yhat))), (-1.0, int(np.argmax(yhat)))):
         r = optimize.minimize(lambda x: sign * float(fit.predict(x)[0]), X[i], method="L-BFGS-B", bounds=bounds)
-        y = float(fit.predict(r.x)[0])
-        out += [r.x, y] if sign * y < sign * float(yhat[i]) else [X[i].astype(float), float(yhat[i])]
+        out += [r.x, float(fit.predict(r.x)[0])]
     return tuple(out)
 
 
