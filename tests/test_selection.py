@@ -583,8 +583,12 @@ def test_the_stage_composes_its_parts(small_planted):
         assert r.fit_nll == pytest.approx(fit.nll, rel=1e-9)
         assert r.value == pytest.approx(fit.value, rel=1e-9)
         assert r.parameter == CANDIDATES[name].parameters[0].name
-        assert verdict["evidence"][name]["score"] == pytest.approx(r.evidence_nats)
-        assert verdict["evidence"][name]["gof_pass"] == bool(r.gof_pass)
+        ev = verdict["evidence"][name]
+        assert set(ev) == {"score", "heldout_nll", "penalty_nats", "gof_pass", "fitted_parameters"}
+        assert ev["score"] == pytest.approx(r.evidence_nats)
+        assert ev["heldout_nll"] == pytest.approx(r.heldout_nll) and ev["penalty_nats"] == pytest.approx(r.penalty)
+        assert ev["gof_pass"] == bool(r.gof_pass)
+        assert ev["fitted_parameters"] == pytest.approx(physical_parameters(model.fw, obs, fit), rel=1e-6)
         for key, p in gof_tests(model, fit).items():
             assert r["gof_" + key] == pytest.approx(p, rel=1e-6)
         assert r.gof_pass == (min(p for p in gof_tests(model, fit).values()) >= settings.gof_alpha)
@@ -622,6 +626,7 @@ def test_the_stage_composes_its_parts(small_planted):
         "ambiguity_nats": settings.ambiguity_nats, "gof_alpha": settings.gof_alpha,
         "penalty_nats_per_parameter": pytest.approx(0.5 * math.log(n_obs)),
         "heldout": "5 folds of trials stratified by specimen and height; also leave one height out"}
+    assert verdict["heldout"] == "5 folds of trials, each with a share of every specimen and height"
     assert set(verdict) == {
         "cause", "ambiguous_with", "closest_candidate", "separated_by", "evidence", "baseline_heldout_rmse_N",
         "extended_heldout_rmse_N", "gain", "gain_ci", "heldout", "baseline_heldout_height_rmse_N",

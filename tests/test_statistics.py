@@ -644,6 +644,9 @@ def test_the_range_is_searched_from_the_grid_s_extremes():
     assert y_min == pytest.approx(-1.1, abs=1e-12) and y_max == pytest.approx(0.0025, abs=1e-12)
     x_min, _, x_max, _ = optimise.extremes(fit, X, fit.predict(X))
     assert x_min[0] == 1.0 and x_max[0] == pytest.approx(-0.05, abs=1e-6)
+    _, summary = optimise.level_set(fit, -1.0, 0.05)
+    assert (summary["reachable_min_N"], summary["reachable_max_N"]) == (pytest.approx(-1.1, abs=1e-12),
+                                                                      pytest.approx(0.0025, abs=1e-12))
 
 
 class JumpFit:
