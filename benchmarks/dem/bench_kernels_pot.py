@@ -1,12 +1,15 @@
-"""Where a pot drop's step goes, today's bonds against the EDEM-like fixed formation distance (issue 13):
-the kernels of bench_kernels.py timed on the paper's pot after 3000 steps of a 350 mm drop, one thread.
+"""Where a pot drop's step goes (issue 13): the kernels of bench_kernels.py timed on the paper's pot after
+3000 steps of a 350 mm drop, one thread, for the default study's model (config/config.yaml: bonds below
+5.12 mm, no Hertz between bonded spheres, hysteretic bonds, the plate's limiting pressure), EDEM's elastic
+bonds on the same conventions (config/edem_like.yaml), and bonds below 2 R_B with Hertz between bonded
+spheres (the touching-sphere conventions).
 
     .venv/bin/python benchmarks/dem/bench_kernels_pot.py --pot DIR --params FILE
 
-DIR: a pot from `potcal pot --bulk-density` (the EDEM-like density); FILE: parameters in paper units
-(benchmarks/peak_reading_by_height.py writes the EDEM-like optimum's).  Prints one JSON line per setting:
-bonds, candidate pairs, bond kernel ns per bond (blocks and bond by bond), the force pass per step and the
-per-particle pass.  The README's "4.6 ms per step, 85 % in the bonds' kernel at 62 ns per bond" is from it.
+DIR: a pot from `potcal pot --bulk-density` (the default's density, e.g. results/dem/packings/<tag>-s1);
+FILE: parameters in paper units (the eleven factors; e.g. a verification run's `parameters_paper_units`).
+Prints one JSON line per setting: bonds, candidate pairs, bond kernel ns per bond (blocks and bond by
+bond), the force pass per step and the per-particle pass.  The README's Performance figures are from it.
 """
 import argparse
 import json
@@ -18,9 +21,14 @@ import numba
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_kernels import bond_figures, pair_figures, particle_pass_figures, step_forces_figures  # noqa: E402
 
+import yaml  # noqa: E402
+
 from dem.runner import build_simulation  # noqa: E402
+from potcal.dem_stage import model_conventions, model_extras  # noqa: E402
 from potcal.model.drop import drop_scenario, load_params  # noqa: E402
 from potcal.model.pot import read_pot  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def main():
@@ -31,10 +39,20 @@ def main():
     a = ap.parse_args()
     numba.set_num_threads(1)
     x, r, info = read_pot(a.pot)
-    _, si = load_params(a.params)
-    for name, fd, cwb in (("ours: bonds below 2 R_B", None, True), ("EDEM-like: below 5.12 mm", 5.12e-3, False)):
-        sc, _, _ = drop_scenario(x, r, float(info["particle_density_kg_m3"]), si, 0.35, 5e-4, 0.01, duration=0.02,
-                                 bond_formation_distance=fd, contact_while_bonded=cwb)
+    paper, _ = load_params(a.params)
+    paper = {k: v for k, v in paper.items() if k not in ("bond_compressive_strength_MPa",
+                                                         "bond_unloading_stiffness_ratio",
+                                                         "yield_pressure_pot_steel_MPa")}
+    default = yaml.safe_load((ROOT / "config/config.yaml").read_text())["dem"]
+    settings = (("default: config/config.yaml", {**paper, **model_extras(default)}, model_conventions(default)),
+                ("EDEM's elastic bonds: config/edem_like.yaml", paper, model_conventions(default)),
+                ("bonds below 2 R_B, Hertz between bonded spheres", paper,
+                 {"bond_formation_distance": None, "contact_while_bonded": True}))
+    for name, params, conventions in settings:
+        _, si = load_params(params)
+        sc, _, _ = drop_scenario(x, r, float(info["particle_density_kg_m3"]), si, 0.35,
+                                 float(default["start_gap_mm"]) * 1e-3, float(default["rayleigh_fraction"]),
+                                 duration=0.02, **conventions)
         sim = build_simulation(sc)
         sim.compute_initial_forces()
         sim.run_steps(3000)
