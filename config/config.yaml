@@ -22,7 +22,7 @@ dem:
   start_gap_mm: 0.5
   peak_force: stored          # the peak on the 1e-4 s save grid, as EDEM writes it (or `instantaneous`)
   # conventions EDEM leaves unstated (issue 13; the schema says what EDEM's manual documents for each)
-  bond_formation_distance_mm: 5.12  # one fixed distance: about the paper's 42 027 bonds (41 568-41 950 on the 3 seeds), at every X11
+  bond_formation_distance_mm: 5.12  # one fixed distance: about the paper's 42 027 bonds (41 568-41 950 on the 3 seeds, by machine), at every X11
   contact_while_bonded: false       # an intact bond alone carries its pair (no Hertz between them)
   rolling_friction_torque: capped   # or `uncapped`: EDEM's constant torque without our I|w|/dt cap
   # beyond EDEM's documented model (README, "Beside EDEM")
