@@ -7,8 +7,9 @@ by function and changed lines; the score without them is killed / (mutants - equ
 
     .venv/bin/pip install -c requirements.lock -e '.[test,mutation]'
     .venv/bin/python benchmarks/mutation/run.py [screening rsm designs optimise properties discrepancy
-                                                 selection naming sheets]
+                                                 selection naming sheets analyse]
                                                 [--max-children 2] [--keep DIR [--rescore]]
+                                                [--sample N --seed S]   # analyse: --sample 40, ~20-30 min
 
 Each module runs in its own copy of the repository (git ls-files, in a temporary folder, or --keep DIR),
 so the working tree is never mutated.  The engine's numba kernels (src/dem, e.g. bonds.py) are not mutated:
