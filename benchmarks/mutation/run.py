@@ -195,7 +195,8 @@ def matches(entry, survivor):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("modules", nargs="*", default=list(MODULES), help=f"of {', '.join(MODULES)}")
+    ap.add_argument("modules", nargs="*", default=[m for m in MODULES if m != "analyse"],
+                    help=f"of {', '.join(MODULES)} (default: all but analyse, which is hours without --sample)")
     ap.add_argument("--max-children", type=int, default=2, help="mutants tested at once")
     ap.add_argument("--keep", default=None, help="work in DIR/<module> and keep it (for `mutmut show`)")
     ap.add_argument("--rescore", action="store_true",
