@@ -24,7 +24,7 @@ from bench_kernels import bond_figures, pair_figures, particle_pass_figures, ste
 import yaml  # noqa: E402
 
 from dem.runner import build_simulation  # noqa: E402
-from potcal.dem_stage import model_conventions, model_extras  # noqa: E402
+from potcal.dem_stage import EXTRA_PARAMETERS, model_conventions, model_extras  # noqa: E402
 from potcal.model.drop import drop_scenario, load_params  # noqa: E402
 from potcal.model.pot import read_pot  # noqa: E402
 
@@ -40,9 +40,7 @@ def main():
     numba.set_num_threads(1)
     x, r, info = read_pot(a.pot)
     paper, _ = load_params(a.params)
-    paper = {k: v for k, v in paper.items() if k not in ("bond_compressive_strength_MPa",
-                                                         "bond_unloading_stiffness_ratio",
-                                                         "yield_pressure_pot_steel_MPa")}
+    paper = {k: v for k, v in paper.items() if k not in EXTRA_PARAMETERS}
     default = yaml.safe_load((ROOT / "config/config.yaml").read_text())["dem"]
     settings = (("default: config/config.yaml", {**paper, **model_extras(default)}, model_conventions(default)),
                 ("EDEM's elastic bonds: config/edem_like.yaml", paper, model_conventions(default)),

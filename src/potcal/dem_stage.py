@@ -50,12 +50,16 @@ def model_conventions(settings: dict) -> dict:
             "plate_material": plate_material(settings)}
 
 
+# the parameters beyond the paper's eleven that config ``dem`` may set for every run (paper units)
+EXTRA_PARAMETERS = ("bond_compressive_strength_MPa", "bond_unloading_stiffness_ratio", "yield_pressure_pot_steel_MPa")
+
+
 def model_extras(settings: dict) -> dict:
     """The parameters beyond the paper's eleven that config ``dem`` sets for every run (paper units, as the
     drop test's parameter set names them): the bonds' compressive strength, their unloading stiffness
     ratio and the pot-plate contact's limiting pressure, each absent when null (off)."""
     extras = {}
-    for key in ("bond_compressive_strength_MPa", "bond_unloading_stiffness_ratio", "yield_pressure_pot_steel_MPa"):
+    for key in EXTRA_PARAMETERS:
         if settings.get(key) is not None:
             extras[key] = float(settings[key])
     return extras

@@ -59,6 +59,14 @@ def damping_for_restitution(restitution, exponent, mass=0.015, stiffness=1e6, he
     return optimize.brentq(f, -0.999, 0.0, xtol=1e-10)
 
 
+def _force_reading(summary):
+    """(force, its definition) of one run as the calibration read it: ``impact_force_N`` and
+    ``impact_force_definition``; the every-step ``peak_force_N`` for a record without them."""
+    if "impact_force_N" in summary:
+        return summary["impact_force_N"], summary.get("impact_force_definition", "peak_force_N")
+    return summary["peak_force_N"], "peak_force_N"
+
+
 def build_emulator(summaries, plate_contacts=None, sensor_spec=None):
     """Fit the effective contact to DEM validation runs (summary dicts, pot only: added mass 0).
 
@@ -69,11 +77,11 @@ def build_emulator(summaries, plate_contacts=None, sensor_spec=None):
     from potcal.model.effective_contact import fit_power_law
     from potcal.model.sensor import TEKSCAN_5250, load_contacts, sensel_loads
 
-    df = pd.DataFrame([{"h": s["drop_height_mm"] * 1e-3, "F": s.get("impact_force_N", s["peak_force_N"]),
-                        "e": s["restitution"], "T": s.get("contact_duration_s"), "m": s["pot_mass_kg"]}
-                       for s in summaries])
-    definitions = sorted({s.get("impact_force_definition", "peak_force_N") if "impact_force_N" in s
-                          else "peak_force_N" for s in summaries})
+    readings = [_force_reading(s) for s in summaries]
+    df = pd.DataFrame([{"h": s["drop_height_mm"] * 1e-3, "F": force, "e": s["restitution"],
+                        "T": s.get("contact_duration_s"), "m": s["pot_mass_kg"]}
+                       for s, (force, _) in zip(summaries, readings)])
+    definitions = sorted({definition for _, definition in readings})
     if df.h.nunique() < 2:
         raise InputError("config", "DEM validation runs at two or more drop heights for the emulator",
                          key="validation.drop_heights_mm")
