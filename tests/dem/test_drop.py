@@ -153,6 +153,28 @@ def test_impulse_momentum_and_energy(drop_run):
     assert m * 9.81 * res.summary["rebound_height_mm"] * 1e-3 < e["impact_kinetic_J"]
 
 
+def test_the_rebound_does_not_depend_on_the_hold(drop_run, tmp_path_factory):
+    """After the pot leaves the plate only gravity acts on its centre of mass (the spheres' forces cancel
+    in pairs), so its ballistic apex, and with it the restitution, is the same 0.5 ms or 2 ms after the
+    separation; the force and the contact are the same run up to the separation, to the bit."""
+    res, _, pot = drop_run
+    assert res.summary["separated"]
+    longer = run_drop(pot, params(), 0.35, scale_bond_radius=True, rayleigh_fraction=0.05,
+                      separation_hold=2.0e-3)
+    s, s2 = res.summary, longer.summary
+    assert s2["steps"] > s["steps"]
+    assert s2["simulated_s"] - s["simulated_s"] == pytest.approx(1.5e-3, abs=2 * s["history_interval_s"])
+    for k in ("peak_force_N", "peak_force_stored_N", "contact_duration_s", "first_contact_s"):
+        assert s2[k] == s[k], k
+    assert s2["restitution"] == pytest.approx(s["restitution"], rel=1e-9)
+    # the apex is constant along the flight, row by row, in the longer run's history
+    h = longer.history
+    flight = h[h["t"] > s2["first_contact_s"] + s2["contact_duration_s"]]
+    apex = flight["com_z"] + flight["com_vz"] ** 2 / (2 * 9.81)
+    assert len(flight) > 50
+    assert apex.max() - apex.min() < 1e-9 * apex.abs().max() + 1e-12
+
+
 def test_example_parameter_file_is_the_paper_optimum():
     from pathlib import Path
     path = Path(__file__).resolve().parents[2] / "examples" / "pot_drop" / "paper_optimum_params.yaml"

@@ -39,6 +39,11 @@ STORAGE_INTERVAL = 1.0e-4      # s, the paper's data storage interval
 HISTORY_INTERVAL = 1.0e-5      # s, at most this between rows of force_history.csv
 DEFAULT_RAYLEIGH_FRACTION = 0.01   # converged step: see benchmarks/dem/results/timestep.json (bench_timestep.py)
 DEFAULT_START_GAP = 5.0e-4     # m
+# s the run goes on after the pot has left the plate: after it only gravity acts on the centre of mass, whose
+# ballistic apex gives the rebound.  2 ms until 2026-12-21; in the 123 drops of the default study none touched
+# the plate again within 2 ms, and the apex 0.25-1 ms after the separation gave each run's restitution to
+# 4e-8 (benchmarks/separation_hold.py).  0.5 ms saves about 14 % of a drop's steps.
+SEPARATION_HOLD = 5.0e-4
 
 # the parameters: potcal/model/params.py (one table)
 PARAMS = params_table.REQUIRED
@@ -255,7 +260,7 @@ def stored_peak_over_phases(t, force, interval=STORAGE_INTERVAL, n_phases=STORAG
 
 def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
              rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, time_step=None, after_contact=0.03,
-             separation_hold=2.0e-3, threads=1, scale_bond_radius=False, vtk_interval=None,
+             separation_hold=SEPARATION_HOLD, threads=1, scale_bond_radius=False, vtk_interval=None,
              history_interval=HISTORY_INTERVAL, max_time=None, added_mass=0.0,
              bond_formation_distance=None, contact_while_bonded=True, rolling_torque_cap=True,
              label=None, plate_material=None):

@@ -1,0 +1,73 @@
+"""How long a drop must run on after the pot leaves the plate (``run_drop``'s ``separation_hold``):
+read from a study's own drops.
+
+    .venv/bin/python benchmarks/separation_hold.py results [--holds 0.25,0.5,1]
+
+For every run under RESULTS/dem/runs it finds the first history row after the first contact with no
+plate contact (the separation) and then
+  * whether any later row has a plate contact again (a re-contact inside the hold that run had), and
+  * the restitution that a shorter hold would have given: the ballistic apex of the centre of mass,
+    com_z + com_vz^2 / (2 g), at the first row the given time after the separation, against the run's
+    own restitution (read at the end of its hold).
+After the separation only gravity acts on the pot's centre of mass (its spheres' bond and contact
+forces cancel in pairs), so the two agree to round-off unless the pot touches the plate again in
+between.  Prints one JSON line per hold and a last line with the count of re-contacts; the README's
+figure for the default hold is from it (the history rows hold 10 significant digits, so agreement
+reads as about 1e-8).
+"""
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+GRAVITY = 9.81
+
+
+def run_figures(run_dir, holds):
+    s = json.loads((run_dir / "summary.json").read_text())
+    h = pd.read_csv(run_dir / "force_history.csv")
+    on = h["n_plate_contacts"].to_numpy() > 0
+    t = h["t"].to_numpy()
+    touched = np.nonzero(on)[0]
+    if not touched.size or not s.get("separated"):
+        return None
+    left = np.nonzero(~on[touched[0]:])[0]
+    sep = touched[0] + int(left[0])
+    recontact = bool(on[sep:].any())
+    com_touch = float(h["com_z"].iloc[0]) - s["start_gap_mm"] * 1e-3
+    height = s["drop_height_mm"] * 1e-3
+    out = {"run": run_dir.name, "held_s": float(t[-1] - t[sep]), "recontact": recontact}
+    for hold in holds:
+        k = int(np.searchsorted(t, t[sep] + hold))
+        if k >= len(t):
+            out[hold] = None
+            continue
+        apex = float(h["com_z"].iloc[k]) + float(h["com_vz"].iloc[k]) ** 2 / (2 * GRAVITY)
+        e = math.sqrt(max(apex - com_touch, 0.0) / height)
+        out[hold] = abs(e / s["restitution"] - 1.0) if s["restitution"] else abs(e)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("results", type=Path)
+    ap.add_argument("--holds", default="0.25,0.5,1", help="holds to try, ms (comma-separated)")
+    a = ap.parse_args()
+    holds = [float(v) * 1e-3 for v in a.holds.split(",")]
+    runs = sorted(p for p in (a.results / "dem" / "runs").iterdir() if (p / "summary.json").exists())
+    rows = [r for r in (run_figures(p, holds) for p in runs) if r is not None]
+    if not rows:
+        raise SystemExit(f"{a.results}/dem/runs: no separated drop to read")
+    for hold in holds:
+        diffs = [r[hold] for r in rows if r[hold] is not None]
+        print(json.dumps({"hold_ms": hold * 1e3, "runs": len(diffs),
+                          "max_relative_restitution_difference": max(diffs)}))
+    print(json.dumps({"runs": len(rows), "recontacts_within_hold": sum(r["recontact"] for r in rows),
+                      "shortest_hold_run_s": min(r["held_s"] for r in rows)}))
+
+
+if __name__ == "__main__":
+    main()
