@@ -1,4 +1,4 @@
-"""The default study's model end to end on a coarse pot (slow, about 10 minutes on 2 cores).
+"""The default study's model end to end on a coarse pot (slow, about 2.5 minutes on 2 cores).
 
 quick.yaml keeps the touching-sphere conventions (its 300-sphere pot was never identified on Table 4), so
 the quick study does not exercise the model that command 1 runs.  Here quick.yaml's coarse pot and one

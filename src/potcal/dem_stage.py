@@ -42,7 +42,12 @@ def point_parameters(row: pd.Series, factor_entries) -> dict:
 
 
 def model_conventions(settings: dict) -> dict:
-    """``run_drop``'s keywords for the conventions EDEM leaves unstated (config ``dem``; mm -> m here, once)."""
+    """``run_drop``'s keywords for the conventions EDEM leaves unstated (config ``dem``; mm -> m here, once).
+
+    A key absent from ``settings`` takes ``run_drop``'s own default (the touching-sphere conventions: bonds
+    below 2 R_B, Hertz between bonded spheres, the capped rolling torque), not the configuration's: the
+    workflow always passes the schema-filled ``dem`` section, so this only matters to a caller with a
+    partial dict."""
     fd = settings.get("bond_formation_distance_mm")
     return {"bond_formation_distance": None if fd is None else float(fd) * 1e-3,
             "contact_while_bonded": bool(settings.get("contact_while_bonded", True)),

@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from potcal.model.drop import PAPER_OPTIMUM, load_params, run_drop, validate_params, write_drop
+from potcal.model.drop import (PAPER_OPTIMUM, SEPARATION_HOLD, heading_for_plate, load_params, run_drop,
+                               validate_params, write_drop)
 from dem.errors import ScenarioError
 from pot_helpers import small_pot
 
@@ -78,7 +79,8 @@ def test_cli_failure_leaves_only_reason(tmp_path_factory, tmp_path):
     assert main(["drop", "--pot", d, "--params", str(bad), "--drop-height-mm", "-5", "-o", str(out)]) == 2
     good = tmp_path / "good.yaml"
     good.write_text("".join(f"{k}: {v}\n" for k, v in params().items()))
-    for option, value in (("--start-gap-mm", "-1"), ("--after-contact-ms", "-5"), ("--after-contact-ms", "nan")):
+    for option, value in (("--start-gap-mm", "-1"), ("--after-contact-ms", "-5"), ("--after-contact-ms", "nan"),
+                          ("--separation-hold-ms", "0"), ("--separation-hold-ms", "nan")):
         assert main(["drop", "--pot", d, "--params", str(good), "--drop-height-mm", "350", "-o", str(out),
                      option, value]) == 2
         assert option in (out / "run_failed.txt").read_text()
@@ -163,6 +165,8 @@ def test_the_rebound_does_not_depend_on_the_hold(drop_run, tmp_path_factory):
                       separation_hold=2.0e-3)
     s, s2 = res.summary, longer.summary
     assert s2["steps"] > s["steps"]
+    assert (s["separation_hold_s"], s2["separation_hold_s"]) == (SEPARATION_HOLD, 2.0e-3)
+    assert SEPARATION_HOLD <= s["held_after_separation_s"] < SEPARATION_HOLD + 2 * s["history_interval_s"]
     assert s2["simulated_s"] - s["simulated_s"] == pytest.approx(1.5e-3, abs=2 * s["history_interval_s"])
     for k in ("peak_force_N", "peak_force_stored_N", "contact_duration_s", "first_contact_s"):
         assert s2[k] == s[k], k
@@ -173,6 +177,23 @@ def test_the_rebound_does_not_depend_on_the_hold(drop_run, tmp_path_factory):
     apex = flight["com_z"] + flight["com_vz"] ** 2 / (2 * 9.81)
     assert len(flight) > 50
     assert apex.max() - apex.min() < 1e-9 * apex.abs().max() + 1e-12
+
+
+def test_a_sphere_heading_for_the_plate_keeps_the_drop_going():
+    """heading_for_plate: a sphere that would reach the plate (z = 0) within the look-ahead at its present
+    velocity, and only such a sphere (rising, or too far to arrive in time, is not)."""
+    r = np.array([1.3e-3])
+    def heading(gap, vz, lookahead=2e-3):
+        return heading_for_plate(np.array([r[0] + gap]), np.array([vz]), r, lookahead)
+    assert heading(0.1e-3, -0.1)                  # 0.2 mm of travel in 2 ms > its 0.1 mm gap
+    assert not heading(0.1e-3, +0.1)              # rising
+    assert not heading(0.3e-3, -0.1)              # arrives after the look-ahead
+    assert heading(0.3e-3, -0.1, lookahead=4e-3)
+    assert not heading(0.1e-3, 0.0)
+    # any one sphere of many is enough
+    z = np.array([5e-3, r[0] + 0.05e-3, 9e-3])
+    assert heading_for_plate(z, np.array([0.0, -0.05, 0.0]), np.full(3, r[0]), 2e-3)
+    assert not heading_for_plate(z, np.array([0.0, 0.05, -1.0]), np.full(3, r[0]), 2e-3)
 
 
 def test_example_parameter_file_is_the_paper_optimum():

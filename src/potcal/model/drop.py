@@ -40,10 +40,12 @@ HISTORY_INTERVAL = 1.0e-5      # s, at most this between rows of force_history.c
 DEFAULT_RAYLEIGH_FRACTION = 0.01   # converged step: see benchmarks/dem/results/timestep.json (bench_timestep.py)
 DEFAULT_START_GAP = 5.0e-4     # m
 # s the run goes on after the pot has left the plate: after it only gravity acts on the centre of mass, whose
-# ballistic apex gives the rebound.  2 ms until 2026-12-21; in the 123 drops of the default study none touched
-# the plate again within 2 ms, and the apex 0.25-1 ms after the separation gave each run's restitution to
-# 4e-8 (benchmarks/separation_hold.py).  0.5 ms saves about 14 % of a drop's steps.
+# ballistic apex gives the rebound.  2 ms until 2026-12-21: in the 123 drops of the default study run so (bda2f33)
+# none touched the plate again within 2 ms, and the apex 0.25-1 ms after the separation gave each run's
+# restitution to 4e-8 (benchmarks/separation_hold.py, benchmarks/results/separation_hold.json).  The hold is
+# prolonged, up to SEPARATION_LOOKAHEAD, while a sphere is heading for the plate (:func:`heading_for_plate`).
 SEPARATION_HOLD = 5.0e-4
+SEPARATION_LOOKAHEAD = 2.0e-3  # s: the old hold; a sphere that would reach the plate within it keeps the run going
 
 # the parameters: potcal/model/params.py (one table)
 PARAMS = params_table.REQUIRED
@@ -258,6 +260,14 @@ def stored_peak_over_phases(t, force, interval=STORAGE_INTERVAL, n_phases=STORAG
     return float(np.mean(peaks)), float(np.min(peaks)), float(np.max(peaks))
 
 
+def heading_for_plate(z, vz, radius, lookahead):
+    """Whether a sphere (centre height z, vertical velocity vz, radius; the plate at z = 0, SI) would reach
+    the plate within ``lookahead`` seconds at its present velocity: the drop then runs on after the pot
+    has left the plate, so that a second touch is seen (the rebound would otherwise be read off a flight
+    that is about to end)."""
+    return bool(np.any(z - radius + np.minimum(vz, 0.0) * lookahead < 0.0))
+
+
 def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
              rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, time_step=None, after_contact=0.03,
              separation_hold=SEPARATION_HOLD, threads=1, scale_bond_radius=False, vtk_interval=None,
@@ -369,6 +379,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
             self.next_st = store_step_after(0)
             self.next_vtk = frames_every
             self.first_contact = self.last_contact = self.separated_at = None
+            self.held = None
 
         @property
         def next_step(self):
@@ -392,7 +403,11 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
             elif self.first_contact is not None and self.separated_at is None:
                 self.separated_at = sim.time
             if self.separated_at is not None and sim.time - self.separated_at >= separation_hold:
-                return True
+                held = sim.time - self.separated_at
+                if held >= max(separation_hold, SEPARATION_LOOKAHEAD) or not heading_for_plate(
+                        sim.x[:, 2], sim.v[:, 2], sim.radius, SEPARATION_LOOKAHEAD):
+                    self.held = held
+                    return True
             if self.first_contact is not None and sim.time - self.first_contact >= after_contact:
                 return True
             if self.first_contact is None and sim.time > hard_end:
@@ -478,6 +493,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
         "contact_duration_s": duration,
         "pulse_width_10pct_s": float(above[-1] - above[0]) if above.size else None,
         "separated": separated,
+        "separation_hold_s": float(separation_hold),
+        "held_after_separation_s": recorder.held,
         "rebound_height_mm": rebound * 1e3,
         "restitution": math.sqrt(rebound / drop_height) if drop_height > 0 else None,
         "restitution_velocity": v_up / v_impact if v_impact > 0 else None,
@@ -602,6 +619,9 @@ def add_drop_arguments(p):
     p.add_argument("--start-gap-mm", type=float, default=DEFAULT_START_GAP * 1e3,
                    help="start this far above the plate with the analytic fall velocity, mm")
     p.add_argument("--after-contact-ms", type=float, default=30.0, help="longest run after the first contact, ms")
+    p.add_argument("--separation-hold-ms", type=float, default=SEPARATION_HOLD * 1e3,
+                   help="run on this long after the pot has left the plate, ms (longer while a sphere heads "
+                        "for the plate, up to %g ms)" % (SEPARATION_LOOKAHEAD * 1e3))
     p.add_argument("--threads", type=int, default=1, help="threads of the run")
     p.add_argument("--scale-bond-radius", action=argparse.BooleanOptionalAction, default=True,
                    help="scale bond_radius_mm by the pot's particle radius / 1.3 mm, as `potcal bonds` does "
@@ -636,12 +656,16 @@ def run_drop_cli(args):
             raise ScenarioError(f"--start-gap-mm: must be >= 0, got {args.start_gap_mm:g}")
         if not (math.isfinite(args.after_contact_ms) and args.after_contact_ms > 0):
             raise ScenarioError(f"--after-contact-ms: must be positive, got {args.after_contact_ms:g}")
+        hold_ms = getattr(args, "separation_hold_ms", SEPARATION_HOLD * 1e3)
+        if not (math.isfinite(hold_ms) and hold_ms > 0):
+            raise ScenarioError(f"--separation-hold-ms: must be positive, got {hold_ms:g}")
         fd = getattr(args, "bond_formation_distance_mm", None)
         if fd is not None and not (math.isfinite(fd) and fd > 0):
             raise ScenarioError(f"--bond-formation-distance-mm: must be positive, got {fd:g}")
         res = run_drop(args.pot, args.params, args.drop_height_mm * 1e-3,
                        start_gap=args.start_gap_mm * 1e-3, rayleigh_fraction=args.rayleigh_fraction,
-                       after_contact=args.after_contact_ms * 1e-3, threads=args.threads,
+                       after_contact=args.after_contact_ms * 1e-3, separation_hold=hold_ms * 1e-3,
+                       threads=args.threads,
                        scale_bond_radius=args.scale_bond_radius,
                        vtk_interval=args.vtk_ms * 1e-3 if args.vtk_ms else None,
                        added_mass=added_g * 1e-3,
