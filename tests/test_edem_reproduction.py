@@ -217,6 +217,16 @@ def test_the_overlays_are_valid_configs_with_the_conventions_they_name(overlay, 
     assert dem["seeds"] == CONFIG["dem"]["seeds"]          # merged, not replaced
 
 
+def test_the_two_seed_overlay_changes_only_the_seeds():
+    """config/two_seeds.yaml: the default study on packing seeds 1 and 2, everything else as config.yaml."""
+    cfg = _merged("two_seeds.yaml")
+    assert cfg["dem"]["seeds"] == [1, 2] and cfg["results_dir"] == "results_two_seeds"
+    assert {k: v for k, v in cfg["dem"].items() if k != "seeds"} == \
+        {k: v for k, v in _merged()["dem"].items() if k != "seeds"}
+    assert {k: v for k, v in cfg.items() if k not in ("dem", "results_dir")} == \
+        {k: v for k, v in _merged().items() if k not in ("dem", "results_dir")}
+
+
 def test_the_quick_pot_keeps_the_touching_sphere_conventions():
     """quick.yaml's coarse pot: the conventions of touching_spheres.yaml (the default's fixed formation
     distance and u are the 2587-sphere pot's), at its own resolution."""

@@ -24,10 +24,12 @@ not this page (a test checks the two agree).*
 
 `config/config.yaml` is the study at the paper's resolution on the shipped sheets, on the bond-carried pot:
 the conventions EDEM leaves unstated as identified on the paper's Table 4, and hysteretic bonds (beyond
-EDEM's documented model); Snakemake reads it by itself. Three overlays change part of it and are merged over it:
+EDEM's documented model); Snakemake reads it by itself. Four overlays change part of it and are merged over it:
 
 * `config/quick.yaml`: a coarse pot (300 spheres, the touching-sphere conventions) and one seed, minutes
   instead of half an hour to an hour and a half: `snakemake --cores 2 --configfile config/quick.yaml`;
+* `config/two_seeds.yaml`: the same study on packing seeds 1 and 2 instead of three (about a quarter less
+  time, the same calibration), results in `results_two_seeds/`;
 * `config/edem_like.yaml`: the Table 4 conventions with EDEM's documented elastic bonds, results in
   `results_edem_like/`;
 * `config/touching_spheres.yaml`: our pot before issue 13 (touching spheres' Hertz contacts carry the
