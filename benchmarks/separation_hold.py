@@ -26,9 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from potcal.model.drop import SEPARATION_LOOKAHEAD, heading_for_plate
-
-GRAVITY = 9.81
+from potcal.model.drop import GRAVITY, SEPARATION_LOOKAHEAD, heading_for_plate
 
 
 def run_figures(run_dir, holds):

@@ -12,7 +12,7 @@ from potcal import edem_reproduction as er
 from potcal.designs import factors_from_config, plackett_burman
 from potcal.errors import InputError
 from potcal.io import write_csv
-from support import ROOT
+from support import DEM_CONVENTION_KEYS, ROOT
 
 PAPER = ROOT / "data" / "raw" / "paper"
 CONFIG = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
@@ -232,10 +232,7 @@ def test_the_quick_pot_keeps_the_touching_sphere_conventions():
     distance and u are the 2587-sphere pot's), at its own resolution."""
     quick = _merged("quick.yaml")["dem"]
     touching = _merged("touching_spheres.yaml")["dem"]
-    conventions = ("bond_formation_distance_mm", "contact_while_bonded", "use_bulk_density", "peak_force",
-                   "bond_compressive_strength_MPa", "bond_unloading_stiffness_ratio",
-                   "yield_pressure_pot_steel_MPa", "rolling_friction_torque")
-    assert {k: quick[k] for k in conventions} == {k: touching[k] for k in conventions}
+    assert {k: quick[k] for k in DEM_CONVENTION_KEYS} == {k: touching[k] for k in DEM_CONVENTION_KEYS}
     assert quick["n_particles"] == 300 and quick["scale_bond_radius"] is True
 
 

@@ -13,11 +13,8 @@ import pandas as pd
 import pytest
 import yaml
 
-from support import ROOT, copy_project, snakemake
+from support import DEM_CONVENTION_KEYS as CONVENTIONS, ROOT, copy_project, snakemake
 
-CONVENTIONS = ("bond_formation_distance_mm", "contact_while_bonded", "use_bulk_density", "peak_force",
-               "bond_compressive_strength_MPa", "bond_unloading_stiffness_ratio",
-               "yield_pressure_pot_steel_MPa", "rolling_friction_torque")
 PAPER_RADIUS_MM = 1.3
 
 

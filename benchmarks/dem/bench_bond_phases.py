@@ -15,16 +15,15 @@ from pathlib import Path
 
 import numba
 import numpy as np
-import yaml
 from numba import njit
 
-from dem.bonds import bond_block_count, bond_constants, bond_update, edge_stresses
-from dem.runner import build_simulation
-from potcal.dem_stage import model_conventions, model_extras
-from potcal.model.drop import drop_scenario, load_params
-from potcal.model.pot import read_pot
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_kernels_pot import default_dem_settings, pot_into_the_drop  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2]
+from dem.bonds import bond_block_count, bond_constants, bond_update, edge_stresses  # noqa: E402
+from potcal.dem_stage import model_conventions, model_extras  # noqa: E402
+from potcal.model.drop import load_params  # noqa: E402
+from potcal.model.pot import read_pot  # noqa: E402
 
 
 @njit(error_model="numpy")
@@ -90,15 +89,9 @@ def main():
     a = ap.parse_args()
     numba.set_num_threads(1)
     x, r, info = read_pot(a.pot)
-    settings = yaml.safe_load((ROOT / "config/config.yaml").read_text())["dem"]
+    settings = default_dem_settings()
     paper, _ = load_params(a.params)
-    _, si = load_params({**paper, **model_extras(settings)})
-    sc, _, _ = drop_scenario(x, r, float(info["particle_density_kg_m3"]), si, 0.35,
-                             float(settings["start_gap_mm"]) * 1e-3, float(settings["rayleigh_fraction"]),
-                             duration=0.02, **model_conventions(settings))
-    sim = build_simulation(sc)
-    sim.compute_initial_forces()
-    sim.run_steps(3000)
+    sim = pot_into_the_drop(x, r, info, {**paper, **model_extras(settings)}, model_conventions(settings), settings)
     bp = sim.bond_params
     kn, kt, ktw, kb, ia, eb, et = bond_constants(bp["normal_stiffness"], bp["shear_stiffness"], bp["radius"], sim.dt)
     out = np.zeros((sim.n, 12))

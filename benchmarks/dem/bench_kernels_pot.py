@@ -29,6 +29,26 @@ from potcal.model.drop import drop_scenario, load_params  # noqa: E402
 from potcal.model.pot import read_pot  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
+STEPS_INTO_THE_DROP = 3000
+
+
+def default_dem_settings():
+    """config/config.yaml's ``dem`` section (the default study's model)."""
+    return yaml.safe_load((ROOT / "config/config.yaml").read_text())["dem"]
+
+
+def pot_into_the_drop(x, r, info, params, conventions, settings):
+    """The pot (x, r, info from read_pot) STEPS_INTO_THE_DROP steps into the 350 mm drop with the paper-unit
+    ``params`` and run_drop's ``conventions``, at the start gap and time step of config ``dem``
+    ``settings``: a Simulation ready for the kernels to be timed on."""
+    _, si = load_params(params)
+    sc, _, _ = drop_scenario(x, r, float(info["particle_density_kg_m3"]), si, 0.35,
+                             float(settings["start_gap_mm"]) * 1e-3, float(settings["rayleigh_fraction"]),
+                             duration=0.02, **conventions)
+    sim = build_simulation(sc)
+    sim.compute_initial_forces()
+    sim.run_steps(STEPS_INTO_THE_DROP)
+    return sim
 
 
 def main():
@@ -41,19 +61,13 @@ def main():
     x, r, info = read_pot(a.pot)
     paper, _ = load_params(a.params)
     paper = {k: v for k, v in paper.items() if k not in EXTRA_PARAMETERS}
-    default = yaml.safe_load((ROOT / "config/config.yaml").read_text())["dem"]
+    default = default_dem_settings()
     settings = (("default: config/config.yaml", {**paper, **model_extras(default)}, model_conventions(default)),
                 ("EDEM's elastic bonds: config/edem_like.yaml", paper, model_conventions(default)),
                 ("bonds below 2 R_B, Hertz between bonded spheres", paper,
                  {"bond_formation_distance": None, "contact_while_bonded": True}))
     for name, params, conventions in settings:
-        _, si = load_params(params)
-        sc, _, _ = drop_scenario(x, r, float(info["particle_density_kg_m3"]), si, 0.35,
-                                 float(default["start_gap_mm"]) * 1e-3, float(default["rayleigh_fraction"]),
-                                 duration=0.02, **conventions)
-        sim = build_simulation(sc)
-        sim.compute_initial_forces()
-        sim.run_steps(3000)
+        sim = pot_into_the_drop(x, r, info, params, conventions, default)
         row = {"setting": name, "bonds": int(sim.bond_i.size), "pairs": int(sim.pair_i.size)}
         for f in (bond_figures, pair_figures, step_forces_figures, particle_pass_figures):
             row.update(f(sim, a.repeats))

@@ -369,6 +369,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     hard_end = max_time if max_time is not None else (
         math.sqrt(2 * gap / GRAVITY) + 5.0 * gap / max(v0, 1e-3) + after_contact + 0.05)
 
+    longest_hold = max(separation_hold, SEPARATION_LOOKAHEAD)   # while a sphere heads for the plate
+
     class Recorder(Probe):
         """The drop's probe: a history row every ``every`` steps and at the steps nearest the paper's
         1e-4 s storage grid, VTK frames, the plate contacts; stop rules: ``separation_hold`` after the
@@ -402,12 +404,11 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
                 self.separated_at = None
             elif self.first_contact is not None and self.separated_at is None:
                 self.separated_at = sim.time
-            if self.separated_at is not None and sim.time - self.separated_at >= separation_hold:
-                held = sim.time - self.separated_at
-                if held >= max(separation_hold, SEPARATION_LOOKAHEAD) or not heading_for_plate(
-                        sim.x[:, 2], sim.v[:, 2], sim.radius, SEPARATION_LOOKAHEAD):
-                    self.held = held
-                    return True
+            held = None if self.separated_at is None else sim.time - self.separated_at
+            if held is not None and held >= separation_hold and (held >= longest_hold or not heading_for_plate(
+                    sim.x[:, 2], sim.v[:, 2], sim.radius, SEPARATION_LOOKAHEAD)):
+                self.held = held
+                return True
             if self.first_contact is not None and sim.time - self.first_contact >= after_contact:
                 return True
             if self.first_contact is None and sim.time > hard_end:
@@ -641,6 +642,11 @@ def add_drop_arguments(p):
                         "20 %% of the fill (default 0: the pot alone)")
 
 
+def _require_positive(option, value):
+    if not (math.isfinite(value) and value > 0):
+        raise ScenarioError(f"{option}: must be positive, got {value:g}")
+
+
 def run_drop_cli(args):
     if Path(args.outdir).exists() and not Path(args.outdir).is_dir():
         raise ScenarioError(f"-o/--outdir: {args.outdir} is a file; expected a folder (new or existing)")
@@ -654,14 +660,12 @@ def run_drop_cli(args):
             raise ScenarioError(f"--rayleigh-fraction: must be in (0, 1], got {args.rayleigh_fraction:g}")
         if not (math.isfinite(args.start_gap_mm) and args.start_gap_mm >= 0):
             raise ScenarioError(f"--start-gap-mm: must be >= 0, got {args.start_gap_mm:g}")
-        if not (math.isfinite(args.after_contact_ms) and args.after_contact_ms > 0):
-            raise ScenarioError(f"--after-contact-ms: must be positive, got {args.after_contact_ms:g}")
+        _require_positive("--after-contact-ms", args.after_contact_ms)
         hold_ms = getattr(args, "separation_hold_ms", SEPARATION_HOLD * 1e3)
-        if not (math.isfinite(hold_ms) and hold_ms > 0):
-            raise ScenarioError(f"--separation-hold-ms: must be positive, got {hold_ms:g}")
+        _require_positive("--separation-hold-ms", hold_ms)
         fd = getattr(args, "bond_formation_distance_mm", None)
-        if fd is not None and not (math.isfinite(fd) and fd > 0):
-            raise ScenarioError(f"--bond-formation-distance-mm: must be positive, got {fd:g}")
+        if fd is not None:
+            _require_positive("--bond-formation-distance-mm", fd)
         res = run_drop(args.pot, args.params, args.drop_height_mm * 1e-3,
                        start_gap=args.start_gap_mm * 1e-3, rayleigh_fraction=args.rayleigh_fraction,
                        after_contact=args.after_contact_ms * 1e-3, separation_hold=hold_ms * 1e-3,
