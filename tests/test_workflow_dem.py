@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from support import ROOT, copy_project, ensure_chromium, snakemake
 
@@ -76,6 +77,33 @@ def test_runs_are_recorded_per_point_and_seed(quick):
                 "rebound_height_mm", "bonds_broken", "wall_seconds", "engine_version"):
         assert key in s, key
     assert (quick / "dem" / "runs" / runs.run_id[0] / "plate_contacts.npz").exists()
+
+
+def test_a_drop_two_design_rows_share_is_computed_once(quick):
+    """The quick BBD's repeated centre points (and its rows that repeat a steepest-ascent step) reuse one
+    drop each: as many drops computed as there are distinct drops, each shared run the same as its source."""
+    from potcal import dem_stage
+    from potcal.layout import split_run_id
+
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    runs = pd.read_csv(quick / "dem" / "runs.csv").set_index("run_id")
+    keys = {}
+    for stage in ("pb", "sa", "bbd", "val"):
+        design = pd.read_csv(quick / "dem" / "designs" / f"{stage}_design.csv")
+        for _, row in design.iterrows():
+            keys[row.run_id] = (stage == "val", dem_stage.drop_key(row, cfg["factors"], cfg["target"]["drop_height_mm"]))
+    distinct = {(keys[split_run_id(r)[0]], split_run_id(r)[2]) for r in runs.index}
+    shared = runs[runs.computed_as.notna()]
+    assert len(shared) > 0 and len(runs) - len(shared) == len(distinct), (len(runs), len(shared), len(distinct))
+    source = runs.loc[shared.computed_as]
+    assert source.computed_as.isna().all()   # a source computes its drop itself
+    assert (shared.impact_force_N.to_numpy() == source.impact_force_N.to_numpy()).all()
+    assert (shared.restitution.to_numpy() == source.restitution.to_numpy()).all()
+    for run_id, src in shared.computed_as.items():
+        assert split_run_id(run_id)[2] == split_run_id(src)[2]   # the same seed
+        a, b = quick / "dem" / "runs" / run_id, quick / "dem" / "runs" / src
+        assert (a / "force_history.csv").read_bytes() == (b / "force_history.csv").read_bytes()
+        assert f"the same drop as {src}" in (quick / "logs" / "dem" / "runs" / f"{run_id}.log").read_text()
 
 
 def test_dem_jobs_log_their_outcome_and_write_benchmarks(quick):

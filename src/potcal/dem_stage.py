@@ -10,15 +10,19 @@ mass), converted to kg where :func:`simulate_point` hands it to ``run_drop``.
 
 from __future__ import annotations
 
+import json
 import logging
 import math
+import os
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from .errors import InputError
 from .io import read_json, write_csv
-from .layout import point_id, split_run_id
+from .layout import dem_run_id, point_id, split_run_id
 
 # config dem.peak_force -> the drop summary's key that is the run's impact force
 PEAK_FORCE_KEYS = {"instantaneous": "peak_force_N", "stored": "peak_force_stored_N",
@@ -109,6 +113,88 @@ def added_mass_g(row) -> float:
     return m
 
 
+def drop_height_mm(row, target_drop_height_mm) -> float:
+    """The drop height (mm) of a design row: its ``drop_height_mm``, else the target's (the calibration's)."""
+    if "drop_height_mm" in row.index and not pd.isna(row.get("drop_height_mm")):
+        return float(row["drop_height_mm"])
+    return float(target_drop_height_mm)
+
+
+def drop_key(row, factor_entries, target_drop_height_mm) -> str:
+    """What tells one drop from another within one configuration, apart from the packing seed: the design
+    row's factor values, its drop height and its added mass, each to 12 significant digits (as the point
+    ids' hashes: a design that reaches a point by a different route, 0.4 against 0.4000000000000001 MN/m^3,
+    is the same point)."""
+    values = {e["symbol"]: float(row[e["symbol"]]) for e in factor_entries}
+    values["drop_height_mm"] = drop_height_mm(row, target_drop_height_mm)
+    values["added_mass_g"] = added_mass_g(row)
+    return json.dumps({k: float(f"{v:.12g}") for k, v in sorted(values.items())}, sort_keys=True)
+
+
+def same_drop(run_id, design_csvs, factor_entries, target_drop_height_mm):
+    """The run that computes the same drop as ``run_id`` before it, or None when ``run_id`` is the first.
+
+    ``design_csvs``: the designs ``run_id``'s stage may share drops with, its own last (see the workflow's
+    ``simulate_point`` rule: a stage shares with the stages before it whose designs it was built from).  The
+    first run, in that order and by row, whose row has ``run_id``'s :func:`drop_key` and whose seed is its
+    seed is the one that computes the drop: a Box-Behnken design's repeated centre points and a steepest
+    ascent step that the Box-Behnken design takes up again are one drop each, not five or two.  A drop is
+    deterministic (one thread, the same code, packing and settings), so the copies are what a rerun would
+    give; the one difference a shared drop can make is the 13th digit of a factor value."""
+    point, stage, seed = split_run_id(run_id)
+    designs = [pd.read_csv(p) for p in design_csvs]
+    own = designs[-1]
+    rows = own[own.run_id == point]
+    if len(rows) != 1:
+        raise KeyError(f"design point {point} is not in {design_csvs[-1]}")
+    key = drop_key(rows.iloc[0], factor_entries, target_drop_height_mm)
+    for design in designs:
+        for _, row in design.iterrows():
+            if row["run_id"] == point:
+                return None
+            if drop_key(row, factor_entries, target_drop_height_mm) == key:
+                return dem_run_id(row["run_id"], seed)
+    return None
+
+
+def reuse_drop(source_dir, run_id, factor_entries, settings: dict, target_drop_height_mm, outdir):
+    """Record ``run_id`` as the drop already computed in ``source_dir`` (see :func:`same_drop`): its files
+    copied and its summary with this run's ids, ``computed_as`` (the run that computed it), this
+    configuration's provenance, sealed.  The drop's own figures, ``parameters_paper_units`` (the values
+    simulated), ``wall_seconds`` and ``steps`` included, are the source's; written atomically."""
+    from dem.atomic import publish
+    from .model.drop import DROP_FILES
+    from .provenance import provenance, seal
+
+    source_dir, outdir = Path(source_dir), Path(outdir)
+    point, stage, seed = split_run_id(run_id)
+    rec = read_json(source_dir / "summary.json")
+    if rec.get("seed") != seed:
+        raise ValueError(f"{source_dir} is the drop on seed {rec.get('seed')}, not on seed {seed} of {run_id}")
+    for key in ("record_sha256", "files_sha256"):
+        rec.pop(key, None)
+    rec.update({"run_id": run_id, "point_id": point, "stage": stage, "computed_as": rec["run_id"],
+                "provenance": provenance(factor_entries, settings, target_drop_height_mm)})
+    outdir.mkdir(parents=True, exist_ok=True)
+    tmp = outdir / f".tmp-reuse-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    try:
+        names = [n for n in DROP_FILES if n != "summary.json" and (source_dir / n).exists()]
+        for name in names:
+            shutil.copyfile(source_dir / name, tmp / name)
+        (tmp / "summary.json").write_text(json.dumps(rec, indent=2) + "\n")
+        for name in names + ["summary.json"]:   # summary.json last: its presence marks a complete run
+            publish(tmp / name, outdir / name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    logging.getLogger(__name__).info(
+        "%s: the same drop as %s (the same factor values to 12 significant digits, height, added mass and "
+        "seed): its outputs reused, impact force %.4g N (%s), %d steps", run_id, rec["computed_as"],
+        rec["impact_force_N"], rec["impact_force_definition"], rec["steps"])
+    return seal(outdir)
+
+
 def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, target_drop_height_mm, outdir,
                    vtk_frame_interval_ms=None):
     """One drop of one design point on one packing; the outputs of potcal.model.drop plus our run record
@@ -129,8 +215,7 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
         raise KeyError(f"design point {point} is not in {design_csv}")
     row = rows.iloc[0]
     params = {**point_parameters(row, factor_entries), **model_extras(settings)}
-    h_mm = float(row["drop_height_mm"]) if "drop_height_mm" in row and not pd.isna(row.get("drop_height_mm")) \
-        else float(target_drop_height_mm)
+    h_mm = drop_height_mm(row, target_drop_height_mm)
     added_g = added_mass_g(row)
     result = run_drop(pot_dir, params, h_mm * 1e-3, rayleigh_fraction=float(settings["rayleigh_fraction"]),
                       start_gap=float(settings["start_gap_mm"]) * 1e-3, threads=1,
@@ -287,8 +372,10 @@ def validation_table(val_responses_csv, val_observations_csv, force_summary_csv,
 
 
 def runs_table(summaries, out_csv):
-    """results/dem/runs.csv: one row per DEM run; with an ``added_mass_kg`` column where any run had one
-    (the seedling points of the validation), else exactly as before that existed."""
+    """results/dem/runs.csv: one row per DEM run; ``computed_as`` names the run whose drop a run reuses
+    (:func:`same_drop`; empty where the run computed its drop), so that its ``wall_seconds`` are not
+    counted twice; with an ``added_mass_kg`` column where any run had one (the seedling points of the
+    validation), else exactly as before that existed."""
     rows = []
     recs = [read_json(p) for p in summaries]
     with_mass = any(r.get("added_mass_kg") for r in recs)
@@ -296,7 +383,7 @@ def runs_table(summaries, out_csv):
         row = {k: r.get(k) for k in ("run_id", "point_id", "stage", "seed", "drop_height_mm", "impact_force_N",
                                      "peak_force_N", "peak_force_stored_N", "contact_duration_s",
                                      "rebound_height_mm", "restitution", "bonds_broken", "wall_seconds",
-                                     "engine_version")}
+                                     "engine_version", "computed_as")}
         if with_mass:
             row["added_mass_kg"] = float(r.get("added_mass_kg") or 0.0)
         row.update(r.get("parameters_paper_units", {}))

@@ -98,6 +98,26 @@ def run_ids(stage):
     return dem_run_ids(points, EDEM_SEEDS if stage == "edem" else SEEDS)
 
 
+# The designs a stage's drops may coincide with, its own included: a stage and the stages it was built from
+# (the validation none: its runs write ParaView frames; the EDEM stage's design leaves out Table 4's points,
+# which are the screening's, and merges its own repeats).
+SHARES_DROPS_WITH = {"pb": ["pb"], "sa": ["pb", "sa"], "bbd": ["pb", "sa", "bbd"], "val": [], "edem": []}
+
+
+def same_drop_as(wildcards):
+    """The summary of the run that already computes this run's drop (potcal.dem_stage.same_drop), or none:
+    the job then copies that run's outputs instead of dropping the pot again."""
+    from potcal.dem_stage import same_drop
+
+    stages = SHARES_DROPS_WITH[stage_of(wildcards.run_id)]
+    if MODE != "dem" or not stages:
+        return []
+    names = {"pb": "design_pb", "sa": "design_steepest", "bbd": "design_bbd"}
+    designs = [getattr(checkpoints, names[s]).get().output.design for s in stages]
+    source = same_drop(wildcards.run_id, designs, config["factors"], config["target"]["drop_height_mm"])
+    return [] if source is None else [f"{LAYOUT.run_dir(source)}/summary.json"]
+
+
 def run_summaries(wildcards):
     return [f"{LAYOUT.run_dir(r)}/summary.json" for r in run_ids(wildcards.stage)]
 

@@ -57,6 +57,7 @@ if MODE == "dem":
         input:
             design=lambda wc: design_csv(stage_of(wc.run_id)),
             particles=lambda wc: packing_of(wc.run_id),
+            same_drop=same_drop_as,   # a drop an earlier run computes: its outputs are copied
         output:
             summary=f"{OUT}/runs/{{run_id}}/summary.json",
             history=f"{OUT}/runs/{{run_id}}/force_history.csv",
