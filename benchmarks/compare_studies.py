@@ -5,7 +5,9 @@
 For the drops both RESULTS/dem/runs folders hold (by run id): how many have the same impact force, every-step
 peak and contact duration to the bit, the largest relative difference of their restitutions, and the steps,
 the drops' own wall seconds (summed, median) and the seconds per step of each.  The README's comparison of
-the 2 ms and 0.5 ms separation holds (bda2f33 against 2bd81f6) is from it.  Prints one JSON object.
+the 2 ms and 0.5 ms separation holds (bda2f33 against 2bd81f6) is from it.  Over each study's own runs:
+how many there are, how many computed their drop (a run with ``computed_as`` reuses another's, whose wall
+time it carries) and those drops' wall seconds.  Prints one JSON object.
 """
 import argparse
 import json
@@ -35,7 +37,14 @@ def compare(a, b):
                 "ms_per_step": round(1e3 * sum(wall) / steps, 3)}
 
     ca, cb = cost(a), cost(b)
-    return {"drops_in_common": len(common), "same_forces_and_contact_to_the_bit": same,
+
+    def computed(s):
+        own = [r for r in s.values() if not r.get("computed_as")]
+        return {"runs": len(s), "drops_computed": len(own),
+                "wall_seconds_of_the_computed_drops": round(sum(r["wall_seconds"] for r in own), 1),
+                "steps_of_the_computed_drops": sum(r["steps"] for r in own)}
+
+    return {"study_a": computed(a), "study_b": computed(b),"drops_in_common": len(common), "same_forces_and_contact_to_the_bit": same,
             "max_relative_restitution_difference": e_diff, "a": ca, "b": cb,
             "steps_b_over_a": round(cb["steps"] / ca["steps"], 4),
             "wall_b_over_a": round(cb["wall_seconds_sum"] / ca["wall_seconds_sum"], 4)}

@@ -131,7 +131,21 @@ def drop_key(row, factor_entries, target_drop_height_mm) -> str:
     return json.dumps({k: float(f"{v:.12g}") for k, v in sorted(values.items())}, sort_keys=True)
 
 
-def same_drop(run_id, design_csvs, factor_entries, target_drop_height_mm):
+def shared_drops(design_csvs, factor_entries, target_drop_height_mm) -> dict:
+    """{point id: the point id whose run computes its drop} over ``design_csvs`` in order (see
+    :func:`same_drop`); a point that computes its own drop is not a key."""
+    first, shared = {}, {}
+    for path in design_csvs:
+        for _, row in pd.read_csv(path).iterrows():
+            key = drop_key(row, factor_entries, target_drop_height_mm)
+            if key in first:
+                shared[row["run_id"]] = first[key]
+            else:
+                first[key] = row["run_id"]
+    return shared
+
+
+def same_drop(run_id, design_csvs, factor_entries, target_drop_height_mm, shared=None):
     """The run that computes the same drop as ``run_id`` before it, or None when ``run_id`` is the first.
 
     ``design_csvs``: the designs ``run_id``'s stage may share drops with, its own last (see the workflow's
@@ -140,21 +154,16 @@ def same_drop(run_id, design_csvs, factor_entries, target_drop_height_mm):
     seed is the one that computes the drop: a Box-Behnken design's repeated centre points and a steepest
     ascent step that the Box-Behnken design takes up again are one drop each, not five or two.  A drop is
     deterministic (one thread, the same code, packing and settings), so the copies are what a rerun would
-    give; the one difference a shared drop can make is the 13th digit of a factor value."""
+    give; the one difference a shared drop can make is the 13th digit of a factor value.  ``shared``: the
+    designs' :func:`shared_drops`, where the caller already has it."""
     point, stage, seed = split_run_id(run_id)
-    designs = [pd.read_csv(p) for p in design_csvs]
-    own = designs[-1]
-    rows = own[own.run_id == point]
-    if len(rows) != 1:
+    own = pd.read_csv(design_csvs[-1]).run_id
+    if not (own == point).any():
         raise KeyError(f"design point {point} is not in {design_csvs[-1]}")
-    key = drop_key(rows.iloc[0], factor_entries, target_drop_height_mm)
-    for design in designs:
-        for _, row in design.iterrows():
-            if row["run_id"] == point:
-                return None
-            if drop_key(row, factor_entries, target_drop_height_mm) == key:
-                return dem_run_id(row["run_id"], seed)
-    return None
+    if shared is None:
+        shared = shared_drops(design_csvs, factor_entries, target_drop_height_mm)
+    source = shared.get(point)
+    return None if source is None else dem_run_id(source, seed)
 
 
 def reuse_drop(source_dir, run_id, factor_entries, settings: dict, target_drop_height_mm, outdir):

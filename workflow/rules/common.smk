@@ -1,4 +1,6 @@
 # Shared set-up: configuration (validated against the schema), sheet validation, paths and helpers.
+import functools
+import os
 import sys
 from pathlib import Path
 
@@ -114,8 +116,17 @@ def same_drop_as(wildcards):
         return []
     names = {"pb": "design_pb", "sa": "design_steepest", "bbd": "design_bbd"}
     designs = [getattr(checkpoints, names[s]).get().output.design for s in stages]
-    source = same_drop(wildcards.run_id, designs, config["factors"], config["target"]["drop_height_mm"])
+    shared = _shared_drops(tuple((d, os.stat(d).st_mtime_ns) for d in designs))
+    source = same_drop(wildcards.run_id, designs, config["factors"], config["target"]["drop_height_mm"], shared)
     return [] if source is None else [f"{LAYOUT.run_dir(source)}/summary.json"]
+
+
+@functools.lru_cache(maxsize=None)
+def _shared_drops(designs):
+    """potcal.dem_stage.shared_drops of the designs, once per version of them (path, mtime) and run."""
+    from potcal.dem_stage import shared_drops
+
+    return shared_drops([d for d, _ in designs], config["factors"], config["target"]["drop_height_mm"])
 
 
 def run_summaries(wildcards):

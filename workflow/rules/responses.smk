@@ -1,5 +1,7 @@
 # Responses: one job per run id. In replay mode a run is a design point and its response is the paper's;
-# in DEM mode a run is a design point on one replicate packing (run id: the point id, then "-s<seed>").
+# in DEM mode a run is a design point on one replicate packing (run id: the point id, then "-s<seed>"); a run
+# whose drop an earlier run computes (a repeated centre point, a step taken up again: common.smk,
+# same_drop_as) copies that run's outputs instead of dropping the pot again.
 
 from potcal.replay import PAPER_FILES as REPLAY_FILES
 
