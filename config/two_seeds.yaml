@@ -5,7 +5,8 @@
 # instead of 123, Snakemake 27 min 52 s against 37 min 49 s; the same factors screened (X9, X11), the optimum
 # X9 0.513 / X11 1.926 (three seeds: 0.512 / 1.926), lack of fit p 0.65 (0.68), the verification at 350 mm
 # +0.12 % (+0.15 %), every validation error within 0.1 percentage point. Two seeds still give the lack-of-fit
-# test its pure error; one seed (quick.yaml) does not.
+# test its pure error; one seed (quick.yaml) does not. Since 69e00ed a drop that design rows share is computed
+# once: 76 of the 88 runs drop the pot (not measured on two seeds since).
 results_dir: results_two_seeds
 dem:
   seeds: [1, 2]
