@@ -132,17 +132,14 @@ def drop_key(row, factor_entries, target_drop_height_mm) -> str:
 
 
 def shared_drops(design_csvs, factor_entries, target_drop_height_mm) -> dict:
-    """{point id: the point id whose run computes its drop} over ``design_csvs`` in order (see
-    :func:`same_drop`); a point that computes its own drop is not a key."""
-    first, shared = {}, {}
+    """{point id: the point id whose run computes its drop} for every point of ``design_csvs``, in order
+    (see :func:`same_drop`); a point that computes its own drop maps to itself."""
+    first, source = {}, {}
     for path in design_csvs:
         for _, row in pd.read_csv(path).iterrows():
             key = drop_key(row, factor_entries, target_drop_height_mm)
-            if key in first:
-                shared[row["run_id"]] = first[key]
-            else:
-                first[key] = row["run_id"]
-    return shared
+            source[row["run_id"]] = first.setdefault(key, row["run_id"])
+    return source
 
 
 def same_drop(run_id, design_csvs, factor_entries, target_drop_height_mm, shared=None):
@@ -157,13 +154,12 @@ def same_drop(run_id, design_csvs, factor_entries, target_drop_height_mm, shared
     give; the one difference a shared drop can make is the 13th digit of a factor value.  ``shared``: the
     designs' :func:`shared_drops`, where the caller already has it."""
     point, stage, seed = split_run_id(run_id)
-    own = pd.read_csv(design_csvs[-1]).run_id
-    if not (own == point).any():
-        raise KeyError(f"design point {point} is not in {design_csvs[-1]}")
     if shared is None:
         shared = shared_drops(design_csvs, factor_entries, target_drop_height_mm)
-    source = shared.get(point)
-    return None if source is None else dem_run_id(source, seed)
+    if point not in shared:
+        raise KeyError(f"design point {point} is not in {design_csvs[-1]}")
+    source = shared[point]
+    return None if source == point else dem_run_id(source, seed)
 
 
 def reuse_drop(source_dir, run_id, factor_entries, settings: dict, target_drop_height_mm, outdir):

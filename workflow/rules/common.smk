@@ -86,14 +86,21 @@ def design_csv(stage):
     return LAYOUT.design(stage)
 
 
+# each stage's design checkpoint (design_validation and design_edem exist in DEM mode only)
+DESIGN_CHECKPOINTS = {"pb": "design_pb", "sa": "design_steepest", "bbd": "design_bbd", "val": "design_validation",
+                      "edem": "design_edem"}
+
+
+def checked_design(stage):
+    """The design CSV of a stage, once its checkpoint has run."""
+    return getattr(checkpoints, DESIGN_CHECKPOINTS[stage]).get().output.design
+
+
 def run_ids(stage):
     """Run ids of a design, known once its checkpoint has run."""
     import pandas as pd
 
-    name = {"pb": "design_pb", "sa": "design_steepest", "bbd": "design_bbd", "val": "design_validation",
-            "edem": "design_edem"}[stage]
-    ck = getattr(checkpoints, name)  # design_validation and design_edem exist in DEM mode only
-    path = ck.get().output.design
+    path = checked_design(stage)
     points = pd.read_csv(path).run_id.tolist()
     if MODE != "dem":
         return points
@@ -114,8 +121,7 @@ def same_drop_as(wildcards):
     stages = SHARES_DROPS_WITH[stage_of(wildcards.run_id)]
     if MODE != "dem" or not stages:
         return []
-    names = {"pb": "design_pb", "sa": "design_steepest", "bbd": "design_bbd"}
-    designs = [getattr(checkpoints, names[s]).get().output.design for s in stages]
+    designs = [checked_design(s) for s in stages]
     shared = _shared_drops(tuple((d, os.stat(d).st_mtime_ns) for d in designs))
     source = same_drop(wildcards.run_id, designs, config["factors"], config["target"]["drop_height_mm"], shared)
     return [] if source is None else [f"{LAYOUT.run_dir(source)}/summary.json"]
