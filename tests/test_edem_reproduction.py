@@ -281,3 +281,146 @@ def test_interaction_alias_refuses_what_it_cannot_fit():
         er.interaction_alias(coded, np.ones(12), large=("X9", "X12"))
     with pytest.raises(ValueError, match="cannot fit"):
         er.interaction_alias(coded.iloc[:6], np.arange(6.0))
+
+
+# --- what EDEM's own numbers allow on the held-out tables (held_out_floors) ---------------------------------
+
+def _pool_adjacent_violators(y):
+    """Isotonic regression on a chain, written here independently of the library (the textbook PAV)."""
+    blocks = []   # [mean, weight]
+    for v in y:
+        blocks.append([float(v), 1])
+        while len(blocks) > 1 and blocks[-2][0] > blocks[-1][0]:
+            m2, w2 = blocks.pop()
+            m1, w1 = blocks.pop()
+            blocks.append([(m1 * w1 + m2 * w2) / (w1 + w2), w1 + w2])
+    return np.concatenate([[m] * w for m, w in blocks])
+
+
+def test_monotone_fit_closed_forms():
+    chain = [(0, 1), (1, 2)]
+    assert np.array_equal(er.monotone_fit([1.0, 2.0, 3.0], chain), [1.0, 2.0, 3.0])   # already in order
+    assert er.monotone_fit([2.0, 1.0], [(0, 1)]) == pytest.approx([1.5, 1.5], abs=1e-12)
+    assert er.monotone_fit([3.0, 1.0, 2.0], chain) == pytest.approx([2.0, 2.0, 2.0], abs=1e-12)
+    assert np.array_equal(er.monotone_fit([3.0, 1.0], []), [3.0, 1.0])   # incomparable: nothing to fit
+    # both ways (a repeat): the mean, whatever the order
+    assert er.monotone_fit([1.0, 4.0], [(0, 1), (1, 0)]) == pytest.approx([2.5, 2.5], abs=1e-12)
+    rng = np.random.default_rng(7)
+    for n in (2, 5, 12, 23):
+        y = rng.normal(size=n)
+        chain = [(k, k + 1) for k in range(n - 1)]
+        assert er.monotone_fit(y, chain) == pytest.approx(_pool_adjacent_violators(y), abs=1e-10)
+
+
+def test_monotone_fit_is_the_constrained_optimum_on_a_partial_order():
+    """On a 2-D grid (ordered in both coordinates, not a chain) the fit keeps every order and no feasible
+    point found by an independent solver (scipy's SLSQP from the data) is closer to the data."""
+    from scipy.optimize import minimize
+    rng = np.random.default_rng(3)
+    grid = pd.DataFrame([{"X9": a, "X11": b, "X5": 0.37} for a in (0.2, 0.4, 0.6) for b in (1.56, 1.77, 1.98)])
+    pairs = er.order_pairs(grid, ["X5", "X9", "X11"], ("X9", "X11"))
+    assert len(pairs) == 27   # each point below itself-or-above in both coordinates: 36 pairs minus the 9 diagonal
+    y = rng.normal(size=len(grid))
+    f = er.monotone_fit(y, pairs)
+    assert all(f[a] <= f[b] + 1e-12 for a, b in pairs)
+    A = np.array([[(k == b) - (k == a) for k in range(len(y))] for a, b in pairs], float)
+    ref = minimize(lambda g: np.sum((g - y) ** 2), y, jac=lambda g: 2 * (g - y), method="SLSQP",
+                   constraints=[{"type": "ineq", "fun": lambda g: A @ g, "jac": lambda g: A}],
+                   options={"ftol": 1e-14, "maxiter": 500})
+    assert ref.success
+    assert np.sum((f - y) ** 2) <= np.sum((ref.x - y) ** 2) + 1e-10
+    assert f == pytest.approx(ref.x, abs=1e-5)
+
+
+def test_order_pairs():
+    pts = pd.DataFrame({"X5": [0.35, 0.35, 0.43, 0.35], "X9": [0.2, 0.4, 0.4, 0.2], "X11": [1.56, 1.56, 1.56, 1.56]})
+    pairs = set(er.order_pairs(pts, ["X5", "X9", "X11"], ("X9", "X11")))
+    # X5 is held: row 2 (another X5) is comparable with no one; rows 0 and 3 are the same point, both ways
+    assert pairs == {(0, 1), (3, 1), (0, 3), (3, 0)}
+    pairs = set(er.order_pairs(pts, ["X5", "X9", "X11"], ("X9", "X11"), ("X5",)))
+    assert (2, 1) in pairs   # more X5 at the same X9 and X11: below
+    assert (1, 2) not in pairs and (0, 2) not in pairs and (2, 0) not in pairs   # less X5, or less X9 too
+    with pytest.raises(ValueError, match="X12 is not one of the factors"):
+        er.order_pairs(pts, ["X5", "X9", "X11"], ("X12",))
+
+
+def test_table4_first_order_is_table5_and_fits_table4():
+    """The first-order model's coefficients are half of the paper's printed Table 5 effects, and, being
+    saturated (12 terms, 12 orthogonal runs), it returns Table 4's responses at Table 4's own physical
+    factor values: the physical-to-coded conversion is Table 3's."""
+    intercept, coef, predict = er.table4_first_order(PAPER, FACTORS)
+    t5 = pd.read_csv(PAPER / "table5_pb_significance.csv").set_index("factor")
+    for f in t5.index:
+        assert 2 * coef[f] == pytest.approx(t5.loc[f, "effect"], abs=0.005 + 1e-9), f
+    pts = er.published_points(PAPER, FACTORS)
+    t4 = pts[pts.table == "table4"]
+    assert predict(t4) == pytest.approx(t4.edem_N.to_numpy(), abs=1e-9)
+    assert intercept == pytest.approx(t4.edem_N.mean(), rel=1e-12)
+
+
+def test_held_out_floors_on_the_papers_tables():
+    """On the paper's tables: the repeat floor is that of the six published repeats (typed here from Tables
+    6 and 8), and the floors grow as their classes narrow (any function, then monotone in X9 and X11, then
+    also in X5)."""
+    r = er.held_out_floors(PAPER, FACTORS)
+    assert r["n_points"] == 23
+    rep = np.log([7.67, 9.68, 9.53, 9.87, 9.46, 9.08])
+    assert r["repeats"]["rms_log_ratio"] == pytest.approx(math.sqrt(np.sum((rep - rep.mean()) ** 2) / 23), rel=1e-9)
+    assert r["repeats"]["rms_log_ratio"] < r["monotone"]["rms_log_ratio"] < r["monotone_x5_edem_sign"]["rms_log_ratio"]
+    assert r["table4_first_order"]["rms_log_ratio"] > r["repeats"]["rms_log_ratio"]
+
+
+def _planted_paper(tmp_path, force):
+    """A copy of the paper's tables with EDEM's forces replaced by ``force(frame of physical values)``."""
+    import shutil
+    paper = tmp_path / "paper"
+    shutil.copytree(PAPER, paper)
+    pts = er.published_points(PAPER, FACTORS)
+    for key, run_col in (("table4", "run"), ("table6", "step"), ("table8", "run")):
+        path = paper / er.TABLE_FILES[key]
+        t = pd.read_csv(path)
+        sub = pts[pts.table == key].set_index("table_run").loc[t[run_col]]
+        t["impact_force_N"] = np.asarray(force(sub), float)
+        t.to_csv(path, index=False)
+    return paper
+
+
+def test_held_out_floors_find_nothing_where_the_reference_is_consistent(tmp_path):
+    """EDEM's forces replaced by one smooth, monotone law (a bond-carried spring: F ~ sqrt(X9) X11, falling
+    with X5), linear in nothing: every floor is 0 to round-off; the first-order model, linear, is not."""
+    paper = _planted_paper(tmp_path, lambda f: 8.0 * np.sqrt(f.X9 / 0.4) * (f.X11 / 1.77) * (0.37 / f.X5))
+    r = er.held_out_floors(paper, FACTORS)
+    for name in ("repeats", "monotone", "monotone_x5_edem_sign"):
+        assert r[name]["rms_log_ratio"] == pytest.approx(0.0, abs=1e-12), name
+    assert r["table4_first_order"]["rms_log_ratio"] > 0.01
+
+
+def test_held_out_floors_find_a_planted_inconsistency(tmp_path):
+    """The same law with Table 8's run 17 (the BBD's top corner in X9 and X11) planted at half its force:
+    the monotone floor is the misfit of pooling it with the points it must not fall below, computed here
+    by hand, and it is named as the largest misfit; the repeat floor stays 0."""
+    law = lambda f: 8.0 * np.sqrt(f.X9 / 0.4) * (f.X11 / 1.77)   # noqa: E731  (no X5: X5 is held in the order)
+
+    def force(f):
+        out = law(f).to_numpy().copy()
+        if f.index.name == "table_run" and len(f) == 17:   # Table 8
+            out[list(f.index).index(17)] *= 0.5
+        return out
+    paper = _planted_paper(tmp_path, force)
+    r = er.held_out_floors(paper, FACTORS)
+    assert r["repeats"]["rms_log_ratio"] == pytest.approx(0.0, abs=1e-12)
+    m = r["monotone"]
+    assert (m["largest_misfit"]["table"], m["largest_misfit"]["run"]) == ("table8", 17)
+    # independently: the points of Tables 6 and 8 at run 17's X5 that it must not fall below, then the
+    # least-squares pooling on that little order by brute force over the pooled level
+    pts = er.published_points(paper, FACTORS)
+    held = pts[pts.table.isin(er.HELD_OUT_TABLES)].reset_index(drop=True)
+    ln_f = np.log(held.edem_N.to_numpy())
+    k = held.index[(held.table == "table8") & (held.table_run == 17)][0]
+    below = [i for i in range(len(held)) if i != k and math.isclose(held.X5[i], held.X5[k])
+             and held.X9[i] <= held.X9[k] + 1e-12 and held.X11[i] <= held.X11[k] + 1e-12]
+    from scipy.optimize import minimize_scalar
+    pooled = minimize_scalar(lambda lv: np.sum((np.minimum(ln_f[below], lv) - ln_f[below]) ** 2) + (lv - ln_f[k]) ** 2,
+                             bounds=(ln_f.min() - 1, ln_f.max() + 1), method="bounded", options={"xatol": 1e-12})
+    assert len(below) >= 3
+    assert m["rms_log_ratio"] ** 2 * len(held) == pytest.approx(pooled.fun, rel=1e-6)

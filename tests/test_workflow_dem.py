@@ -35,6 +35,9 @@ def test_every_table_and_the_report_exist(quick):
     for rel in ("tables/edem_reproduction.csv", "tables/edem_reproduction.json", "figures/edem_reproduction.png"):
         assert (D / rel).exists(), rel
     assert "published points" in (D / "report.html").read_text()
+    assert "How close any model can come to EDEM's held-out responses" in (D / "report.html").read_text()
+    floors = json.loads((D / "tables" / "edem_reproduction.json").read_text())["held_out_floors"]
+    assert set(floors) >= {"repeats", "monotone", "monotone_x5_edem_sign", "table4_first_order"}
     html = (D / "report.html").read_text()
     top = html[:html.find('id="properties"')]
     assert "Verdict:" in top and "Verification at 350 mm" in top and '<a href="#discrepancy">' in top

@@ -152,6 +152,10 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
         lr = table.log_ratio[mask].to_numpy()
         return float(np.sqrt(np.mean(lr ** 2))) if lr.size else None
 
+    # ours divided by one factor fitted on Table 4 (its geometric-mean ratio): the held-out shape, the level aside
+    fit_mean = float(table.log_ratio[table.table.isin(FIT_TABLES)].mean())
+    held_lr = table.log_ratio[table.table.isin(HELD_OUT_TABLES)].to_numpy()
+    rms_scaled = _rms(held_lr - fit_mean) if held_lr.size else None
     slope, intercept = np.polyfit(table.edem_N.to_numpy(), table.ours_N.to_numpy(), 1)
     coded = pts4[[f"{s}_coded" for s in symbols]].rename(columns=lambda c: c[:-6])
     ours_eff = main_effects(coded, table.ours_N[table.table == "table4"].to_numpy())
@@ -186,6 +190,8 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
                          "correlation": (float(np.corrcoef(table.edem_N, table.ours_N)[0, 1])
                                          if table.ours_N.std() > 0 else None)},
         "goal_rms_log_ratio_held_out": 0.15,
+        "rms_log_ratio_tables6_8_scaled_on_table4": rms_scaled,
+        "held_out_floors": held_out_floors(paper_dir, factor_entries),
         "effects_table4": effects,
         "x5_interaction_alias": alias,
         "definition": "log_ratio = ln(ours_N / edem_N); RMS over the points of a table; Table 4 is where "
@@ -195,7 +201,10 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
                       "several times (Table 8's centre points and Table 6's step 2), a floor for any RMS log "
                       "ratio; x5_interaction_alias: X5's Table 4 effect with and without the interactions "
                       "among X1, X9 and X11 (each aliased into X5's column at +-1/3), fitted by least squares "
-                      "(interaction_alias), in N",
+                      "(interaction_alias), in N; rms_log_ratio_tables6_8_scaled_on_table4: the held-out RMS of ours divided by "
+                      "its geometric-mean ratio on Table 4 (one factor fitted on Table 4); held_out_floors: the least "
+                      "held-out RMS log ratio that any model of a class can reach, from EDEM's numbers alone "
+                      "(held_out_floors)",
     }
     write_json(result, out_json)
     return result
@@ -246,6 +255,121 @@ def interaction_alias(coded: pd.DataFrame, y, factor=ALIAS_EXAMINED, large=ALIAS
         "p": p if np.isfinite(p) else None,
         "residual_df": int(df_resid),
     }
+
+
+# What EDEM's own numbers allow on the held-out tables, whatever model is put beside them (paper tables only).
+# A pot stiffer in its bonds (X9, the bond stiffness) or thicker in them (X11, the bond radius) is a stiffer
+# spring and hits harder (F = v sqrt(k m) for a bond-carried pot); EDEM's Table 4 gives both a positive effect
+# and the rolling friction X5 a negative one.
+MONOTONE_INCREASING = ("X9", "X11")
+MONOTONE_DECREASING_EDEM_SIGN = ("X5",)
+
+
+def _same_value(a, b) -> bool:
+    return float(f"{a:.12g}") == float(f"{b:.12g}")
+
+
+def order_pairs(points: pd.DataFrame, symbols, increasing, decreasing=()) -> list[tuple[int, int]]:
+    """The pairs (a, b) of row positions with a below b in the partial order: every factor of ``symbols``
+    not named equal (to 12 significant digits), each of ``increasing`` no larger at a, each of
+    ``decreasing`` no smaller.  Rows at the same parameters are below each other both ways."""
+    unknown = [s for s in (*increasing, *decreasing) if s not in symbols]
+    if unknown:
+        raise ValueError(f"order_pairs: {unknown[0]} is not one of the factors {list(symbols)}")
+    vals = points[list(symbols)].to_numpy(float)
+    col = {s: k for k, s in enumerate(symbols)}
+    held = [col[s] for s in symbols if s not in increasing and s not in decreasing]
+    pairs = []
+    for a in range(len(vals)):
+        for b in range(len(vals)):
+            if a == b or not all(_same_value(vals[a, k], vals[b, k]) for k in held):
+                continue
+            up = all(vals[a, col[s]] <= vals[b, col[s]] or _same_value(vals[a, col[s]], vals[b, col[s]])
+                     for s in increasing)
+            down = all(vals[a, col[s]] >= vals[b, col[s]] or _same_value(vals[a, col[s]], vals[b, col[s]])
+                       for s in decreasing)
+            if up and down:
+                pairs.append((a, b))
+    return pairs
+
+
+def monotone_fit(y, pairs) -> np.ndarray:
+    """The least-squares fit f of y with f[a] <= f[b] for every (a, b) in ``pairs`` (isotonic regression on
+    a partial order), exact: f = y + A^T lam, lam >= 0 the non-negative least-squares solution of
+    min |A^T lam + y| (the projection onto the dual cone), A the pairs' difference rows."""
+    from scipy.optimize import nnls
+    y = np.asarray(y, float)
+    if not pairs:
+        return y.copy()
+    A = np.zeros((len(pairs), y.size))
+    for k, (a, b) in enumerate(pairs):
+        A[k, a] -= 1.0
+        A[k, b] += 1.0
+    lam, _ = nnls(A.T, -y, maxiter=50 * A.shape[0])
+    return y + A.T @ lam
+
+
+def table4_first_order(paper_dir, factor_entries):
+    """EDEM's Table 4 as the one model a 12-run two-level screening identifies: the intercept (Table 4's
+    mean) and half of each factor's main effect (Table 5's effects) per coded unit of Table 3's levels.
+    Returns (intercept_N, {symbol: coefficient_N}, predict), predict mapping physical factor values (a
+    frame with the symbols' columns) to forces in N."""
+    symbols = [e["symbol"] for e in factor_entries]
+    pts = published_points(paper_dir, factor_entries)
+    t4 = pts[pts.table == "table4"]
+    coded = t4[[f"{s}_coded" for s in symbols]].to_numpy(float)
+    y = t4.edem_N.to_numpy(float)
+    intercept = float(y.mean())
+    coef = {s: float(0.5 * (y[coded[:, k] > 0].mean() - y[coded[:, k] < 0].mean())) for k, s in enumerate(symbols)}
+    mid = {e["symbol"]: 0.5 * (float(e["low"]) + float(e["high"])) for e in factor_entries}
+    half = {e["symbol"]: 0.5 * (float(e["high"]) - float(e["low"])) for e in factor_entries}
+
+    def predict(frame):
+        return intercept + sum(coef[s] * (frame[s].to_numpy(float) - mid[s]) / half[s] for s in symbols)
+
+    return intercept, coef, predict
+
+
+def _rms(x) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+def held_out_floors(paper_dir, factor_entries) -> dict:
+    """How close any model can come to EDEM's held-out responses (Tables 6 and 8), from EDEM's numbers
+    alone, as RMS log ratios over their 23 points (the held-out score's measure):
+
+    * ``repeats``: any function of the parameters (EDEM's responses at one parameter set published
+      several times differ; each is best matched by their geometric mean);
+    * ``monotone``: any force that does not fall with the bond stiffness X9 or the bond radius X11, the
+      other factors fixed, fitted to the held-out points themselves (:func:`monotone_fit` in ln F);
+    * ``monotone_x5_edem_sign``: the same, and not rising with the rolling friction X5 (the sign of
+      EDEM's Table 4 effect);
+    * ``table4_first_order``: EDEM's Table 4 itself as the screening identifies it (Table 5's effects,
+      :func:`table4_first_order`) predicting Tables 6 and 8: what the reference's own fitting table says
+      about the held-out ones, with its mean log ratio.
+
+    The first three are lower bounds for any model in their class, fitted on the held-out points; a
+    model identified on Table 4 alone can only do worse."""
+    symbols = [e["symbol"] for e in factor_entries]
+    pts = published_points(paper_dir, factor_entries)
+    held = pts[pts.table.isin(HELD_OUT_TABLES)].reset_index(drop=True)
+    ln_f = np.log(held.edem_N.to_numpy(float))
+    out = {"n_points": int(len(held))}
+    for name, inc, dec in (("repeats", tuple(), tuple()),
+                           ("monotone", MONOTONE_INCREASING, tuple()),
+                           ("monotone_x5_edem_sign", MONOTONE_INCREASING, MONOTONE_DECREASING_EDEM_SIGN)):
+        pairs = order_pairs(held, symbols, inc, dec)
+        fit = monotone_fit(ln_f, pairs)
+        out[name] = {"rms_log_ratio": _rms(fit - ln_f), "increasing": list(inc), "decreasing": list(dec),
+                     "order_pairs": len(pairs),
+                     "largest_misfit": {"table": str(held.table[int(np.argmax(abs(fit - ln_f)))]),
+                                        "run": int(held.table_run[int(np.argmax(abs(fit - ln_f)))]),
+                                        "log_ratio": float((fit - ln_f)[int(np.argmax(abs(fit - ln_f)))])}}
+    _, coef, predict = table4_first_order(paper_dir, factor_entries)
+    lr = np.log(predict(held) / held.edem_N.to_numpy(float))
+    out["table4_first_order"] = {"rms_log_ratio": _rms(lr), "mean_log_ratio": float(lr.mean()),
+                                 "coefficients_N": coef}
+    return out
 
 
 def summary_lines(result_json) -> list[str]:
