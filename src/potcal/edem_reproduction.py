@@ -359,12 +359,12 @@ def held_out_floors(paper_dir, factor_entries) -> dict:
                            ("monotone", MONOTONE_INCREASING, tuple()),
                            ("monotone_x5_edem_sign", MONOTONE_INCREASING, MONOTONE_DECREASING_EDEM_SIGN)):
         pairs = order_pairs(held, symbols, inc, dec)
-        fit = monotone_fit(ln_f, pairs)
-        out[name] = {"rms_log_ratio": _rms(fit - ln_f), "increasing": list(inc), "decreasing": list(dec),
+        misfit = monotone_fit(ln_f, pairs) - ln_f   # ln(best model in the class / EDEM)
+        worst = int(np.argmax(np.abs(misfit)))
+        out[name] = {"rms_log_ratio": _rms(misfit), "increasing": list(inc), "decreasing": list(dec),
                      "order_pairs": len(pairs),
-                     "largest_misfit": {"table": str(held.table[int(np.argmax(abs(fit - ln_f)))]),
-                                        "run": int(held.table_run[int(np.argmax(abs(fit - ln_f)))]),
-                                        "log_ratio": float((fit - ln_f)[int(np.argmax(abs(fit - ln_f)))])}}
+                     "largest_misfit": {"table": str(held.table[worst]), "run": int(held.table_run[worst]),
+                                        "log_ratio": float(misfit[worst])}}
     _, coef, predict = table4_first_order(paper_dir, factor_entries)
     lr = np.log(predict(held) / held.edem_N.to_numpy(float))
     out["table4_first_order"] = {"rms_log_ratio": _rms(lr), "mean_log_ratio": float(lr.mean()),
