@@ -368,6 +368,9 @@ def test_held_out_floors_on_the_papers_tables():
     assert r["repeats"]["rms_log_ratio"] == pytest.approx(math.sqrt(np.sum((rep - rep.mean()) ** 2) / 23), rel=1e-9)
     assert r["repeats"]["rms_log_ratio"] < r["monotone"]["rms_log_ratio"] < r["monotone_x5_edem_sign"]["rms_log_ratio"]
     assert r["table4_first_order"]["rms_log_ratio"] > r["repeats"]["rms_log_ratio"]
+    for name in ("repeats", "monotone", "monotone_x5_edem_sign"):   # one point fewer: never a larger misfit sum
+        n = r["n_points"]
+        assert (n - 1) * r[name]["rms_log_ratio_without_it"] ** 2 <= n * r[name]["rms_log_ratio"] ** 2 + 1e-12
 
 
 def _planted_paper(tmp_path, force):
@@ -411,6 +414,7 @@ def test_held_out_floors_find_a_planted_inconsistency(tmp_path):
     assert r["repeats"]["rms_log_ratio"] == pytest.approx(0.0, abs=1e-12)
     m = r["monotone"]
     assert (m["largest_misfit"]["table"], m["largest_misfit"]["run"]) == ("table8", 17)
+    assert m["rms_log_ratio_without_it"] == pytest.approx(0.0, abs=1e-12)   # the rest is consistent
     # independently: the points of Tables 6 and 8 at run 17's X5 that it must not fall below, then the
     # least-squares pooling on that little order by brute force over the pooled level
     pts = er.published_points(paper, FACTORS)

@@ -349,7 +349,8 @@ def held_out_floors(paper_dir, factor_entries) -> dict:
       about the held-out ones, with its mean log ratio.
 
     The first three are lower bounds for any model in their class, fitted on the held-out points; a
-    model identified on Table 4 alone can only do worse."""
+    model identified on Table 4 alone can only do worse.  Each names its largest misfit and gives the
+    bound without that point (over the other points), to show how much it rests on one published run."""
     symbols = [e["symbol"] for e in factor_entries]
     pts = published_points(paper_dir, factor_entries)
     held = pts[pts.table.isin(HELD_OUT_TABLES)].reset_index(drop=True)
@@ -361,10 +362,14 @@ def held_out_floors(paper_dir, factor_entries) -> dict:
         pairs = order_pairs(held, symbols, inc, dec)
         misfit = monotone_fit(ln_f, pairs) - ln_f   # ln(best model in the class / EDEM)
         worst = int(np.argmax(np.abs(misfit)))
+        rest = held.drop(index=worst).reset_index(drop=True)   # how much the floor rests on that one point
+        ln_rest = np.log(rest.edem_N.to_numpy(float))
         out[name] = {"rms_log_ratio": _rms(misfit), "increasing": list(inc), "decreasing": list(dec),
                      "order_pairs": len(pairs),
                      "largest_misfit": {"table": str(held.table[worst]), "run": int(held.table_run[worst]),
-                                        "log_ratio": float(misfit[worst])}}
+                                        "log_ratio": float(misfit[worst])},
+                     "rms_log_ratio_without_it": _rms(monotone_fit(ln_rest, order_pairs(rest, symbols, inc, dec))
+                                                      - ln_rest)}
     _, coef, predict = table4_first_order(paper_dir, factor_entries)
     lr = np.log(predict(held) / held.edem_N.to_numpy(float))
     out["table4_first_order"] = {"rms_log_ratio": _rms(lr), "mean_log_ratio": float(lr.mean()),
