@@ -428,3 +428,19 @@ def test_held_out_floors_find_a_planted_inconsistency(tmp_path):
                              bounds=(ln_f.min() - 1, ln_f.max() + 1), method="bounded", options={"xatol": 1e-12})
     assert len(below) >= 3
     assert m["rms_log_ratio"] ** 2 * len(held) == pytest.approx(pooled.fun, rel=1e-6)
+
+
+def test_a_first_order_prediction_at_or_below_zero_is_reported_not_logged(tmp_path):
+    """A reference steep in X9 and X11 (F = exp(3 (x9 + x11)), coded on Table 3's levels): Table 4's
+    first-order model, exact on Table 4, predicts a negative force at the low corner (Table 6's step 1), so
+    it has no log ratio and says at how many points; the monotone floors are 0 (the law is monotone)."""
+    paper = _planted_paper(tmp_path, lambda f: np.exp(3.0 * ((f.X9 - 0.7) / 0.5 + (f.X11 - 2.08) / 0.52)))
+    r = er.held_out_floors(paper, FACTORS)
+    first = r["table4_first_order"]
+    assert first["rms_log_ratio"] is None and first["mean_log_ratio"] is None
+    assert first["non_positive_predictions"] >= 1
+    _, _, predict = er.table4_first_order(paper, FACTORS)
+    pts = er.published_points(paper, FACTORS)
+    held = pts[pts.table.isin(er.HELD_OUT_TABLES)]
+    assert first["non_positive_predictions"] == int((predict(held) <= 0).sum())
+    assert r["monotone_x5_edem_sign"]["rms_log_ratio"] == pytest.approx(0.0, abs=1e-12)

@@ -371,9 +371,12 @@ def held_out_floors(paper_dir, factor_entries) -> dict:
                      "rms_log_ratio_without_it": _rms(monotone_fit(ln_rest, order_pairs(rest, symbols, inc, dec))
                                                       - ln_rest)}
     _, coef, predict = table4_first_order(paper_dir, factor_entries)
-    lr = np.log(predict(held) / held.edem_N.to_numpy(float))
-    out["table4_first_order"] = {"rms_log_ratio": _rms(lr), "mean_log_ratio": float(lr.mean()),
-                                 "coefficients_N": coef}
+    pred = predict(held)
+    positive = bool((pred > 0).all())   # a linear model can predict a force <= 0 far from its design: no log then
+    lr = np.log(pred / held.edem_N.to_numpy(float)) if positive else None
+    out["table4_first_order"] = {"rms_log_ratio": _rms(lr) if positive else None,
+                                 "mean_log_ratio": float(lr.mean()) if positive else None,
+                                 "non_positive_predictions": int((pred <= 0).sum()), "coefficients_N": coef}
     return out
 
 
