@@ -44,7 +44,8 @@ def compare(a, b):
                 "wall_seconds_of_the_computed_drops": round(sum(r["wall_seconds"] for r in own), 1),
                 "steps_of_the_computed_drops": sum(r["steps"] for r in own)}
 
-    return {"study_a": computed(a), "study_b": computed(b),"drops_in_common": len(common), "same_forces_and_contact_to_the_bit": same,
+    return {"study_a": computed(a), "study_b": computed(b),
+            "drops_in_common": len(common), "same_forces_and_contact_to_the_bit": same,
             "max_relative_restitution_difference": e_diff, "a": ca, "b": cb,
             "steps_b_over_a": round(cb["steps"] / ca["steps"], 4),
             "wall_b_over_a": round(cb["wall_seconds_sum"] / ca["wall_seconds_sum"], 4)}

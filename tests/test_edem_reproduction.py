@@ -348,7 +348,7 @@ def test_table4_first_order_is_table5_and_fits_table4():
     """The first-order model's coefficients are half of the paper's printed Table 5 effects, and, being
     saturated (12 terms, 12 orthogonal runs), it returns Table 4's responses at Table 4's own physical
     factor values: the physical-to-coded conversion is Table 3's."""
-    intercept, coef, predict = er.table4_first_order(PAPER, FACTORS)
+    intercept, coef, predict = er.table4_first_order(er.published_points(PAPER, FACTORS), FACTORS)
     t5 = pd.read_csv(PAPER / "table5_pb_significance.csv").set_index("factor")
     for f in t5.index:
         assert 2 * coef[f] == pytest.approx(t5.loc[f, "effect"], abs=0.005 + 1e-9), f
@@ -362,7 +362,7 @@ def test_held_out_floors_on_the_papers_tables():
     """On the paper's tables: the repeat floor is that of the six published repeats (typed here from Tables
     6 and 8), and the floors grow as their classes narrow (any function, then monotone in X9 and X11, then
     also in X5)."""
-    r = er.held_out_floors(PAPER, FACTORS)
+    r = er.held_out_floors(er.published_points(PAPER, FACTORS), FACTORS)
     assert r["n_points"] == 23
     rep = np.log([7.67, 9.68, 9.53, 9.87, 9.46, 9.08])
     assert r["repeats"]["rms_log_ratio"] == pytest.approx(math.sqrt(np.sum((rep - rep.mean()) ** 2) / 23), rel=1e-9)
@@ -392,7 +392,7 @@ def test_held_out_floors_find_nothing_where_the_reference_is_consistent(tmp_path
     """EDEM's forces replaced by one smooth, monotone law (a bond-carried spring: F ~ sqrt(X9) X11, falling
     with X5), linear in nothing: every floor is 0 to round-off; the first-order model, linear, is not."""
     paper = _planted_paper(tmp_path, lambda f: 8.0 * np.sqrt(f.X9 / 0.4) * (f.X11 / 1.77) * (0.37 / f.X5))
-    r = er.held_out_floors(paper, FACTORS)
+    r = er.held_out_floors(er.published_points(paper, FACTORS), FACTORS)
     for name in ("repeats", "monotone", "monotone_x5_edem_sign"):
         assert r[name]["rms_log_ratio"] == pytest.approx(0.0, abs=1e-12), name
     assert r["table4_first_order"]["rms_log_ratio"] > 0.01
@@ -410,7 +410,7 @@ def test_held_out_floors_find_a_planted_inconsistency(tmp_path):
             out[list(f.index).index(17)] *= 0.5
         return out
     paper = _planted_paper(tmp_path, force)
-    r = er.held_out_floors(paper, FACTORS)
+    r = er.held_out_floors(er.published_points(paper, FACTORS), FACTORS)
     assert r["repeats"]["rms_log_ratio"] == pytest.approx(0.0, abs=1e-12)
     m = r["monotone"]
     assert (m["largest_misfit"]["table"], m["largest_misfit"]["run"]) == ("table8", 17)
@@ -435,11 +435,11 @@ def test_a_first_order_prediction_at_or_below_zero_is_reported_not_logged(tmp_pa
     first-order model, exact on Table 4, predicts a negative force at the low corner (Table 6's step 1), so
     it has no log ratio and says at how many points; the monotone floors are 0 (the law is monotone)."""
     paper = _planted_paper(tmp_path, lambda f: np.exp(3.0 * ((f.X9 - 0.7) / 0.5 + (f.X11 - 2.08) / 0.52)))
-    r = er.held_out_floors(paper, FACTORS)
+    r = er.held_out_floors(er.published_points(paper, FACTORS), FACTORS)
     first = r["table4_first_order"]
     assert first["rms_log_ratio"] is None and first["mean_log_ratio"] is None
     assert first["non_positive_predictions"] >= 1
-    _, _, predict = er.table4_first_order(paper, FACTORS)
+    _, _, predict = er.table4_first_order(er.published_points(paper, FACTORS), FACTORS)
     pts = er.published_points(paper, FACTORS)
     held = pts[pts.table.isin(er.HELD_OUT_TABLES)]
     assert first["non_positive_predictions"] == int((predict(held) <= 0).sum())

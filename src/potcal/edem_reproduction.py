@@ -24,7 +24,8 @@ import numpy as np
 import pandas as pd
 
 from .io import read_json, write_csv, write_json
-from .layout import point_id
+from .designs import factors_from_config
+from .layout import id_value, point_id
 from .screening import main_effects
 
 # The value the paper held each factor at where it did not vary it (Tables 6 and 8 vary X5, X9, X11
@@ -85,7 +86,7 @@ def design_edem(paper_dir, factor_entries, out_csv) -> pd.DataFrame:
     pts = pts[pts.table.isin(HELD_OUT_TABLES)]
     rows = {}
     for _, r in pts.iterrows():
-        key = tuple(float(f"{r[s]:.12g}") for s in symbols)
+        key = tuple(id_value(r[s]) for s in symbols)
         if key not in rows:
             rows[key] = {"run": len(rows) + 1, **{s: float(r[s]) for s in symbols}, "published_as": []}
         rows[key]["published_as"].append(f"{r.table}:{int(r.table_run)}")
@@ -150,7 +151,7 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
 
     def rms(mask):
         lr = table.log_ratio[mask].to_numpy()
-        return float(np.sqrt(np.mean(lr ** 2))) if lr.size else None
+        return _rms(lr) if lr.size else None
 
     # ours divided by one factor fitted on Table 4 (its geometric-mean ratio): the held-out shape, the level aside
     fit_mean = float(table.log_ratio[table.table.isin(FIT_TABLES)].mean())
@@ -191,7 +192,7 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
                                          if table.ours_N.std() > 0 else None)},
         "goal_rms_log_ratio_held_out": 0.15,
         "rms_log_ratio_tables6_8_scaled_on_table4": rms_scaled,
-        "held_out_floors": held_out_floors(paper_dir, factor_entries),
+        "held_out_floors": held_out_floors(pts, factor_entries),
         "effects_table4": effects,
         "x5_interaction_alias": alias,
         "definition": "log_ratio = ln(ours_N / edem_N); RMS over the points of a table; Table 4 is where "
@@ -265,10 +266,6 @@ MONOTONE_INCREASING = ("X9", "X11")
 MONOTONE_DECREASING_EDEM_SIGN = ("X5",)
 
 
-def _same_value(a, b) -> bool:
-    return float(f"{a:.12g}") == float(f"{b:.12g}")
-
-
 def order_pairs(points: pd.DataFrame, symbols, increasing, decreasing=()) -> list[tuple[int, int]]:
     """The pairs (a, b) of row positions with a below b in the partial order: every factor of ``symbols``
     not named equal (to 12 significant digits), each of ``increasing`` no larger at a, each of
@@ -276,21 +273,15 @@ def order_pairs(points: pd.DataFrame, symbols, increasing, decreasing=()) -> lis
     unknown = [s for s in (*increasing, *decreasing) if s not in symbols]
     if unknown:
         raise ValueError(f"order_pairs: {unknown[0]} is not one of the factors {list(symbols)}")
-    vals = points[list(symbols)].to_numpy(float)
+    vals = points[list(symbols)].map(id_value).to_numpy(float)
     col = {s: k for k, s in enumerate(symbols)}
     held = [col[s] for s in symbols if s not in increasing and s not in decreasing]
-    pairs = []
-    for a in range(len(vals)):
-        for b in range(len(vals)):
-            if a == b or not all(_same_value(vals[a, k], vals[b, k]) for k in held):
-                continue
-            up = all(vals[a, col[s]] <= vals[b, col[s]] or _same_value(vals[a, col[s]], vals[b, col[s]])
-                     for s in increasing)
-            down = all(vals[a, col[s]] >= vals[b, col[s]] or _same_value(vals[a, col[s]], vals[b, col[s]])
-                       for s in decreasing)
-            if up and down:
-                pairs.append((a, b))
-    return pairs
+    inc = [col[s] for s in increasing]
+    dec = [col[s] for s in decreasing]
+    n = len(vals)
+    return [(a, b) for a in range(n) for b in range(n)
+            if a != b and (vals[a, held] == vals[b, held]).all()
+            and (vals[a, inc] <= vals[b, inc]).all() and (vals[a, dec] >= vals[b, dec]).all()]
 
 
 def monotone_fit(y, pairs) -> np.ndarray:
@@ -309,23 +300,20 @@ def monotone_fit(y, pairs) -> np.ndarray:
     return y + A.T @ lam
 
 
-def table4_first_order(paper_dir, factor_entries):
+def table4_first_order(points: pd.DataFrame, factor_entries):
     """EDEM's Table 4 as the one model a 12-run two-level screening identifies: the intercept (Table 4's
     mean) and half of each factor's main effect (Table 5's effects) per coded unit of Table 3's levels.
-    Returns (intercept_N, {symbol: coefficient_N}, predict), predict mapping physical factor values (a
-    frame with the symbols' columns) to forces in N."""
-    symbols = [e["symbol"] for e in factor_entries]
-    pts = published_points(paper_dir, factor_entries)
-    t4 = pts[pts.table == "table4"]
-    coded = t4[[f"{s}_coded" for s in symbols]].to_numpy(float)
+    ``points``: :func:`published_points`.  Returns (intercept_N, {symbol: coefficient_N}, predict), predict
+    mapping physical factor values (a frame with the symbols' columns) to forces in N."""
+    factors = factors_from_config(factor_entries)
+    t4 = points[points.table == "table4"]
     y = t4.edem_N.to_numpy(float)
+    coded = t4[[f"{f.symbol}_coded" for f in factors]].rename(columns=lambda c: c[:-6])
     intercept = float(y.mean())
-    coef = {s: float(0.5 * (y[coded[:, k] > 0].mean() - y[coded[:, k] < 0].mean())) for k, s in enumerate(symbols)}
-    mid = {e["symbol"]: 0.5 * (float(e["low"]) + float(e["high"])) for e in factor_entries}
-    half = {e["symbol"]: 0.5 * (float(e["high"]) - float(e["low"])) for e in factor_entries}
+    coef = {r.factor: float(0.5 * r.effect) for r in main_effects(coded, y).itertuples()}
 
     def predict(frame):
-        return intercept + sum(coef[s] * (frame[s].to_numpy(float) - mid[s]) / half[s] for s in symbols)
+        return intercept + sum(coef[f.symbol] * f.to_coded(frame[f.symbol].to_numpy(float)) for f in factors)
 
     return intercept, coef, predict
 
@@ -334,7 +322,7 @@ def _rms(x) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
 
 
-def held_out_floors(paper_dir, factor_entries) -> dict:
+def held_out_floors(points: pd.DataFrame, factor_entries) -> dict:
     """How close any model can come to EDEM's held-out responses (Tables 6 and 8), from EDEM's numbers
     alone, as RMS log ratios over their 23 points (the held-out score's measure):
 
@@ -350,10 +338,10 @@ def held_out_floors(paper_dir, factor_entries) -> dict:
 
     The first three are lower bounds for any model in their class, fitted on the held-out points; a
     model identified on Table 4 alone can only do worse.  Each names its largest misfit and gives the
-    bound without that point (over the other points), to show how much it rests on one published run."""
+    bound without that point (over the other points), to show how much it rests on one published run.
+    ``points``: :func:`published_points`."""
     symbols = [e["symbol"] for e in factor_entries]
-    pts = published_points(paper_dir, factor_entries)
-    held = pts[pts.table.isin(HELD_OUT_TABLES)].reset_index(drop=True)
+    held = points[points.table.isin(HELD_OUT_TABLES)].reset_index(drop=True)
     ln_f = np.log(held.edem_N.to_numpy(float))
     out = {"n_points": int(len(held))}
     for name, inc, dec in (("repeats", tuple(), tuple()),
@@ -370,7 +358,7 @@ def held_out_floors(paper_dir, factor_entries) -> dict:
                                         "log_ratio": float(misfit[worst])},
                      "rms_log_ratio_without_it": _rms(monotone_fit(ln_rest, order_pairs(rest, symbols, inc, dec))
                                                       - ln_rest)}
-    _, coef, predict = table4_first_order(paper_dir, factor_entries)
+    _, coef, predict = table4_first_order(points, factor_entries)
     pred = predict(held)
     positive = bool((pred > 0).all())   # a linear model can predict a force <= 0 far from its design: no log then
     lr = np.log(pred / held.edem_N.to_numpy(float)) if positive else None

@@ -22,9 +22,15 @@ RUN_ID_PATTERN = POINT_ID_PATTERN + r"(-s\d+)?"     # the Snakemake wildcard con
 _DEM_RUN_ID = re.compile(r"^(?P<point>(?P<stage>pb|sa|bbd|val|edem)\d+-[0-9a-f]{8})-s(?P<seed>\d+)$")
 
 
+def id_value(v) -> float:
+    """A factor value as point ids hash it, and as points are told apart: 12 significant digits (a value
+    one ulp off a design level is the same point)."""
+    return float(f"{v:.12g}")
+
+
 def point_id(stage: str, index: int, values: dict) -> str:
-    """Stable id: stage, 1-based row number and a hash of the physical values (12 significant digits)."""
-    payload = json.dumps({"stage": stage, **{k: float(f"{v:.12g}") for k, v in sorted(values.items())}},
+    """Stable id: stage, 1-based row number and a hash of the physical values (:func:`id_value`)."""
+    payload = json.dumps({"stage": stage, **{k: id_value(v) for k, v in sorted(values.items())}},
                          sort_keys=True)
     digest = hashlib.sha1(payload.encode()).hexdigest()[:8]
     return f"{stage}{index:02d}-{digest}"
