@@ -101,6 +101,15 @@ def test_a_planted_ratio_is_measured(tmp_path):
         edem = np.array([held[(t.split(":")[0], int(t.split(":")[1]))] for t in tags.split(";")])
         lr += list(math.log(1.2) + np.mean(np.log(edem)) - np.log(edem))
     assert result["rms_log_ratio_tables6_8"] == pytest.approx(math.sqrt(np.mean(np.square(lr))), rel=1e-12)
+    assert result["mean_log_ratio_table4"] == pytest.approx(math.log(1.2), rel=1e-12)
+    assert result["mean_log_ratio_tables6_8"] == pytest.approx(np.mean(lr), rel=1e-12, abs=1e-15)
+    # ours follows EDEM's geometric means, which break the orders: the largest break, by a plain loop here
+    rows = table[table.table != "table4"].reset_index(drop=True)
+    worst = max(math.log(rows.ours_N[a] / rows.ours_N[b]) for a in range(len(rows)) for b in range(len(rows))
+                if a != b and math.isclose(rows.X5[a], rows.X5[b]) and rows.X9[a] <= rows.X9[b] + 1e-12
+                and rows.X11[a] <= rows.X11[b] + 1e-12)
+    assert worst > 0.1
+    assert result["ours_largest_order_violation"]["monotone"] == pytest.approx(worst, rel=1e-12)
     # Table 4 effects scale by 1.2; Lenth's test is scale-free: the same p-values and ranks
     for e in result["effects_table4"]:
         assert e["ours_effect_N"] == pytest.approx(1.2 * e["edem_effect_N"], rel=1e-9, abs=1e-12)
@@ -116,6 +125,7 @@ def test_no_relation_is_found_where_none_is_planted(tmp_path):
     result, table, _ = _responses(tmp_path, lambda e: 20.0, lambda es: 20.0)
     assert result["ours_vs_edem"]["slope"] == pytest.approx(0.0, abs=1e-12)
     assert result["ours_vs_edem"]["correlation"] is None
+    assert result["ours_largest_order_violation"] == {"monotone": 0.0, "monotone_x5_edem_sign": 0.0}
     assert all(abs(e["ours_effect_N"]) < 1e-12 for e in result["effects_table4"])
     assert max(abs(e["edem_effect_N"]) for e in result["effects_table4"]) > 3.0
     assert np.allclose(table.log_ratio, np.log(20.0 / table.edem_N))

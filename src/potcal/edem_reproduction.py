@@ -157,6 +157,14 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
     fit_mean = float(table.log_ratio[table.table.isin(FIT_TABLES)].mean())
     held_lr = table.log_ratio[table.table.isin(HELD_OUT_TABLES)].to_numpy()
     rms_scaled = _rms(held_lr - fit_mean) if held_lr.size else None
+    # how far ours is from the monotone classes of held_out_floors: its largest ln(F_a / F_b) over the pairs
+    # with a below b (0 or less: it keeps every order)
+    held_rows = table[table.table.isin(HELD_OUT_TABLES)].reset_index(drop=True)
+    ln_ours = np.log(held_rows.ours_N.to_numpy(float))
+    violation = {}
+    for name, dec in (("monotone", ()), ("monotone_x5_edem_sign", MONOTONE_DECREASING_EDEM_SIGN)):
+        pairs = order_pairs(held_rows, symbols, MONOTONE_INCREASING, dec)
+        violation[name] = max((float(ln_ours[a] - ln_ours[b]) for a, b in pairs), default=None)
     slope, intercept = np.polyfit(table.edem_N.to_numpy(), table.ours_N.to_numpy(), 1)
     coded = pts4[[f"{s}_coded" for s in symbols]].rename(columns=lambda c: c[:-6])
     ours_eff = main_effects(coded, table.ours_N[table.table == "table4"].to_numpy())
@@ -187,6 +195,9 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
         "rms_log_ratio_tables6_8": rms(table.table.isin(HELD_OUT_TABLES)),
         "rms_log_ratio_all": rms(np.ones(len(table), bool)),
         "mean_log_ratio": float(table.log_ratio.mean()),
+        "mean_log_ratio_table4": fit_mean,
+        "mean_log_ratio_tables6_8": float(held_lr.mean()) if held_lr.size else None,
+        "ours_largest_order_violation": violation,
         "ours_vs_edem": {"slope": float(slope), "intercept_N": float(intercept),
                          "correlation": (float(np.corrcoef(table.edem_N, table.ours_N)[0, 1])
                                          if table.ours_N.std() > 0 else None)},
@@ -203,7 +214,9 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
                       "ratio; x5_interaction_alias: X5's Table 4 effect with and without the interactions "
                       "among X1, X9 and X11 (each aliased into X5's column at +-1/3), fitted by least squares "
                       "(interaction_alias), in N; rms_log_ratio_tables6_8_scaled_on_table4: the held-out RMS of ours divided by "
-                      "its geometric-mean ratio on Table 4 (one factor fitted on Table 4); held_out_floors: the least "
+                      "its geometric-mean ratio on Table 4 (one factor fitted on Table 4); ours_largest_order_violation: the "
+                      "largest ln(ours_a / ours_b) over the held-out pairs with a below b in held_out_floors' orders "
+                      "(<= 0: ours keeps them all); held_out_floors: the least "
                       "held-out RMS log ratio that any model of a class can reach, from EDEM's numbers alone "
                       "(held_out_floors)",
     }
