@@ -22,7 +22,7 @@ import pandas as pd
 
 from .errors import InputError
 from .io import read_json, write_csv
-from .layout import dem_run_id, id_value, point_id, split_run_id
+from .layout import dem_run_id, point_id, split_run_id
 
 # config dem.peak_force -> the drop summary's key that is the run's impact force
 PEAK_FORCE_KEYS = {"instantaneous": "peak_force_N", "stored": "peak_force_stored_N",
@@ -128,7 +128,7 @@ def drop_key(row, factor_entries, target_drop_height_mm) -> str:
     values = {e["symbol"]: float(row[e["symbol"]]) for e in factor_entries}
     values["drop_height_mm"] = drop_height_mm(row, target_drop_height_mm)
     values["added_mass_g"] = added_mass_g(row)
-    return json.dumps({k: id_value(v) for k, v in sorted(values.items())}, sort_keys=True)
+    return json.dumps({k: float(f"{v:.12g}") for k, v in sorted(values.items())}, sort_keys=True)
 
 
 def shared_drops(design_csvs, factor_entries, target_drop_height_mm) -> dict:
