@@ -38,6 +38,9 @@ def test_every_table_and_the_report_exist(quick):
     assert "How close any model can come to EDEM's held-out responses" in (D / "report.html").read_text()
     floors = json.loads((D / "tables" / "edem_reproduction.json").read_text())["held_out_floors"]
     assert set(floors) >= {"repeats", "monotone", "monotone_x5_edem_sign", "table4_first_order"}
+    scores = json.loads((D / "tables" / "edem_reproduction.json").read_text())
+    log = (quick / "logs" / "dem" / "edem_reproduction.log").read_text()   # the stage's summary, from its JSON
+    assert f"Table 4 {scores['rms_log_ratio_table4']:.3f}, Tables 6+8 (held out)" in log, log
     html = (D / "report.html").read_text()
     top = html[:html.find('id="properties"')]
     assert "Verdict:" in top and "Verification at 350 mm" in top and '<a href="#discrepancy">' in top

@@ -382,7 +382,8 @@ def held_out_floors(points: pd.DataFrame, factor_entries) -> dict:
 
 
 def summary_lines(result_json) -> list[str]:
-    """A few lines for logs and the report."""
+    """A few lines for the stage's log: the two RMS log ratios, the 1:1 line and X5's effect with and without the
+    interactions it is aliased with."""
     r = read_json(result_json)
     return [f"RMS log ratio ours/EDEM: Table 4 {r['rms_log_ratio_table4']:.3f}, Tables 6+8 (held out) "
             f"{r['rms_log_ratio_tables6_8']:.3f}; ours = {r['ours_vs_edem']['slope']:.2f} x EDEM + "

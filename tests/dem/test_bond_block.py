@@ -13,12 +13,13 @@ BOND_RADIUS = 0.8e-3
 DT = 1.0e-6
 
 
-def random_bonds(seed, n_bonds=64 * 5 + 37):
+def random_bonds(seed, n_bonds=64 * 5 + 37, n_particles=400):
     """A random bonded state with every special case of the block: broken bonds, bonds about to
     break, large turns (|twist| >= 1e-3) and stored vectors far off the tangent plane (e >= 1e-4),
-    and a short last block."""
+    and a short last block.  Few particles: long runs of bonds with the same i (a pot has about
+    16), with special cases inside them."""
     rng = np.random.default_rng(seed)
-    n = 400
+    n = n_particles
     x = rng.uniform(0.0, 0.02, (n, 3))
     i = rng.integers(0, n - 1, n_bonds)
     j = i + 1 + rng.integers(0, n - 1 - i)

@@ -114,11 +114,17 @@ def chain_bonds():
                 mn=rng.normal(0.0, 1e-4, 3), mt=mt, strength=1e12)
 
 
-@pytest.mark.parametrize("bonds, n_chunks", [("random", 1), ("random", 3), ("chain", 3)])
+@pytest.mark.parametrize("bonds, n_chunks", [("random", 1), ("random", 3), ("dense", 1), ("dense", 3), ("chain", 3)])
 def test_bond_chunks_equal_the_gathered_per_bond_outputs(bonds, n_chunks):
     """bond_chunk's sums (whole blocks, single bonds at chunk edges, cross bonds done first)
-    against bond_forces' per-bond outputs gathered per particle, to the last bit; the state too."""
-    st = random_bonds(3) if bonds == "random" else chain_bonds()
+    against bond_forces' per-bond outputs gathered per particle, to the last bit; the state too.
+    dense: 30 particles, so that runs of bonds with the same i (whose sums the block holds in
+    registers) hold broken, breaking and exactly redone bonds, and cross bonds."""
+    st = {"random": lambda: random_bonds(3), "dense": lambda: random_bonds(3, n_particles=30),
+          "chain": chain_bonds}[bonds]()
+    if bonds == "dense":
+        runs = np.diff(np.flatnonzero(np.diff(np.r_[-1, st["bond_i"], -1])))
+        assert runs.max() >= 16 and st["intact"].sum() < st["intact"].size
     n, nb = st["x"].shape[0], st["bond_i"].shape[0]
     start, index = incident_lists(n, st["bond_i"], st["bond_j"])
     if bonds == "chain":
