@@ -118,8 +118,9 @@ def chain_bonds():
 def test_bond_chunks_equal_the_gathered_per_bond_outputs(bonds, n_chunks):
     """bond_chunk's sums (whole blocks, single bonds at chunk edges, cross bonds done first)
     against bond_forces' per-bond outputs gathered per particle, to the last bit; the state too.
-    dense: 30 particles, so that runs of bonds with the same i (whose sums the block holds in
-    registers) hold broken, breaking and exactly redone bonds, and cross bonds."""
+    dense: 30 particles, so that runs of bonds with the same i (about 16 in a pot) hold broken,
+    breaking and exactly redone bonds, and cross bonds: what a kernel that kept i's sums from one
+    bond to the next would have to get right (benchmarks/dem/bench_bond_variants.py)."""
     st = {"random": lambda: random_bonds(3), "dense": lambda: random_bonds(3, n_particles=30),
           "chain": chain_bonds}[bonds]()
     if bonds == "dense":
