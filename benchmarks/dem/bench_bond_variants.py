@@ -32,12 +32,9 @@ import numba
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_kernels_pot import default_dem_settings, pot_into_the_drop  # noqa: E402
+from bench_kernels_pot import default_pot_into_the_drop  # noqa: E402
 
 from dem import bonds, contacts  # noqa: E402
-from potcal.dem_stage import model_conventions, model_extras  # noqa: E402
-from potcal.model.drop import load_params  # noqa: E402
-from potcal.model.pot import read_pot  # noqa: E402
 
 GATHER = ("""        for c in range(3):
             s[c, k] = x[j, c] - x[i, c]
@@ -203,10 +200,7 @@ def main():
     ap.add_argument("--json", help="also write the lines, as one JSON list, to this file")
     a = ap.parse_args()
     numba.set_num_threads(1)
-    x, r, info = read_pot(a.pot)
-    settings = default_dem_settings()
-    paper, _ = load_params(a.params)
-    sim = pot_into_the_drop(x, r, info, {**paper, **model_extras(settings)}, model_conventions(settings), settings)
+    sim = default_pot_into_the_drop(a.pot, a.params)
     bp = sim.bond_params
     kn, kt, ktw, kb, ia, eb, et = bonds.bond_constants(bp["normal_stiffness"], bp["shear_stiffness"], bp["radius"],
                                                        sim.dt)

@@ -51,6 +51,15 @@ def pot_into_the_drop(x, r, info, params, conventions, settings):
     return sim
 
 
+def default_pot_into_the_drop(pot_dir, params_file):
+    """:func:`pot_into_the_drop` for the default study's model (config/config.yaml's ``dem``): the pot in pot_dir
+    (read_pot) with the paper-unit parameters of params_file and the model's extra parameters."""
+    x, r, info = read_pot(pot_dir)
+    settings = default_dem_settings()
+    paper, _ = load_params(params_file)
+    return pot_into_the_drop(x, r, info, {**paper, **model_extras(settings)}, model_conventions(settings), settings)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--pot", required=True)

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .io import read_json, write_csv, write_json
+from .io import write_csv, write_json
 from .designs import factors_from_config
 from .layout import id_value, point_id
 from .screening import main_effects
@@ -154,12 +154,13 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
         return _rms(lr) if lr.size else None
 
     # ours divided by one factor fitted on Table 4 (its geometric-mean ratio): the held-out shape, the level aside
+    held_out = table.table.isin(HELD_OUT_TABLES).to_numpy()
     fit_mean = float(table.log_ratio[table.table.isin(FIT_TABLES)].mean())
-    held_lr = table.log_ratio[table.table.isin(HELD_OUT_TABLES)].to_numpy()
+    held_lr = table.log_ratio[held_out].to_numpy()
     rms_scaled = _rms(held_lr - fit_mean) if held_lr.size else None
     # how far ours is from the monotone classes of held_out_floors: its largest ln(F_a / F_b) over the pairs
     # with a below b (0 or less: it keeps every order)
-    held_rows = table[table.table.isin(HELD_OUT_TABLES)].reset_index(drop=True)
+    held_rows = table[held_out].reset_index(drop=True)
     ln_ours = np.log(held_rows.ours_N.to_numpy(float))
     violation = {}
     for name, dec in (("monotone", ()), ("monotone_x5_edem_sign", MONOTONE_DECREASING_EDEM_SIGN)):
@@ -182,7 +183,7 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
     alias = {"edem": interaction_alias(coded, pts4.edem_N.to_numpy()),
              "ours": interaction_alias(coded, y4) if np.ptp(y4) > 0 else None}
     held = pts[pts.table.isin(HELD_OUT_TABLES)]
-    key = held[symbols].round(12).astype(str).agg("|".join, axis=1)
+    key = held[symbols].map(id_value).astype(str).agg("|".join, axis=1)   # one parameter set: layout's rule
     repeated = held[key == key.value_counts().idxmax()]
     repeats = repeated.edem_N.to_numpy()
     result = {
@@ -192,7 +193,7 @@ def reproduction(paper_dir, factor_entries, pb_design_csv, pb_responses_csv, ede
         "edem_repeats": [{"table": t, "run": int(r), "edem_N": float(f)}
                          for t, r, f in zip(repeated.table, repeated.table_run, repeated.edem_N)],
         "rms_log_ratio_table4": rms(table.table.isin(FIT_TABLES)),
-        "rms_log_ratio_tables6_8": rms(table.table.isin(HELD_OUT_TABLES)),
+        "rms_log_ratio_tables6_8": rms(held_out),
         "rms_log_ratio_all": rms(np.ones(len(table), bool)),
         "mean_log_ratio": float(table.log_ratio.mean()),
         "mean_log_ratio_table4": fit_mean,
@@ -381,10 +382,9 @@ def held_out_floors(points: pd.DataFrame, factor_entries) -> dict:
     return out
 
 
-def summary_lines(result_json) -> list[str]:
-    """A few lines for the stage's log: the two RMS log ratios, the 1:1 line and X5's effect with and without the
-    interactions it is aliased with."""
-    r = read_json(result_json)
+def summary_lines(r: dict) -> list[str]:
+    """A few lines for the stage's log from the result of :func:`reproduction` (what it wrote to its JSON): the two
+    RMS log ratios, the 1:1 line and X5's effect with and without the interactions it is aliased with."""
     return [f"RMS log ratio ours/EDEM: Table 4 {r['rms_log_ratio_table4']:.3f}, Tables 6+8 (held out) "
             f"{r['rms_log_ratio_tables6_8']:.3f}; ours = {r['ours_vs_edem']['slope']:.2f} x EDEM + "
             f"{r['ours_vs_edem']['intercept_N']:.2f} N"] + [
