@@ -16,6 +16,8 @@ rule all:
     default_target: True
     input:
         all_outputs(),
+        runs=every_run_summary,            # a run deleted by hand is redone (common.smk)
+        set_aside=stale_run_markers(),     # a stale run is set aside and rerun (common.smk)
 
 
 # On a cluster (profiles/slurm) only the DEM runs are jobs; every other rule runs in the head process.

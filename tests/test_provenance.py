@@ -71,7 +71,7 @@ def test_code_hash_follows_the_engine_and_model_only(tmp_path):
     assert pv.code_sha256(root) == h0
 
 
-def test_stale_runs_are_set_aside_and_the_rest_kept(tmp_path):
+def test_stale_runs_are_found_read_only_and_the_rest_kept(tmp_path):
     runs = tmp_path / "runs"
     good, edited = runs / "pb01-aaaa-s1", runs / "pb02-bbbb-s1"
     fake_run(good)
@@ -79,13 +79,91 @@ def test_stale_runs_are_set_aside_and_the_rest_kept(tmp_path):
     (edited / "summary.json").write_text((edited / "summary.json").read_text().replace("12.5", "1.0"))
     (runs / "pb03-cccc-s1").mkdir()                                  # not run yet: left to Snakemake
     (runs / ".tmp-drop-123").mkdir()
+    before = tree_state(tmp_path)
     stale = pv.stale_runs(runs, pv.config_sha256(FACTORS, DEM, 350), "c0de")
-    assert list(stale) == [edited]
-    msgs = pv.set_aside(stale, tmp_path / "stale_runs")
-    assert not edited.exists() and good.exists() and len(msgs) == 1 and "pb02-bbbb-s1 is rerun" in msgs[0]
-    kept = list((tmp_path / "stale_runs").iterdir())
-    assert len(kept) == 1 and (kept[0] / "summary.json").exists()
+    assert list(stale) == [edited] and "edited or damaged" in stale[edited]
+    assert tree_state(tmp_path) == before                            # found, not moved
     assert pv.stale_runs(tmp_path / "nowhere") == {}
+
+
+def tree_state(root):
+    """{relative path: (bytes, mtime_ns)} of every file under root, and the folders."""
+    return {str(p.relative_to(root)): (p.read_bytes(), p.stat().st_mtime_ns) if p.is_file() else "dir"
+            for p in sorted(root.rglob("*"))}
+
+
+RUN = "pb02-0123abcd-s1"                           # a run id as layout.RUN_ID_PATTERN has them
+
+
+def test_set_aside_moves_a_stale_run_and_leaves_a_marker(tmp_path):
+    run_dir = tmp_path / "runs" / RUN
+    rec = fake_run(run_dir)
+    (run_dir / "vtk").mkdir()
+    (run_dir / "vtk" / "frame0.vtu").write_text("frame\n")
+    (run_dir / "summary.json").write_text((run_dir / "summary.json").read_text().replace("12.5", "1.0"))
+    tag = pv.record_tag(run_dir)
+    assert tag == rec["record_sha256"][:12]         # an edited record keeps its claimed hash: the tag
+    into = tmp_path / "stale_runs"
+    assert pv.unique_tag(into, RUN, tag) == tag and pv.set_aside_markers(into) == {}
+    dest = into / f"{RUN}-{tag}"
+    marker = pv.set_aside(run_dir, dest, tag, pv.config_sha256(FACTORS, DEM, 350), "c0de")
+    assert not run_dir.exists()
+    assert sorted(marker["moved"]) == ["final_particles.csv", "force_history.csv", "plate_contacts.npz",
+                                       "summary.json", "vtk"]
+    assert marker["moved"][-1] == "summary.json"    # the record last: an interrupted move is found again
+    assert "edited or damaged" in marker["reason"] and marker["source"] == str(run_dir)
+    assert json.loads((dest / "set_aside.json").read_text()) == marker
+    assert (dest / "vtk" / "frame0.vtu").read_text() == "frame\n" and "1.0" in (dest / "summary.json").read_text()
+    assert pv.set_aside_markers(into) == {RUN: [str(dest / "set_aside.json")]}
+    # the same record stale again (restored by hand, say): a new, deterministic tag
+    assert pv.unique_tag(into, RUN, tag) == f"{tag}-2"
+    (into / f"{RUN}-{tag}-2").mkdir()
+    (into / f"{RUN}-{tag}-2" / "set_aside.json").write_text("{}")
+    assert pv.unique_tag(into, RUN, tag) == f"{tag}-3"
+    # folders of earlier versions (<run>-<unix time>, no marker) and strays are no markers
+    (into / f"{RUN}-1712345678").mkdir()
+    (into / f"{RUN}-1712345678" / "summary.json").write_text("{}")
+    (into / "notes.txt").write_text("x")
+    assert pv.set_aside_markers(into) == {RUN: [str(dest / "set_aside.json"),
+                                                 str(into / f"{RUN}-{tag}-2" / "set_aside.json")]}
+
+
+def test_a_truncated_record_is_tagged_by_its_bytes(tmp_path):
+    import hashlib
+    run_dir = tmp_path / "runs" / RUN
+    fake_run(run_dir)
+    (run_dir / "summary.json").write_text((run_dir / "summary.json").read_text()[:50])
+    assert pv.record_tag(run_dir) == hashlib.sha256((run_dir / "summary.json").read_bytes()).hexdigest()[:12]
+    dest = tmp_path / "stale_runs" / f"{RUN}-{pv.record_tag(run_dir)}"
+    marker = pv.set_aside(run_dir, dest, pv.record_tag(run_dir))
+    assert "cannot be read" in marker["reason"] and not run_dir.exists()
+
+
+def test_set_aside_moves_nothing_that_is_not_the_stale_record(tmp_path):
+    """A marker's job done again (its script edited) finds the rerun's record, or a reusable one, or none:
+    it moves nothing and writes its marker."""
+    run_dir = tmp_path / "runs" / RUN
+    fake_run(run_dir)
+    config = pv.config_sha256(FACTORS, DEM, 350)
+    before = tree_state(run_dir)
+    for tag, code in (("0123456789ab", "beef"), (pv.record_tag(run_dir), "c0de")):   # not its tag; current
+        dest = tmp_path / "stale_runs" / f"{RUN}-{tag}"
+        marker = pv.set_aside(run_dir, dest, tag, config, code)
+        assert marker["moved"] == [] and marker["reason"] is None and "left in place" in marker["note"]
+        assert tree_state(run_dir) == before and (dest / "set_aside.json").exists()
+    marker = pv.set_aside(tmp_path / "runs" / "pb09-00000000-s1", tmp_path / "stale_runs" / "x", None, config)
+    assert marker["moved"] == [] and marker["note"] == "no record to set aside"
+    # other code: stale, moved
+    dest = tmp_path / "stale_runs" / "y"
+    marker = pv.set_aside(run_dir, dest, pv.record_tag(run_dir), config, "beef")
+    assert "other code" in marker["reason"] and not run_dir.exists() and "note" not in marker
+    fake_run(run_dir, force=13.0)                          # rerun; then the marker's job is done again
+    before = tree_state(tmp_path)
+    again = pv.set_aside(run_dir, dest, pv.record_tag(dest), config, "beef")   # the tag it was set aside under
+    assert again["moved"] == [] and "set aside before is in this folder" in again["note"]
+    after = tree_state(tmp_path)
+    assert {k: v for k, v in after.items() if not k.endswith("y/set_aside.json")} == \
+        {k: v for k, v in before.items() if not k.endswith("y/set_aside.json")}
 
 
 def test_provenance_names_versions_and_code():
@@ -94,10 +172,3 @@ def test_provenance_names_versions_and_code():
     assert {"numpy", "numba", "snakemake", "statsmodels", "pyDOE3", "python"} <= set(p["versions"])
     assert all(p["versions"][k] for k in ("numpy", "numba", "statsmodels", "pyDOE3"))
     assert p["engine_version"]
-
-
-def test_outdate_dates_existing_files_back(tmp_path):
-    a = tmp_path / "pb.csv"
-    a.write_text("x\n")
-    pv.outdate([a, tmp_path / "missing.csv"])
-    assert a.stat().st_mtime == 0 and a.read_text() == "x\n"

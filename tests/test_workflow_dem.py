@@ -229,33 +229,99 @@ def test_killed_run_resumes_to_the_same_results(quick, tmp_path):
 
 
 def test_damaged_run_records_are_rerun(quick, tmp_path):
-    """An edited record, a truncated one and a changed force history (issue 14): the next command sets
-    each aside (results_quick/dem/stale_runs/), reruns it instead of aggregating it, and the study's
-    tables come out as before (one thread per job is bitwise reproducible)."""
+    """An edited record, a truncated one and a changed force history (issue 14): the next command says so
+    while it parses, a job of its plan sets each aside (results_quick/dem/stale_runs/<run>-<tag>/, with a
+    marker set_aside.json), reruns it instead of aggregating it, and redoes what gathers it (the responses,
+    runs.csv, the discrepancy's emulator of the validation runs); a run folder deleted by hand is redone
+    too; the study's tables come out as before (one thread per job is bitwise reproducible)."""
+    import re
     import shutil
-    from potcal.provenance import check_run
+    from potcal.provenance import check_run, record_tag
     work = tmp_path / "p"
     shutil.copytree(quick.parent, work, symlinks=True)
-    runs = work / "results_quick" / "dem" / "runs"
-    edited, truncated, changed = sorted(p for p in runs.iterdir() if (p / "summary.json").exists())[:3]
+    D = work / "results_quick" / "dem"
+    runs = D / "runs"
+    done = sorted(p for p in runs.iterdir() if (p / "summary.json").exists())
+    edited, truncated = done[:2]
+    changed = next(p for p in done if p.name.startswith("val"))      # the emulator reads the validation runs
+    deleted = next(p for p in done if p.name.startswith("edem"))
     rec = json.loads((edited / "summary.json").read_text())
     rec["impact_force_N"] = 6.84
     (edited / "summary.json").write_text(json.dumps(rec, indent=2))
     (truncated / "summary.json").write_text((truncated / "summary.json").read_text()[:200])
     with open(changed / "force_history.csv", "a") as fh:
         fh.write("1,2,3\n")
+    shutil.rmtree(deleted)
+    tags = {d: record_tag(d) for d in (edited, truncated, changed)}
+    gathered = [D / "responses" / f"{s}.csv" for s in ("bbd", "val", "edem")] + [
+        D / "runs.csv", work / "results_quick" / "discrepancy" / "emulator.json",
+        D / "tables" / "edem_reproduction.json"]
+    mtimes = {f: f.stat().st_mtime_ns for f in gathered}
     res = snakemake(work, "--configfile", "config/quick.yaml", timeout=1200)
     assert res.returncode == 0, (res.stdout + res.stderr)[-4000:]
+    stale = D / "stale_runs"
     for d, why in ((edited, "edited or damaged"), (truncated, "cannot be read"), (changed, "force_history.csv")):
         said = [ln for ln in res.stderr.splitlines() if f"run {d.name} is rerun: " in ln]
         assert len(said) == 1 and why in said[0], said
+        assert f"stale_runs/{d.name}-{tags[d]}/" in said[0]
         assert check_run(d) is None
-    assert len(list((work / "results_quick" / "dem" / "stale_runs").iterdir())) == 3
-    for name in ("pb_effects.csv", "optimum.csv", "validation.csv", "bbd_anova.csv"):
-        assert (work / "results_quick" / "dem" / "tables" / name).read_text() == \
-            (quick / "dem" / "tables" / name).read_text(), name
+        marker = json.loads((stale / f"{d.name}-{tags[d]}" / "set_aside.json").read_text())
+        assert why in marker["reason"] and marker["source"].endswith(f"runs/{d.name}")
+        assert "summary.json" in marker["moved"] and (stale / f"{d.name}-{tags[d]}" / "summary.json").exists()
+    assert re.fullmatch(r"[0-9a-f]{12}", tags[truncated])
+    assert sorted(p.name for p in stale.iterdir()) == sorted(f"{d.name}-{tags[d]}" for d in tags)
+    assert check_run(deleted) is None                                  # redone, without a word of staleness
+    assert not any(f"run {deleted.name} is rerun" in ln for ln in res.stderr.splitlines())
+    for f, t in mtimes.items():
+        assert f.stat().st_mtime_ns > t, f"{f} was not redone"
+    for name in ("pb_effects.csv", "optimum.csv", "validation.csv", "bbd_anova.csv", "edem_reproduction.csv"):
+        assert (D / "tables" / name).read_text() == (quick / "dem" / "tables" / name).read_text(), name
     again = snakemake(work, "--configfile", "config/quick.yaml", "-n")
-    assert "Nothing to be done" in again.stdout + again.stderr
+    assert "Nothing to be done" in again.stdout + again.stderr, (again.stdout + again.stderr)[-3000:]
+
+
+def tree_state(root):
+    """{relative path: (sha256, mtime in ns)} of every file under root ("dir" for a folder)."""
+    import hashlib
+    return {str(p.relative_to(root)): (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns)
+            if p.is_file() else "dir" for p in sorted(root.rglob("*"))}
+
+
+def test_a_dry_run_under_another_configuration_changes_nothing(quick, tmp_path):
+    """`snakemake -n` (and --list-rules, --unlock, --summary, --lint) with a configuration that makes every
+    run stale: the plan names the reruns (a set_aside_run and a simulate_point job per run), and no file
+    of the results is moved, deleted, written or re-dated; the original configuration then has nothing
+    to do."""
+    import re
+    import shutil
+    work = tmp_path / "p"
+    shutil.copytree(quick.parent, work, symlinks=True)
+    orig = ("--configfile", "config/quick.yaml")
+    settle = snakemake(work, *orig)        # the report's notebook is an input by absolute path: redone here
+    assert settle.returncode == 0, (settle.stdout + settle.stderr)[-4000:]
+    results = work / "results_quick"
+    before = tree_state(results)
+    n_runs = sum(1 for d in (results / "dem" / "runs").iterdir() if (d / "summary.json").exists())
+    assert n_runs > len(pd.read_csv(results / "dem" / "runs.csv"))   # and the EDEM stage's
+    other = (*orig, "--config", "dem={start_gap_mm: 0.6}")
+    dry = snakemake(work, *other, "-n")
+    out = dry.stdout + dry.stderr
+    assert dry.returncode == 0, out[-4000:]
+    said = [ln for ln in dry.stderr.splitlines() if re.match(r"run \S+ is rerun: it was computed under another "
+                                                              r"configuration \(its folder is set aside into ", ln)]
+    assert len(said) == n_runs, out[-4000:]
+    counts = dict(re.findall(r"^(set_aside_run|simulate_point)\s+(\d+)$", out, flags=re.M))
+    assert counts == {"set_aside_run": str(n_runs), "simulate_point": str(n_runs)}, out[-4000:]
+    assert tree_state(results) == before
+    for args in (("--list-rules",), ("--unlock",), ("--summary",), ("--lint",)):
+        res = snakemake(work, *other, *args)
+        assert res.returncode in ((0, 1) if args == ("--lint",) else (0,)), (res.stdout + res.stderr)[-3000:]
+        assert tree_state(results) == before, args
+    assert not (results / "dem" / "stale_runs").exists()
+    again = snakemake(work, *orig)
+    assert again.returncode == 0 and "Nothing to be done" in again.stdout + again.stderr, \
+        (again.stdout + again.stderr)[-3000:]
+    assert tree_state(results) == before
 
 
 @pytest.mark.slow

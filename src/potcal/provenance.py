@@ -13,15 +13,18 @@ Every run record (``summary.json`` of a drop) carries a ``provenance`` block:
 * ``files_sha256``: the sha256 of each file of the run, and ``record_sha256``, that of the record itself
   (canonical JSON without this field).
 
-:func:`stale_runs` checks the records in a runs folder against the current configuration and code;
-the workflow moves a stale or damaged one aside (``stale_runs/``) before it plans, so Snakemake reruns it
-instead of aggregating it.
+:func:`stale_runs` checks the records in a runs folder against the current configuration and code,
+read-only.  The workflow reads them while it parses (and says which runs are rerun and why) and leaves
+the move to a job of its plan (rule ``set_aside_run``, :func:`set_aside`): the stale run's folder goes to
+``stale_runs/<run>-<tag>/`` with a marker ``set_aside.json``, which the run's job takes as input, so
+Snakemake reruns it, and what aggregates it, instead of reusing it.  A dry run moves nothing.
 """
 from __future__ import annotations
 
 import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import time
@@ -32,6 +35,8 @@ CODE_PATHS = ("src/dem", "src/potcal/model", "src/potcal/dem_stage.py")
 RUN_FILES = ("force_history.csv", "plate_contacts.npz", "final_particles.csv")
 PACKAGES = ("numpy", "numba", "pandas", "scipy", "snakemake", "statsmodels", "pyDOE3")
 RECORD = "summary.json"
+MARKER = "set_aside.json"                       # what rule set_aside_run leaves in stale_runs/<run>-<tag>/
+TAG_PATTERN = r"[0-9a-f]{12}(-\d+)?"           # <tag>: 12 hex digits of the record's hash, then -2, -3 ...
 
 
 def _sha256_bytes(data: bytes) -> str:
@@ -55,6 +60,11 @@ def config_sha256(factor_entries, settings: dict, target_drop_height_mm) -> str:
     """The hash of what a run's rule passes it besides the design point (simulate_point's params)."""
     return _sha256_bytes(canonical({"factors": factor_entries, "dem": settings,
                                     "target_drop_height_mm": float(target_drop_height_mm)}))
+
+
+def config_sha256_of(config) -> str:
+    """:func:`config_sha256` of the workflow's configuration (what simulate_point passes a run)."""
+    return config_sha256(config["factors"], config["dem"], config["target"]["drop_height_mm"])
 
 
 def code_sha256(root=ROOT) -> str:
@@ -148,29 +158,97 @@ def stale_runs(runs_dir, config_hash=None, code_hash=None) -> dict:
     out = {}
     for d in sorted(p for p in runs_dir.iterdir() if p.is_dir() and not p.name.startswith(".")):
         if not (d / RECORD).exists():
-            continue          # not run yet, or failed: Snakemake reruns it by itself
+            continue          # not run yet, failed or deleted: the workflow's rule all asks for it
         why = check_run(d, config_hash, code_hash)
         if why:
             out[d] = why
     return out
 
 
-def set_aside(stale: dict, into) -> list[str]:
-    """Move each stale run folder into ``into`` (``<run>-<unix time>``), so that its outputs are missing and
-    the workflow reruns it; returns one message per run."""
+def record_tag(run_dir) -> str:
+    """The tag a stale run's folder is set aside under: the first 12 hex digits of its record's
+    ``record_sha256`` where it has one, else of the sha256 of the record's bytes."""
+    try:
+        data = (Path(run_dir) / RECORD).read_bytes()
+    except OSError:
+        data = b""
+    try:
+        rec = json.loads(data)
+    except ValueError:
+        rec = None
+    claimed = rec.get("record_sha256") if isinstance(rec, dict) else None
+    if isinstance(claimed, str) and re.fullmatch(r"[0-9a-f]{64}", claimed):
+        return claimed[:12]
+    return _sha256_bytes(data)[:12]
+
+
+def set_aside_markers(into) -> dict:
+    """{run id: [markers]}: the ``<run>-<tag>/set_aside.json`` in ``into`` (read-only; sorted), each path
+    ``into`` as given, then ``/<run>-<tag>/set_aside.json``, the workflow's spelling of it; folders without a
+    marker, such as the ``<run>-<unix time>`` of earlier versions, are left out."""
+    from .layout import RUN_ID_PATTERN
+    name = re.compile(rf"^(?P<run>{RUN_ID_PATTERN})-(?P<tag>{TAG_PATTERN})$")
+    out = {}
+    if not Path(into).is_dir():
+        return out
+    for d in sorted(Path(into).iterdir()):
+        m = name.match(d.name)
+        if m and (d / MARKER).is_file():
+            out.setdefault(m["run"], []).append(f"{into}/{d.name}/{MARKER}")
+    return out
+
+
+def unique_tag(into, run_id, tag) -> str:
+    """``tag``, or where ``into/<run>-<tag>/set_aside.json`` already exists (a record set aside before
+    that is stale again), the first of ``<tag>-2``, ``<tag>-3`` ... without one."""
     into = Path(into)
-    msgs = []
-    for d, why in stale.items():
-        into.mkdir(parents=True, exist_ok=True)
-        target = into / f"{Path(d).name}-{int(time.time())}"
-        shutil.move(str(d), str(target))
-        msgs.append(f"run {Path(d).name} is rerun: {why} (the old one is kept in {target})")
-    return msgs
+    k, out = 1, tag
+    while (into / f"{run_id}-{out}" / MARKER).exists():
+        k += 1
+        out = f"{tag}-{k}"
+    return out
 
 
-def outdate(paths) -> None:
-    """Date the existing ``paths`` back to 1970, so that Snakemake finds them older than their inputs and
-    redoes them (and, through them, the set-aside runs they gather)."""
-    for p in paths:
-        if os.path.exists(p):
-            os.utime(p, (0, 0))
+def set_aside(run_dir, dest, tag=None, config_hash=None, code_hash=None) -> dict:
+    """Move the contents of the run folder ``run_dir`` into ``dest`` (its record last, so that an
+    interrupted move is found stale again and finished) and write ``dest/set_aside.json`` (reason,
+    source, what was moved, time) atomically; returns the marker.
+
+    Moves only a record that is stale now (:func:`check_run` with the hashes given) and, with ``tag``,
+    the one tagged ``tag`` (:func:`record_tag`, less a ``-2`` suffix): a job redone later (its script
+    edited) finds the rerun's record, or none, and moves nothing."""
+    from .io import atomic_path
+    run_dir, dest = Path(run_dir), Path(dest)
+    why, note = None, None
+    if not (run_dir / RECORD).exists():
+        note = "no record to set aside"
+    elif tag is not None and record_tag(run_dir) != tag.split("-")[0]:
+        note = f"the record in {run_dir} is not the one tagged {tag}: left in place"
+    else:
+        why = check_run(run_dir, config_hash, code_hash)
+        if why is None:
+            note = f"the record in {run_dir} can be reused: left in place"
+    moved = []
+    dest.mkdir(parents=True, exist_ok=True)
+    if why is not None:
+        for p in sorted((p for p in run_dir.iterdir()), key=lambda p: (p.name == RECORD, p.name)):
+            target = dest / p.name
+            if target.is_dir() and not target.is_symlink():
+                shutil.rmtree(target)      # left by an interrupted move of this record
+            elif target.exists() or target.is_symlink():
+                target.unlink()
+            shutil.move(str(p), str(target))
+            moved.append(p.name)
+        try:
+            run_dir.rmdir()
+        except OSError:
+            pass
+    if note and any(p.name != MARKER for p in dest.iterdir()):
+        note += "; what this job set aside before is in this folder (the job was redone)"
+    marker = {"run_id": run_dir.name, "reason": why, "source": str(run_dir), "moved": moved,
+              "set_aside_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    if note:
+        marker["note"] = note
+    with atomic_path(dest / MARKER) as tmp:
+        Path(tmp).write_text(json.dumps(marker, indent=2) + "\n")
+    return marker

@@ -1,6 +1,7 @@
 # Shared set-up: configuration (validated against the schema), sheet validation, paths and helpers.
 import functools
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -56,21 +57,49 @@ EDEM_ENABLED = bool(config["edem_reproduction"]["enabled"])
 EDEM_SEEDS = [int(x) for x in config["edem_reproduction"]["seeds"]]
 EDEM_PAPER_FILES = dict(EDEM_TABLE_FILES)  # the paper tables it reads: potcal/edem_reproduction.py
 
-# A DEM run record computed under another configuration or code, edited, or damaged is moved aside before
-# the plan is made, so it is rerun instead of aggregated (potcal/provenance.py); not in a dry run or a job.
-if MODE == "dem" and workflow.is_main_process and not workflow.dryrun:
+# DEM run records that cannot be reused (computed under another configuration or code, edited, damaged:
+# potcal/provenance.py) are found here, read-only: parsing the workflow (a dry run, --unlock, --list-rules,
+# --lint ...) moves, deletes and re-dates nothing.  The move is a job of the plan, rule set_aside_run
+# (responses.smk): it moves the run's folder to {OUT}/stale_runs/<run>-<tag>/ and leaves a marker there,
+# set_aside.json, which the run's simulate_point job takes as input (set_aside_markers), so Snakemake
+# reruns the run, and through it what aggregates it.
+STALE_RUNS = {}     # run id: (tag, why): the runs found stale now
+SET_ASIDE = {}      # run id: [the markers in {OUT}/stale_runs/], listed once per parse
+if MODE == "dem":
     from potcal import provenance  # noqa: E402
-    _stale = provenance.stale_runs(f"{OUT}/runs", provenance.config_sha256(config["factors"], DEM,
-                                                                         config["target"]["drop_height_mm"]),
-                                   provenance.code_sha256())
-    for _msg in provenance.set_aside(_stale, f"{OUT}/stale_runs"):
-        print(_msg, file=sys.stderr)
-    # Snakemake does not rebuild a missing intermediate file while what it feeds is up to date: the files
-    # that gather the set-aside runs are dated back to 1970, so that they, and the runs, are redone.
-    _stages = {stage_of(Path(d).name) for d in _stale}
-    provenance.outdate([f for st in _stages for f in (LAYOUT.responses(st), f"{OUT}/responses/{st}_runs.csv")]
-                       + ([f"{OUT}/runs.csv"] if _stale else [])
-                       + ([f"{LAYOUT.discrepancy}/emulator.json"] if "val" in _stages else []))
+
+    SET_ASIDE = provenance.set_aside_markers(f"{OUT}/stale_runs")
+    if workflow.is_main_process:   # a job's own parse (a cluster job) finds its run already set aside
+        for _d, _why in provenance.stale_runs(f"{OUT}/runs", provenance.config_sha256_of(config),
+                                              provenance.code_sha256()).items():
+            if not re.fullmatch(RUN_ID_PATTERN, _d.name):
+                continue           # not a run of this workflow (no job reads it)
+            _tag = provenance.unique_tag(f"{OUT}/stale_runs", _d.name, provenance.record_tag(_d))
+            STALE_RUNS[_d.name] = (_tag, _why)
+            print(f"run {_d.name} is rerun: {_why} (its folder is set aside into {OUT}/stale_runs/{_d.name}-{_tag}/ "
+                  "when the workflow runs)", file=sys.stderr)
+
+
+def set_aside_marker(run_id, tag):
+    return f"{OUT}/stale_runs/{run_id}-{tag}/set_aside.json"
+
+
+def set_aside_markers(wildcards):
+    """The markers of this run's folder set aside: every earlier one (so that the run's set of input files
+    stays what it was when it was rerun) and, where its record is stale now, the new one; none for a run
+    that was never set aside.  Ancient: a marker written again (its job redone) does not redo the run."""
+    run_id = wildcards.run_id
+    markers = set(SET_ASIDE.get(run_id, []))
+    if run_id in STALE_RUNS:
+        markers.add(set_aside_marker(run_id, STALE_RUNS[run_id][0]))
+    return [ancient(m) for m in sorted(markers)]
+
+
+def stale_run_markers():
+    """The markers of the runs found stale now (rule all's input: they are set aside even where no job of
+    the plan needs them, and their runs rerun even without Snakemake's metadata of them)."""
+    return [set_aside_marker(r, tag) for r, (tag, _) in sorted(STALE_RUNS.items())]
+
 
 wildcard_constraints:
     run_id=RUN_ID_PATTERN,
@@ -137,6 +166,14 @@ def _shared_drops(designs):
 
 def run_summaries(wildcards):
     return [f"{LAYOUT.run_dir(r)}/summary.json" for r in run_ids(wildcards.stage)]
+
+
+def every_run_summary(wildcards):
+    """The record of every run of every design (rule all's input).  Snakemake rebuilds a missing file only
+    where a job that needs it has to run, or where it is a target: without this, a run folder deleted by
+    hand would not be redone while the tables that gather it are newer than what they read."""
+    stages = STAGES + (["val"] + (["edem"] if EDEM_ENABLED else []) if MODE == "dem" else [])
+    return [f"{LAYOUT.run_dir(r)}/summary.json" for s in stages for r in run_ids(s)]
 
 
 def packing_of(run_id):

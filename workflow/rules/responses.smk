@@ -60,6 +60,7 @@ if MODE == "dem":
             design=lambda wc: design_csv(stage_of(wc.run_id)),
             particles=lambda wc: packing_of(wc.run_id),
             same_drop=same_drop_as,   # a drop an earlier run computes: its outputs are copied
+            set_aside=set_aside_markers,   # where this run's record was found stale: its folder set aside
         output:
             summary=f"{OUT}/runs/{{run_id}}/summary.json",
             history=f"{OUT}/runs/{{run_id}}/force_history.csv",
@@ -81,3 +82,21 @@ if MODE == "dem":
             f"{LOGS}/benchmarks/runs/{{run_id}}.tsv"
         script:
             "../scripts/simulate_point.py"
+
+    # A stale run record (common.smk, potcal/provenance.py) is moved aside by a job of the plan, not while
+    # the workflow is parsed: its folder's contents go to stale_runs/<run>-<tag>/ beside the marker, the
+    # input of the run's simulate_point.  Its one parameter is the run's folder, so a changed setting never
+    # redoes a marker's job; one redone all the same (its script edited) moves only a record that is stale
+    # and has the marker's tag (provenance.set_aside), and its run takes the marker as ancient.
+    rule set_aside_run:
+        output:
+            marker=f"{OUT}/stale_runs/{{run_id}}-{{tag}}/set_aside.json",
+        params:
+            run_dir=lambda wc: LAYOUT.run_dir(wc.run_id),
+        wildcard_constraints:
+            tag=provenance.TAG_PATTERN,
+        log:
+            f"{LOGS}/stale_runs/{{run_id}}-{{tag}}.log",
+        localrule: True
+        script:
+            "../scripts/set_aside_run.py"
