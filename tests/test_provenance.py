@@ -71,6 +71,98 @@ def test_code_hash_follows_the_engine_and_model_only(tmp_path):
     assert pv.code_sha256(root) == h0
 
 
+ENGINE = '''"""The engine (a module docstring)."""
+import math
+
+GRAVITY = 9.81   # m/s2
+
+
+class Plate:
+    """A plate."""
+
+    def force(self, overlap, stiffness):
+        """Hertz."""
+        # the contact law
+        return stiffness * math.sqrt(overlap) + GRAVITY
+
+
+def step(x, dt):
+    total = x + dt * 2
+    return total
+'''
+
+
+def code_tree(root, engine=ENGINE):
+    """A small copy of the code a run's hash covers (never the real src)."""
+    for rel in ("src/dem", "src/potcal/model"):
+        (root / rel).mkdir(parents=True, exist_ok=True)
+    (root / "src/dem/engine.py").write_text(engine)
+    (root / "src/potcal/model/drop.py").write_text("def drop(h):\n    return 2 * h\n")
+    (root / "src/potcal/dem_stage.py").write_text("z = 3\n")
+    return pv.code_sha256(root)
+
+
+@pytest.mark.parametrize("edit", [
+    pytest.param(lambda s: s.replace("# the contact law", "# Hertz's law, see the README"), id="comment"),
+    pytest.param(lambda s: s.replace("   # m/s2", ""), id="trailing comment removed"),
+    pytest.param(lambda s: s.replace('"""Hertz."""', '"""Hertz contact, F = k sqrt(d)."""'), id="docstring"),
+    pytest.param(lambda s: s.replace('"""The engine (a module docstring)."""', '"""Another."""'),
+                 id="module docstring"),
+    pytest.param(lambda s: s.replace('    """A plate."""\n', ""), id="class docstring removed"),
+    pytest.param(lambda s: s.replace("x + dt * 2", "x  +  dt*2"), id="spaces"),
+    pytest.param(lambda s: s.replace("stiffness * math.sqrt(overlap) + GRAVITY",
+                                     "(stiffness * math.sqrt(overlap)\n                + GRAVITY)"),
+                 id="line break in parentheses"),
+    pytest.param(lambda s: s.replace("\n\n\ndef step", "\n\n\n\n\ndef step"), id="blank lines"),
+])
+def test_code_hash_ignores_comments_docstrings_and_formatting(tmp_path, edit):
+    h0 = code_tree(tmp_path / "a")
+    edited = edit(ENGINE)
+    assert edited != ENGINE
+    assert code_tree(tmp_path / "b", edited) == h0
+    assert pv.code_bytes_sha256(tmp_path / "b") != pv.code_bytes_sha256(tmp_path / "a")
+
+
+@pytest.mark.parametrize("edit", [
+    pytest.param(lambda s: s.replace("9.81", "9.80665"), id="constant"),
+    pytest.param(lambda s: s.replace("dt * 2", "dt * 3"), id="integer constant"),
+    pytest.param(lambda s: s.replace("x + dt", "x - dt"), id="operator"),
+    pytest.param(lambda s: s.replace("total", "result"), id="renamed variable"),
+    pytest.param(lambda s: s.replace("return total", '"a string statement"\n    return total'),
+                 id="a string that is no docstring"),
+])
+def test_code_hash_follows_what_computes(tmp_path, edit):
+    h0 = code_tree(tmp_path / "a")
+    edited = edit(ENGINE)
+    assert edited != ENGINE
+    assert code_tree(tmp_path / "b", edited) != h0
+
+
+def test_code_hash_follows_an_added_or_moved_file(tmp_path):
+    root = tmp_path / "a"
+    h0 = code_tree(root)
+    (root / "src/dem/walls.py").write_text("WALL = 1\n")
+    h1 = pv.code_sha256(root)
+    assert h1 != h0
+    (root / "src/dem/walls.py").rename(root / "src/dem/plates.py")      # the same code in another file
+    assert pv.code_sha256(root) not in (h0, h1)
+
+
+def test_a_file_that_does_not_parse_is_hashed_by_its_bytes(tmp_path):
+    root = tmp_path / "a"
+    h0 = code_tree(root)
+    broken = "def half_written(:\n    return 1  # a comment\n"
+    (root / "src/dem/broken.py").write_text(broken)
+    h1 = pv.code_sha256(root)
+    assert len(h1) == 64 and h1 != h0
+    (root / "src/dem/broken.py").write_text(broken.replace("a comment", "another comment"))   # bytes count
+    assert pv.code_sha256(root) != h1
+    (root / "src/dem/nul.py").write_bytes(b"x = 1\0\n")                  # null bytes: no parse either
+    assert len(pv.code_sha256(root)) == 64
+    assert pv.source_digest(b"x = 1  # c\n") == pv.source_digest(b"x=1\n")
+    assert pv.source_digest(b"x = (\n") == b"bytes\0x = (\n"
+
+
 def test_stale_runs_are_found_read_only_and_the_rest_kept(tmp_path):
     runs = tmp_path / "runs"
     good, edited = runs / "pb01-aaaa-s1", runs / "pb02-bbbb-s1"
@@ -106,7 +198,7 @@ def test_set_aside_moves_a_stale_run_and_leaves_a_marker(tmp_path):
     into = tmp_path / "stale_runs"
     assert pv.unique_tag(into, RUN, tag) == tag and pv.set_aside_markers(into) == {}
     dest = into / f"{RUN}-{tag}"
-    marker = pv.set_aside(run_dir, dest, tag, pv.config_sha256(FACTORS, DEM, 350), "c0de")
+    marker = pv.set_aside(run_dir, dest, tag, pv.config_sha256(FACTORS, DEM, 350), ("c0de", "other"))
     assert not run_dir.exists()
     assert sorted(marker["moved"]) == ["final_particles.csv", "force_history.csv", "plate_contacts.npz",
                                        "summary.json", "vtk"]
@@ -166,9 +258,28 @@ def test_set_aside_moves_nothing_that_is_not_the_stale_record(tmp_path):
         {k: v for k, v in before.items() if not k.endswith("y/set_aside.json")}
 
 
+def test_a_run_is_current_when_either_code_hash_matches(tmp_path):
+    """Records hold the syntax-tree hash and the bytes hash; those written before hold the bytes hash as
+    code_sha256: a record matching either current hash is reused."""
+    d = tmp_path / RUN
+    fake_run(d)                                            # code_sha256 "c0de", no code_bytes_sha256
+    config = pv.config_sha256(FACTORS, DEM, 350)
+    assert pv.check_run(d, config, ("ast-now", "c0de")) is None
+    assert "other code" in pv.check_run(d, config, ("ast-now", "bytes-now"))
+    rec = json.loads((d / "summary.json").read_text())
+    rec.pop("record_sha256")
+    rec["provenance"]["code_bytes_sha256"] = "bytes-now"
+    (d / "summary.json").write_text(json.dumps(rec))
+    pv.seal(d)
+    assert pv.check_run(d, config, ("ast-now", "bytes-now")) is None
+    assert "other code" in pv.check_run(d, config, ("ast-other", "bytes-other"))
+
+
 def test_provenance_names_versions_and_code():
     p = pv.provenance(FACTORS, DEM, 350)
     assert len(p["code_sha256"]) == 64 and p["code_sha256"] == pv.code_sha256()
+    assert p["code_bytes_sha256"] == pv.code_bytes_sha256() and pv.code_hashes() == (p["code_sha256"],
+                                                                                       p["code_bytes_sha256"])
     assert {"numpy", "numba", "snakemake", "statsmodels", "pyDOE3", "python"} <= set(p["versions"])
     assert all(p["versions"][k] for k in ("numpy", "numba", "statsmodels", "pyDOE3"))
     assert p["engine_version"]

@@ -7,7 +7,13 @@ Every run record (``summary.json`` of a drop) carries a ``provenance`` block:
   run id's hash);
 * ``code_sha256``: the hash of the source that computes a run (the engine ``src/dem``, the pot model
   ``src/potcal/model`` and ``src/potcal/dem_stage.py``): a change there, and only there, makes old runs
-  stale, so a commit that edits the report or the docs reuses them;
+  stale, so a commit that edits the report or the docs reuses them.  It covers what computes, not how it
+  is written: each file's relative path and its syntax tree (``ast.dump`` without line numbers, the
+  module's, classes' and functions' docstrings removed), so that a comment, a docstring or a reformatted
+  line leaves it unchanged while a changed constant, operator, name or an added file changes it (a file
+  that does not parse counts by its bytes).  The tree's dump depends on the Python version, so the record
+  also holds ``code_bytes_sha256``, the hash of the files' bytes, and a run is reusable when either
+  matches (records written before the syntax-tree hash hold the bytes hash as ``code_sha256``);
 * ``git_describe`` (where the code is a git checkout), the engine version, and the versions of numpy,
   numba, pandas, scipy, snakemake, statsmodels, pyDOE3 and Python, for the record;
 * ``files_sha256``: the sha256 of each file of the run, and ``record_sha256``, that of the record itself
@@ -21,6 +27,7 @@ Snakemake reruns it, and what aggregates it, instead of reusing it.  A dry run m
 """
 from __future__ import annotations
 
+import ast
 import hashlib
 import json
 import os
@@ -67,18 +74,61 @@ def config_sha256_of(config) -> str:
     return config_sha256(config["factors"], config["dem"], config["target"]["drop_height_mm"])
 
 
-def code_sha256(root=ROOT) -> str:
-    """The hash of every .py file under :data:`CODE_PATHS` (relative path and content, in sorted order)."""
-    h = hashlib.sha256()
+def _code_files(root):
     root = Path(root)
     files = []
     for rel in CODE_PATHS:
         p = root / rel
         files += sorted(p.rglob("*.py")) if p.is_dir() else ([p] if p.exists() else [])
-    for f in sorted(set(files)):
-        h.update(str(f.relative_to(root)).replace(os.sep, "/").encode() + b"\0")
+    return [(str(f.relative_to(root)).replace(os.sep, "/"), f) for f in sorted(set(files))]
+
+
+def _without_docstrings(tree):
+    """The tree with the docstring (a first statement that is a string constant) of the module and of
+    every class and function removed."""
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                node.body = body[1:]
+    return tree
+
+
+def source_digest(source: bytes) -> bytes:
+    """What of a Python file the code hash takes: its syntax tree without docstrings, dumped without
+    line numbers (so comments and formatting vanish), or, where it does not parse, its bytes."""
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError):       # ValueError: null bytes in the source
+        return b"bytes\0" + source
+    return b"ast\0" + ast.dump(_without_docstrings(tree), annotate_fields=True,
+                                include_attributes=False).encode()
+
+
+def code_sha256(root=ROOT) -> str:
+    """The hash of what computes a run: each .py file under :data:`CODE_PATHS` (in sorted order), its
+    relative path and :func:`source_digest` (the syntax tree without docstrings)."""
+    h = hashlib.sha256()
+    for rel, f in _code_files(root):
+        h.update(rel.encode() + b"\0")
+        h.update(source_digest(f.read_bytes()) + b"\0")
+    return h.hexdigest()
+
+
+def code_bytes_sha256(root=ROOT) -> str:
+    """The hash of the bytes of every .py file under :data:`CODE_PATHS` (relative path and content, in
+    sorted order): the code hash of the records written before :func:`code_sha256` hashed syntax trees."""
+    h = hashlib.sha256()
+    for rel, f in _code_files(root):
+        h.update(rel.encode() + b"\0")
         h.update(f.read_bytes() + b"\0")
     return h.hexdigest()
+
+
+def code_hashes(root=ROOT) -> tuple[str, str]:
+    """(:func:`code_sha256`, :func:`code_bytes_sha256`) of the code: a record matching either is current."""
+    return code_sha256(root), code_bytes_sha256(root)
 
 
 def git_describe(root=ROOT):
@@ -106,7 +156,8 @@ def package_versions() -> dict:
 def provenance(factor_entries, settings, target_drop_height_mm) -> dict:
     from dem import __version__ as engine_version
     return {"config_sha256": config_sha256(factor_entries, settings, target_drop_height_mm),
-            "code_sha256": code_sha256(), "git_describe": git_describe(), "engine_version": engine_version,
+            "code_sha256": code_sha256(), "code_bytes_sha256": code_bytes_sha256(), "git_describe": git_describe(),
+            "engine_version": engine_version,
             "versions": package_versions()}
 
 
@@ -125,7 +176,8 @@ def seal(outdir) -> dict:
 
 def check_run(outdir, config_hash=None, code_hash=None):
     """Why the run in ``outdir`` cannot be reused, or None: its record unreadable, edited or unsealed,
-    a file of it changed or missing, or computed under another configuration or code."""
+    a file of it changed or missing, or computed under another configuration or code.  ``code_hash``: one
+    hash, or several (:func:`code_hashes`), any of which the record's code hashes may match."""
     outdir = Path(outdir)
     try:
         rec = json.loads((outdir / RECORD).read_text())
@@ -145,7 +197,8 @@ def check_run(outdir, config_hash=None, code_hash=None):
     prov = rec["provenance"]
     if config_hash is not None and prov.get("config_sha256") != config_hash:
         return "it was computed under another configuration"
-    if code_hash is not None and prov.get("code_sha256") != code_hash:
+    current = {code_hash} if isinstance(code_hash, str) else set(code_hash or ())
+    if code_hash is not None and not current & {prov.get("code_sha256"), prov.get("code_bytes_sha256")} - {None}:
         return f"it was computed by other code (git {prov.get('git_describe')})"
     return None
 

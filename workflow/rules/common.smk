@@ -71,7 +71,7 @@ if MODE == "dem":
     SET_ASIDE = provenance.set_aside_markers(f"{OUT}/stale_runs")
     if workflow.is_main_process:   # a job's own parse (a cluster job) finds its run already set aside
         for _d, _why in provenance.stale_runs(f"{OUT}/runs", provenance.config_sha256_of(config),
-                                              provenance.code_sha256()).items():
+                                              provenance.code_hashes()).items():
             if not re.fullmatch(RUN_ID_PATTERN, _d.name):
                 continue           # not a run of this workflow (no job reads it)
             _tag = provenance.unique_tag(f"{OUT}/stale_runs", _d.name, provenance.record_tag(_d))
