@@ -430,7 +430,7 @@ def bond_chunk(p_lo, p_hi, lo, hi, x, v, w, radius, bond_i, bond_j, incident_sta
     :func:`bond_block`): the whole blocks by :func:`bond_block`, the bonds of blocks that [lo, hi)
     shares with a neighbouring chunk one by one by :func:`bond_force` (the same numbers)."""
     for p in range(p_lo, p_hi if lo > 0 else p_lo):   # the first chunk has no earlier items
-        gather_earlier_chunks(p, lo, incident_start, incident_pair, None, force_j, torque_j, 6,
+        gather_earlier_chunks(p, lo, incident_start, incident_pair, None, force_j, torque_j, None, 6,
                               sums)
     n_bonds = bond_i.shape[0]
     first = (lo + 63) // 64            # the chunk's first whole block

@@ -174,6 +174,12 @@ def tangential_force_damped(nx, ny, nz, hx, hy, hz, vtx, vty, vtz, dx, dy, dz, d
 
 
 @njit(cache=True)
+def rolling_resistance_moment(rolling_friction, normal_force, lever_arm):
+    """The magnitude mu_r |F_n| R_i (N m) of EDEM's constant directional rolling torque at one contact."""
+    return rolling_friction * abs(normal_force) * lever_arm
+
+
+@njit(cache=True)
 def rolling_friction_torque(wx, wy, wz, rolling_friction, normal_force, lever_arm, inertia, dt):
     """EDEM constant directional torque: tau = -mu_r |F_n| R_i w/|w| on the particle.
 

@@ -28,14 +28,24 @@ LAW_TABLE = ("youngs_star", "shear_star", "damping_ratio", "static_friction", "r
 LAW_TABLE_DEFAULTS = {"yield_pressure": 0.0, "damping_time": 0.0, "rolling_torque_cap": 1.0}
 # contact history slots: tangential displacement (0-2), largest overlap (3, Thornton's law)
 HISTORY_WIDTH = 4
+# the rolling-friction torque's schemes (the ``rolling_torque_cap`` row of LAW_TABLE): EDEM's constant torque
+# -mu_r |F_n| R w/|w| applied explicitly per contact, uncapped (0, as EDEM documents it) or capped at I |w| / dt
+# per contact (1, our default); or applied implicitly per particle (2): the particle's contacts' rolling
+# resistances are summed and the torque that the half kick sees is the one that stops the spin, not more
+# (:func:`dem.integrator.rolling_resisted_kick`), so that a sphere whose other torques stay below its rolling
+# resistance keeps w = 0 exactly, whatever the step, instead of creeping at O(dt) (docs/dem.md, time step)
+ROLLING_UNCAPPED = 0.0
+ROLLING_CAPPED = 1.0
+ROLLING_IMPLICIT = 2.0
 
 
 @njit(cache=True, inline="always")
 def material_pair(laws, a, b):
     """The laws of material pair (a, b): (E*, G*, damping ratio beta, static friction, rolling
-    friction, yield pressure p_y (0 = Hertz), Kuwabara-Kono damping time A (0 = off), rolling torque
-    cap (1: each contact's torque capped at I |w| / dt, our default; 0: EDEM's constant torque as
-    documented, uncapped))."""
+    friction, yield pressure p_y (0 = Hertz), Kuwabara-Kono damping time A (0 = off), the rolling
+    torque's scheme (:data:`ROLLING_CAPPED`, our default: each contact's torque capped at I |w| / dt;
+    :data:`ROLLING_UNCAPPED`: EDEM's constant torque as documented; :data:`ROLLING_IMPLICIT`: per particle,
+    in the half kicks))."""
     return (laws[0, a, b], laws[1, a, b], laws[2, a, b], laws[3, a, b], laws[4, a, b],
             laws[5, a, b], laws[6, a, b], laws[7, a, b])
 

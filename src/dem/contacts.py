@@ -15,24 +15,31 @@ import math
 
 from numba import njit, prange
 
-from .contact_laws import rolling_friction_torque
-from .contact_model import contact_response, material_pair
+from .contact_laws import rolling_friction_torque, rolling_resistance_moment
+from .contact_model import ROLLING_IMPLICIT, contact_response, material_pair
+
+# the column of the per-particle sums (engine.pair_and_bond_forces) that holds the pairs' implicit rolling
+# resistance (columns 0-5: the pairs' force and torque, 6-11: the bonds')
+ROLLING_COLUMN = 12
 
 
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
                pair_j, pair_bond, intact, history, laws, spring_limit, dt, store, force_j, torque_i,
-               torque_j, overlap_out, normal_out):
+               torque_j, rolling_out, overlap_out, normal_out):
     """Hertz-Mindlin force of candidate pair k (see :func:`sphere_contact_forces`).  predicted
     False: vp, wp equal v, w (``Simulation.damping_prediction`` 0, the default) and are not read.
 
     history[k]: tangential displacement (0-2), largest overlap (3; kept only where the pair has a
     yield pressure, the one law that reads it; see the README's issue-15 timings); laws: the
     stacked material-pair table (``contact_model.LAW_TABLE``).
-    Returns (in contact, force on j (3), torque on i (3), torque on j (3)), all 0 out of contact.
-    The history, overlap_out[k] and normal_out[k] are always updated; force_j, torque_i and
-    torque_j[k] only with store (otherwise, for a pair in contact, they are left stale: the
-    caller uses the returned numbers)."""
+    Returns (in contact, force on j (3), torque on i (3), torque on j (3), rolling resistance of i and
+    of j), all 0 out of contact; the rolling resistances mu_r |F_n| l (N m) are non-zero only where the
+    pair's rolling torque is implicit (``contact_model.ROLLING_IMPLICIT``: summed per particle and
+    applied in its half kicks, not in the torques).
+    The history, overlap_out[k] and normal_out[k] are always updated; force_j, torque_i,
+    torque_j[k] and rolling_out[k] (i's and j's rolling resistance) only with store (otherwise, for a
+    pair in contact, they are left stale: the caller uses the returned numbers)."""
     i = pair_i[k]
     j = pair_j[k]
     dx = x[j, 0] - x[i, 0]
@@ -60,9 +67,11 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
             history[k, 2] = 0.0
             history[k, 3] = 0.0
             store_item(k, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, force_j, torque_i, torque_j)
+            rolling_out[k, 0] = 0.0
+            rolling_out[k, 1] = 0.0
             overlap_out[k] = 0.0
             normal_out[k] = 0.0
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     nx = dx / d
     ny = dy / d
     nz = dz / d
@@ -116,10 +125,17 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
     bx = ny * ftz - nz * fty
     by = nz * ftx - nx * ftz
     bz = nx * fty - ny * ftx
-    rix, riy, riz = rolling_friction_torque(w[i, 0], w[i, 1], w[i, 2], mu_r, f_el, li, inertia[i],
-                                            dt * cap)   # cap 0: uncapped
-    rjx, rjy, rjz = rolling_friction_torque(w[j, 0], w[j, 1], w[j, 2], mu_r, f_el, lj, inertia[j],
-                                            dt * cap)
+    if cap == ROLLING_IMPLICIT:   # summed per particle, applied in its half kicks
+        res_i = rolling_resistance_moment(mu_r, f_el, li)
+        res_j = rolling_resistance_moment(mu_r, f_el, lj)
+        rix = riy = riz = rjx = rjy = rjz = 0.0
+    else:   # per contact: capped at I |w| / dt (cap 1) or not (0)
+        res_i = 0.0
+        res_j = 0.0
+        rix, riy, riz = rolling_friction_torque(w[i, 0], w[i, 1], w[i, 2], mu_r, f_el, li, inertia[i],
+                                                dt * cap)
+        rjx, rjy, rjz = rolling_friction_torque(w[j, 0], w[j, 1], w[j, 2], mu_r, f_el, lj, inertia[j],
+                                                dt * cap)
     tix = -li * bx + rix
     tiy = -li * by + riy
     tiz = -li * bz + riz
@@ -128,15 +144,17 @@ def pair_force(k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, m
     tjz = -lj * bz + rjz
     if store:
         store_item(k, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, force_j, torque_i, torque_j)
+        rolling_out[k, 0] = res_i
+        rolling_out[k, 1] = res_j
     overlap_out[k] = overlap
     normal_out[k] = fn
-    return True, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz
+    return True, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, res_i, res_j
 
 
 @njit(cache=True, parallel=True)
 def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, material, pair_i, pair_j,
                           pair_bond, intact, history, laws, spring_limit, dt, force_j, torque_i, torque_j,
-                          overlap_out, normal_out):
+                          rolling_out, overlap_out, normal_out):
     """Per-pair contact forces.  history[k]: the tangential displacement and largest overlap of pair k.
 
     v, w: mid-step velocities (they increment the tangential spring); vp, wp: velocities predicted
@@ -145,7 +163,7 @@ def sphere_contact_forces(x, v, w, vp, wp, radius, mass, inv_mass, inertia, mate
     for k in prange(pair_i.shape[0]):
         pair_force(k, x, v, w, vp, wp, True, radius, mass, inv_mass, inertia, material, pair_i,
                    pair_j, pair_bond, intact, history, laws, spring_limit, dt, True, force_j,
-                   torque_i, torque_j, overlap_out, normal_out)
+                   torque_i, torque_j, rolling_out, overlap_out, normal_out)
 
 
 @njit(cache=True, inline="always")
@@ -196,7 +214,7 @@ def scatter_item(i, j, col, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, sums):
 
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def gather_particle(p, incident_start, incident_pair, active, force_j, torque_i, torque_j, force,
-                    torque):
+                    torque, rolling_items, rolling_resistance):
     """Add particle p's per-item (pair or bond) results to force[p], torque[p] in its fixed order
     (incident_pair from ``neighbours.incident_lists``: k where p is item k's i, -(k + 1) where p
     is its j).
@@ -204,7 +222,10 @@ def gather_particle(p, incident_start, incident_pair, active, force_j, torque_i,
     Items with active[k] == 0 are skipped: their outputs are 0 by construction (a pair out of
     contact, active = its overlap, see :func:`pair_force`), so the sums are those over all
     items, in the same order, without the loads.  active None: no test (bonds, nearly all
-    intact; a broken bond's outputs are 0 as well)."""
+    intact; a broken bond's outputs are 0 as well).  rolling_items (per item: i's and j's rolling
+    resistance, :func:`pair_force`) and rolling_resistance (per particle) None for bonds; for pairs
+    the non-zero resistances are added to rolling_resistance[p]."""
+    rr = 0.0
     fx = 0.0
     fy = 0.0
     fz = 0.0
@@ -222,6 +243,8 @@ def gather_particle(p, incident_start, incident_pair, active, force_j, torque_i,
             tx += torque_i[k, 0]
             ty += torque_i[k, 1]
             tz += torque_i[k, 2]
+            if rolling_items is not None and rolling_items[k, 0] != 0.0:
+                rr += rolling_items[k, 0]
         else:        # p is its j: k = -(pair + 1)
             k = -k - 1
             if active is not None and active[k] == 0:
@@ -232,6 +255,10 @@ def gather_particle(p, incident_start, incident_pair, active, force_j, torque_i,
             tx += torque_j[k, 0]
             ty += torque_j[k, 1]
             tz += torque_j[k, 2]
+            if rolling_items is not None and rolling_items[k, 1] != 0.0:
+                rr += rolling_items[k, 1]
+    if rolling_resistance is not None and rr != 0.0:
+        rolling_resistance[p] += rr
     force[p, 0] += fx
     force[p, 1] += fy
     force[p, 2] += fz
@@ -242,11 +269,12 @@ def gather_particle(p, incident_start, incident_pair, active, force_j, torque_i,
 
 @njit(cache=True, inline="always")
 def gather_earlier_chunks(p, first_item, incident_start, incident_pair, active, force_j, torque_j,
-                          col, sums):
+                          rolling_items, col, sums):
     """Add to sums[p] (columns col..col+5) the shares of particle p in the items before
     first_item, the first item of p's chunk: p is their j (items sorted by i, i < j), and they
     come first in p's incident list, which is in item order.  active as in
-    :func:`gather_particle`."""
+    :func:`gather_particle`; rolling_items (pairs: j's rolling resistance in column 1) or None
+    (bonds): a non-zero resistance goes to sums[p, ROLLING_COLUMN]."""
     for e in range(incident_start[p], incident_start[p + 1]):
         k = -incident_pair[e] - 1
         if k < 0 or k >= first_item:   # p is the item's i, or the item is of p's chunk
@@ -255,13 +283,15 @@ def gather_earlier_chunks(p, first_item, incident_start, incident_pair, active, 
             continue
         scatter_j(p, col, force_j[k, 0], force_j[k, 1], force_j[k, 2], torque_j[k, 0],
                   torque_j[k, 1], torque_j[k, 2], sums)
+        if rolling_items is not None and rolling_items[k, 1] != 0.0:
+            sums[p, ROLLING_COLUMN] += rolling_items[k, 1]
 
 
 @njit(cache=True, parallel=True, error_model="numpy")   # parallel: see dem/__init__.py
 def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radius, mass, inv_mass,
                inertia, material, pair_i, pair_j, pair_bond, intact, incident_start, incident_pair, todo,
-               history, laws, spring_limit, dt, force_j, torque_i, torque_j, overlap_out, normal_out,
-               sums):
+               history, laws, spring_limit, dt, force_j, torque_i, torque_j, rolling_out, overlap_out,
+               normal_out, sums):
     """The pairs of one chunk (particles p_lo <= p < p_hi, pairs k_lo <= k < k_hi, see
     ``engine.pair_and_bond_forces``) into the chunk's particles' sums (columns 0-5): first the
     shares of the earlier chunks' pairs, then the chunk's pairs in order, each added as it is
@@ -273,7 +303,7 @@ def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radiu
     per pair (chunks use disjoint slots; unused when listed)."""
     for p in range(p_lo, p_hi if k_lo > 0 else p_lo):   # the first chunk has no earlier items
         gather_earlier_chunks(p, k_lo, incident_start, incident_pair, overlap_out, force_j,
-                              torque_j, 0, sums)
+                              torque_j, rolling_out, 0, sums)
     # chunk: (a) a branch-free pre-pass lists in todo[k_lo:] (scratch, one slot per pair) the
     # pairs that may touch, were touching at the last evaluation (to be zeroed if they left) or
     # were done beforehand and touch; (b) those are done in order.  listed: the pairs
@@ -296,22 +326,28 @@ def pair_chunk(p_lo, p_hi, k_lo, k_hi, listed, x, v, w, vp, wp, predicted, radiu
         k = listing[e]
         j = pair_j[k]
         if listed or j < p_hi:   # listed: stored, nothing added; else added, not stored
-            (touching, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz) = pair_force(
+            (touching, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, res_i, res_j) = pair_force(
                 k, x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material, pair_i,
                 pair_j, pair_bond, intact, history, laws, spring_limit, dt, listed, force_j,
-                torque_i, torque_j, overlap_out, normal_out)
+                torque_i, torque_j, rolling_out, overlap_out, normal_out)
             if touching and not listed:
                 scatter_item(pair_i[k], j, 0, fjx, fjy, fjz, tix, tiy, tiz, tjx, tjy, tjz, sums)
+                if res_i != 0.0 or res_j != 0.0:   # the implicit rolling resistance (0 otherwise)
+                    sums[pair_i[k], ROLLING_COLUMN] += res_i
+                    sums[j, ROLLING_COLUMN] += res_j
         else:   # done beforehand, j in a later chunk, touching: i's share only
             scatter_i(pair_i[k], 0, force_j[k, 0], force_j[k, 1], force_j[k, 2], torque_i[k, 0],
                       torque_i[k, 1], torque_i[k, 2], sums)
+            if rolling_out[k, 0] != 0.0:
+                sums[pair_i[k], ROLLING_COLUMN] += rolling_out[k, 0]
 
 
 @njit(cache=True, parallel=True)
 def gather_pair_forces(incident_start, incident_pair, overlap, force_j, torque_i, torque_j, force,
-                       torque):
-    """Add the per-pair results to the particles, each particle in its own fixed pair order."""
+                       torque, rolling_items=None, rolling_resistance=None):
+    """Add the per-pair results to the particles, each particle in its own fixed pair order (with
+    rolling_items and rolling_resistance, also the implicit rolling resistances)."""
     n = incident_start.shape[0] - 1
     for p in prange(n):
         gather_particle(p, incident_start, incident_pair, overlap, force_j, torque_i, torque_j, force,
-                        torque)
+                        torque, rolling_items, rolling_resistance)

@@ -15,8 +15,9 @@ from numba import njit, prange
 
 from .bonds import bond_chunk, bond_constants, bond_run, bond_state_array, bond_yield_force, unpack_bond_state
 from .contact_model import HISTORY_WIDTH, LAW_TABLE, LAW_TABLE_DEFAULTS
-from .contacts import pair_chunk
-from .integrator import kick_drift_particle, kick_drift_predict, predict_velocities, reset_forces
+from .contacts import ROLLING_COLUMN, pair_chunk
+from .integrator import (kick_drift_particle, kick_drift_predict, predict_velocities, reset_forces,
+                         rolling_resisted_spin)
 from .neighbours import (build_pair_list, carry_history, incident_lists, item_chunks,
                          max_displacement_squared)
 from .walls import move_walls, particle_wall_forces, sum_wall_forces
@@ -31,14 +32,15 @@ STATUS_TOO_FAST = 3
 def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material,
                          pair_i, pair_j, pair_bond, pair_start, pair_index, pair_chunks, pair_cross,
                          pair_todo, history, laws, spring_limit, dt, pair_f, pair_ti, pair_tj,
-                         pair_overlap, pair_normal,
+                         pair_rolling, pair_overlap, pair_normal,
                          bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact,
                          bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
                          normal_strength, shear_strength, yield_force, unloading_ratio, step, broken_at,
                          bond_f, bond_ti,
                          bond_tj, sums):
     """Every candidate pair and every bond by one step, their forces and torques summed per
-    particle into sums (n, 12), zero on entry: pairs in columns 0-5, bonds in 6-11.
+    particle into sums (n, 13), zero on entry: pairs in columns 0-5, bonds in 6-11, the pairs'
+    implicit rolling resistance in 12 (contacts.ROLLING_COLUMN).
 
     Each particle's sums are taken in its items' order, so that the result does not depend on
     the number of threads, to the last bit.  The items are split into chunks of consecutive
@@ -82,7 +84,7 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
             pair_chunk(p_lo, p_hi, k_lo, k_hi, cross, x, v, w, vp, wp, predicted, radius, mass,
                        inv_mass, inertia, material, pair_i, pair_j, pair_bond, intact, pair_start,
                        pair_listing, pair_todo, history, laws, spring_limit, dt, pair_f, pair_ti,
-                       pair_tj, pair_overlap, pair_normal, sums)
+                       pair_tj, pair_rolling, pair_overlap, pair_normal, sums)
             if cross:
                 bond_run(t * n_bond_cross // n_chunks, (t + 1) * n_bond_cross // n_chunks,
                          bond_cross, listed, x.shape[0], not listed, x, v, w, radius, bond_i,
@@ -99,8 +101,8 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
 
 
 @njit(cache=True, parallel=True)
-def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
-                     inv_mass, inertia, inv_inertia, material, x_ref, shift, half_skin_sq, sums,
+def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torque, rolling_resistance, radius,
+                     mass, inv_mass, inertia, inv_inertia, material, x_ref, shift, half_skin_sq, sums,
                      wall_point, wall_normal, wall_velocity, wall_material, wall_history, laws,
                      spring_limit, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction):
     """One parallel region per particle: its pair and bond sums (:func:`pair_and_bond_forces`)
@@ -124,25 +126,33 @@ def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torq
             torque[p, c] += sums[p, 9 + c]
         for c in range(12):
             sums[p, c] = 0.0
+        if sums[p, ROLLING_COLUMN] != 0.0:   # the pairs' implicit rolling resistance, then the walls'
+            rolling_resistance[p] += sums[p, ROLLING_COLUMN]
+            sums[p, ROLLING_COLUMN] = 0.0
         if n_walls > 0:
             particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point,
                                  wall_normal, wall_velocity, wall_material, wall_history, laws,
-                                 spring_limit, dt_inc, force, torque, wall_force, wall_overlap, wall_fn)
+                                 spring_limit, dt_inc, force, torque, rolling_resistance, wall_force,
+                                 wall_overlap, wall_fn)
         if kick:
             a = inv_mass[p] * half_dt
             b = inv_inertia[p] * half_dt
-            s = 0.0
-            v2 = 0.0
             for c in range(3):
                 v[p, c] += force[p, c] * a
                 w[p, c] += torque[p, c] * b
+            if rolling_resistance[p] != 0.0:   # the implicit rolling resistance (kept for the opening kick)
+                w[p, 0], w[p, 1], w[p, 2] = rolling_resisted_spin(w[p, 0], w[p, 1], w[p, 2],
+                                                                  rolling_resistance[p] * b)
+            s = 0.0
+            v2 = 0.0
+            for c in range(3):
                 s += x[p, c] + v[p, c] + w[p, c]
                 v2 += v[p, c] * v[p, c]
             if not math.isfinite(s) or v2 * dt * dt > radius[p] * radius[p]:
                 n_bad += 1
             elif start_next:
-                kick_drift_particle(p, x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity,
-                                    dt, c_pred)
+                kick_drift_particle(p, x, v, w, vp, wp, force, torque, rolling_resistance, inv_mass, inv_inertia,
+                                    mass, gravity, dt, c_pred)
                 d2 = 0.0
                 for c in range(3):
                     d = x[p, c] - x_ref[p, c] - shift[c]
@@ -181,10 +191,10 @@ def _first_bad(x, v, w, radius, dt):
 
 @njit(cache=True)
 def advance(n_steps, resume, forces_only, step0, dt, gravity,
-            x, v, w, vp, wp, force, torque, radius, mass, inv_mass, inertia, inv_inertia, material,
+            x, v, w, vp, wp, force, torque, rolling_resistance, radius, mass, inv_mass, inertia, inv_inertia, material,
             x_ref, shift, shift_particle, half_skin_sq,
             pair_i, pair_j, pair_bond, pair_start, pair_index, pair_chunks, pair_cross, pair_todo,
-            history, pair_f, pair_ti, pair_tj, pair_overlap, pair_normal,
+            history, pair_f, pair_ti, pair_tj, pair_rolling, pair_overlap, pair_normal,
             laws, spring_limit,
             bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact, bond_state,
             bond_normal_stiffness, bond_shear_stiffness, bond_radius, bond_normal_strength,
@@ -210,13 +220,13 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     yield_force = bond_yield_force(bond_compressive_strength, inv_area)
     if forces_only:
         predict_velocities(v, w, vp, wp, force, torque, inv_mass, inv_inertia, 0.0)
-        reset_forces(force, torque, mass, inv_mass, gravity)
+        reset_forces(force, torque, rolling_resistance, mass, inv_mass, gravity)
     elif n_steps <= 0:
         return 0, STATUS_DONE, -1
     elif not resume:
         # half kick, drift, end-of-step velocity prediction, force = m g: one parallel region
-        kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, gravity, dt,
-                           damping_prediction)
+        kick_drift_predict(x, v, w, vp, wp, force, torque, rolling_resistance, inv_mass, inv_inertia, mass,
+                           gravity, dt, damping_prediction)
         move_walls(wall_point, wall_velocity, dt)
         if max_displacement_squared(x, x_ref, shift) > half_skin_sq:
             return 0, STATUS_REBUILD, -1
@@ -227,7 +237,7 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
         pair_and_bond_forces(x, v, w, vp, wp, damping_prediction != 0.0, radius, mass, inv_mass,
                              inertia, material, pair_i, pair_j, pair_bond, pair_start, pair_index,
                              pair_chunks, pair_cross, pair_todo, history, laws, spring_limit,
-                             dt_inc, pair_f, pair_ti, pair_tj, pair_overlap,
+                             dt_inc, pair_f, pair_ti, pair_tj, pair_rolling, pair_overlap,
                              pair_normal, bond_i, bond_j, bond_start, bond_index, bond_chunks,
                              bond_cross, intact, bond_state,
                              kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
@@ -236,7 +246,8 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
                              broken_at, bond_f, bond_ti, bond_tj, sums)
         start_next = (not forces_only) and done + 1 < n_steps
         n_bad, n_far = finish_and_start(
-            not forces_only, start_next, dt, gravity, x, v, w, vp, wp, force, torque, radius, mass,
+            not forces_only, start_next, dt, gravity, x, v, w, vp, wp, force, torque, rolling_resistance, radius,
+            mass,
             inv_mass, inertia, inv_inertia, material, x_ref, shift, half_skin_sq, sums,
             wall_point, wall_normal, wall_velocity, wall_material, wall_history, laws,
             spring_limit, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction)
@@ -260,9 +271,10 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
             move_walls(wall_point, wall_velocity, dt)
             if n_far > 0:
                 return done, STATUS_REBUILD, -1
-            # the next check's common shift (any will do): the reference particle's displacement
-            for c in range(3 if x.shape[0] > 0 else 0):
-                shift[c] = x[shift_particle, c] - x_ref[shift_particle, c]
+        # the next check's common shift (any will do): the reference particle's displacement, after every
+        # step, so that a run advanced a step at a time (a probe at every step) rebuilds no more often
+        for c in range(3 if x.shape[0] > 0 else 0):
+            shift[c] = x[shift_particle, c] - x_ref[shift_particle, c]
     return done, STATUS_DONE, -1
 
 
@@ -374,6 +386,9 @@ class Simulation:
         self.history = np.zeros((0, HISTORY_WIDTH))
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
+        # the rolling resistance (N m) of each particle's contacts with the implicit scheme
+        # (contact_model.ROLLING_IMPLICIT), applied in its half kicks (integrator.rolling_resisted_spin)
+        self.rolling_resistance = np.zeros(n)
         # velocities the contact damping acts on: v + damping_prediction * F dt / (2m); 0 (default)
         # damps the mid-step velocity (LAMMPS, LIGGGHTS); 1 extrapolates to the end of the step
         # (tried: better for one contact at coarse steps, not for the pot drop; docs/dem.md)
@@ -381,11 +396,12 @@ class Simulation:
         # Coulomb limit on the tangential force: 0 (default) caps spring + damping at mu |Fn|; 1 caps the
         # spring alone and drops the tangential damping while sliding (LIGGGHTS' tangential history model)
         self.spring_limit = 0
-        # per-particle sums of the pair (columns 0-5) and bond (6-11) forces and torques, filled
+        # per-particle sums of the pair (columns 0-5) and bond (6-11) forces and torques, and of the pairs'
+        # implicit rolling resistance (12), filled
         # item by item and emptied each step; items split into chunks of consecutive particles,
         # one per thread unless n_chunks says otherwise (pair_and_bond_forces); the results do
         # not depend on the split
-        self.particle_sums = np.zeros((n, 12))
+        self.particle_sums = np.zeros((n, 13))
         self.n_chunks = None
         self.bond_chunks = None
         self.pair_chunks = None
@@ -416,6 +432,7 @@ class Simulation:
         self.pair_f = np.zeros((m, 3))
         self.pair_ti = np.zeros((m, 3))
         self.pair_tj = np.zeros((m, 3))
+        self.pair_rolling = np.zeros((m, 2))   # i's and j's implicit rolling resistance (N m)
         self.pair_normal = np.zeros(m)
         self.pair_todo = np.empty(m, np.int64)   # scratch of contacts.pair_chunk
         self.pair_chunks = None   # split again before the next step
@@ -443,12 +460,13 @@ class Simulation:
         bp = self.bond_params
         return advance(
             n_steps, resume, forces_only, self.step, self.dt, self.gravity,
-            self.x, self.v, self.w, self.vp, self.wp, self.force, self.torque, self.radius, self.mass, self.inv_mass,
+            self.x, self.v, self.w, self.vp, self.wp, self.force, self.torque, self.rolling_resistance, self.radius,
+            self.mass, self.inv_mass,
             self.inertia, self.inv_inertia, self.material, self.x_ref, self.reference_shift,
             self.shift_particle, 0.25 * self.skin ** 2,
             self.pair_i, self.pair_j, self.pair_bond, self.pair_start, self.pair_index, self.pair_chunks,
             self.pair_cross, self.pair_todo, self.history, self.pair_f, self.pair_ti, self.pair_tj,
-            self.pair_overlap, self.pair_normal,
+            self.pair_rolling, self.pair_overlap, self.pair_normal,
             self.laws, self.spring_limit,
             self.bond_i, self.bond_j, self.bond_start, self.bond_index, self.bond_chunks,
             self.bond_cross, self.intact, self.bond_state,

@@ -338,16 +338,21 @@ def contact_laws_beyond_hertz(sc: Scenario):
     cap = sc.tables.get("rolling_torque_cap")
     if py is None or a is None:
         return out
+    from .contact_model import ROLLING_CAPPED, ROLLING_UNCAPPED
+    from .scenario import ROLLING_TORQUE_SCHEMES
+    names = {code: name for name, code in ROLLING_TORQUE_SCHEMES.items()}
     nm = len(sc.material_names)
     for i in range(nm):
         for j in range(i, nm):
-            uncapped = cap is not None and cap[i, j] == 0.0
-            if py[i, j] > 0 or a[i, j] > 0 or uncapped:
+            scheme = ROLLING_CAPPED if cap is None else float(cap[i, j])
+            if py[i, j] > 0 or a[i, j] > 0 or scheme != ROLLING_CAPPED:
                 rec = {"materials": [sc.material_names[i], sc.material_names[j]],
                        "yield_pressure": float(py[i, j]) if py[i, j] > 0 else None,
                        "damping_time": float(a[i, j])}
-                if uncapped:   # only when used: records of capped runs are unchanged
+                if scheme == ROLLING_UNCAPPED:   # only when used: records of capped runs are unchanged
                     rec["rolling_torque_cap"] = False
+                elif scheme != ROLLING_CAPPED:
+                    rec["rolling_torque"] = names[scheme]
                 out.append(rec)
     return out
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ScenarioError
+from .contact_model import ROLLING_CAPPED, ROLLING_IMPLICIT, ROLLING_UNCAPPED
 from .materials import (effective_shear_modulus, effective_youngs_modulus, edem_damping_ratio,
                         rayleigh_time_step, shear_from_youngs, sphere_inertia, sphere_mass,
                         youngs_from_shear)
@@ -31,9 +32,12 @@ INTERACTION_KEYS = ("materials", "restitution", "static_friction", "rolling_fric
 # optional, for sphere-sphere and sphere-wall contacts alike (one contact chain, dem.contact_model):
 # Thornton's limiting contact pressure (Pa; absent = off = Hertz) and the Kuwabara-Kono dissipative
 # time constant (s; absent or 0 = off)
-# rolling_torque_cap: false drops the cap of the rolling-friction torque at I |w| / dt (EDEM's constant
-# torque as documented; true, the default: capped per contact)
-INTERACTION_OPTIONAL_KEYS = ("yield_pressure", "damping_time", "rolling_torque_cap")
+# rolling_torque: how EDEM's constant directional rolling torque -mu_r |F_n| R w/|w| is applied: "capped" (the
+# default) per contact at I |w| / dt, "uncapped" per contact as EDEM documents it, or "implicit": summed per
+# particle and applied in its half kicks so that it stops a spin without reversing it (dem.contact_model);
+# rolling_torque_cap (true = "capped", false = "uncapped") is the older spelling of the first two
+INTERACTION_OPTIONAL_KEYS = ("yield_pressure", "damping_time", "rolling_torque", "rolling_torque_cap")
+ROLLING_TORQUE_SCHEMES = {"capped": ROLLING_CAPPED, "uncapped": ROLLING_UNCAPPED, "implicit": ROLLING_IMPLICIT}
 PARTICLE_KEYS = ("position", "radius", "material", "velocity", "angular_velocity", "fixed")
 WALL_KEYS = ("name", "point", "normal", "material", "velocity")
 BOND_KEYS = ("materials", "radius", "formation_distance", "normal_stiffness", "shear_stiffness",
@@ -341,11 +345,8 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
                       plausible="yield_pressure") if "yield_pressure" in entry else 0.0)
         a_kk = (_number(ctx, entry, "damping_time", path, lo=0.0, unit="s", plausible="damping_time")
                 if "damping_time" in entry else 0.0)
-        cap = entry.get("rolling_torque_cap", True)
-        if not isinstance(cap, bool):
-            ctx.fail(f"{path}.rolling_torque_cap", f"expected true or false, got {shown(cap)}", entry,
-                     "rolling_torque_cap")
-        given[key] = (e, mu, mur, py, a_kk, 1.0 if cap else 0.0)
+        cap = _rolling_torque_scheme(ctx, entry, path)
+        given[key] = (e, mu, mur, py, a_kk, cap)
 
     used = sorted(set(material.tolist()))
     needed = set()
@@ -451,6 +452,25 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         neighbour_skin=skin, rayleigh_time_step=t_rayleigh, tangential_limit=tangential_limit)
     check_initial_overlaps(sc)
     return sc
+
+
+def _rolling_torque_scheme(ctx, entry, path):
+    """The rolling torque's scheme code (contact_model.ROLLING_*) of an interaction: its ``rolling_torque``
+    (capped, uncapped, implicit) or its older ``rolling_torque_cap`` (true, false); capped when neither."""
+    if "rolling_torque" in entry and "rolling_torque_cap" in entry:
+        ctx.fail(f"{path}.rolling_torque", "give rolling_torque or rolling_torque_cap, not both", entry,
+                 "rolling_torque")
+    if "rolling_torque" in entry:
+        scheme = entry["rolling_torque"]
+        if not isinstance(scheme, str) or scheme not in ROLLING_TORQUE_SCHEMES:
+            ctx.fail(f"{path}.rolling_torque", f"expected one of {', '.join(ROLLING_TORQUE_SCHEMES)}, got "
+                     f"{shown(scheme)}", entry, "rolling_torque")
+        return ROLLING_TORQUE_SCHEMES[scheme]
+    cap = entry.get("rolling_torque_cap", True)
+    if not isinstance(cap, bool):
+        ctx.fail(f"{path}.rolling_torque_cap", f"expected true or false, got {shown(cap)}", entry,
+                 "rolling_torque_cap")
+    return ROLLING_CAPPED if cap else ROLLING_UNCAPPED
 
 
 def _particle_arrays(ctx, arrays: dict, material_index):

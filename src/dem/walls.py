@@ -15,15 +15,17 @@ import math
 
 from numba import njit
 
-from .contact_laws import rolling_friction_torque
-from .contact_model import contact_response, material_pair
+from .contact_laws import rolling_friction_torque, rolling_resistance_moment
+from .contact_model import ROLLING_IMPLICIT, contact_response, material_pair
 
 
 @njit(cache=True, inline="always")  # inlined: no per-call array refcounting
 def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wall_point, wall_normal,
                          wall_velocity, wall_material, history, laws, spring_limit, dt, force, torque,
-                         wall_force, wall_overlap, wall_normal_force):
-    """Wall contacts of particle p: force and torque added to force[p]/torque[p], the force on the particle per wall in wall_force[q, p]."""
+                         rolling_resistance, wall_force, wall_overlap, wall_normal_force):
+    """Wall contacts of particle p: force and torque added to force[p]/torque[p], the force on the particle
+    per wall in wall_force[q, p]; a contact's rolling resistance mu_r |F_n| R goes to rolling_resistance[p]
+    instead of the torque where its scheme is the implicit one (contact_model.ROLLING_IMPLICIT)."""
     n_walls = wall_point.shape[0]
     for q in range(n_walls):
         nx = wall_normal[q, 0]
@@ -74,8 +76,14 @@ def particle_wall_forces(p, x, v, w, vp, wp, radius, mass, inertia, material, wa
         fx = fn * nx + ftx
         fy = fn * ny + fty
         fz = fn * nz + ftz
-        rx, ry, rz = rolling_friction_torque(w[p, 0], w[p, 1], w[p, 2], mu_r, f_el, lever, inertia[p],
-                                             dt * cap)
+        if cap == ROLLING_IMPLICIT:   # summed per particle, applied in its half kicks
+            rolling_resistance[p] += rolling_resistance_moment(mu_r, f_el, lever)
+            rx = 0.0
+            ry = 0.0
+            rz = 0.0
+        else:   # per contact: capped at I |w| / dt (cap 1) or not (0)
+            rx, ry, rz = rolling_friction_torque(w[p, 0], w[p, 1], w[p, 2], mu_r, f_el, lever, inertia[p],
+                                                 dt * cap)
         force[p, 0] += fx
         force[p, 1] += fy
         force[p, 2] += fz

@@ -145,7 +145,7 @@ def test_bond_chunks_equal_the_gathered_per_bond_outputs(bonds, n_chunks):
     consts = bond_constants(SN, ST, BOND_RADIUS, DT)
     (bounds, k), cross = item_chunks(st["bond_i"], st["bond_j"], n, n_chunks)
     common = (st["x"], st["v"], st["w"], st["radius"], st["bond_i"], st["bond_j"])
-    sums = np.zeros((n, 12))
+    sums = np.zeros((n, 13))
     bond_run(0, cross.size, cross, True, n, False, *common, intact2, state2, *consts,
              st["strength"], 1e12, math.inf, 1.0, DT, 7, broken2, f2, ti2, tj2, sums)
     for t in range(n_chunks):
@@ -169,19 +169,19 @@ def test_pair_chunk_equals_the_gathered_per_pair_outputs():
 
     def outputs():
         m = s.pair_i.size
-        return s.history.copy(), np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3)), \
+        return s.history.copy(), np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 2)), \
             s.pair_overlap.copy(), np.zeros(m)
 
-    h, f, ti, tj, ov, fn = outputs()
-    sphere_contact_forces(*head, *mid, h, *laws, f, ti, tj, ov, fn)
+    h, f, ti, tj, rr, ov, fn = outputs()
+    sphere_contact_forces(*head, *mid, h, *laws, f, ti, tj, rr, ov, fn)
     force, torque = np.zeros((s.n, 3)), np.zeros((s.n, 3))
     gather_pair_forces(s.pair_start, s.pair_index, ov, f, ti, tj, force, torque)
     assert np.count_nonzero(ov) > 20
 
-    h2, f2, ti2, tj2, ov2, fn2 = outputs()
-    sums = np.zeros((s.n, 12))
+    h2, f2, ti2, tj2, rr2, ov2, fn2 = outputs()
+    sums = np.zeros((s.n, 13))
     pair_chunk(0, s.n, 0, s.pair_i.size, False, *head, True, *mid, s.pair_start, s.pair_index,
                np.empty(s.pair_i.size, np.int64), h2,
-               *laws, f2, ti2, tj2, ov2, fn2, sums)
+               *laws, f2, ti2, tj2, rr2, ov2, fn2, sums)
     assert np.array_equal(sums[:, 0:3], force) and np.array_equal(sums[:, 3:6], torque)
     assert np.array_equal(h2, h) and np.array_equal(ov2, ov) and np.array_equal(fn2, fn)

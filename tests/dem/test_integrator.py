@@ -35,7 +35,8 @@ def test_kick_drift_predict_is_the_half_kick_the_drift_and_the_damping_velocity(
     x, v, w, force, torque, mass, inv_mass, inv_inertia = _state()
     x0, v0, w0, f0, t0 = x.copy(), v.copy(), w.copy(), force.copy(), torque.copy()
     vp, wp = np.full_like(v, np.nan), np.full_like(w, np.nan)
-    kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, GRAVITY, DT, prediction)
+    kick_drift_predict(x, v, w, vp, wp, force, torque, np.zeros(len(x)), inv_mass, inv_inertia, mass, GRAVITY, DT,
+                       prediction)
 
     v_half = v0 + f0 * (inv_mass * DT / 2)[:, None]
     w_half = w0 + t0 * (inv_inertia * DT / 2)[:, None]
@@ -61,7 +62,7 @@ def test_a_full_prediction_is_the_end_of_step_velocity_of_a_constant_force():
     x, v, w, force, torque, mass, inv_mass, inv_inertia = _state(seed=5)
     v0, f0 = v.copy(), force.copy()
     vp, wp = np.empty_like(v), np.empty_like(w)
-    kick_drift_predict(x, v, w, vp, wp, force, torque, inv_mass, inv_inertia, mass, GRAVITY, DT, 1.0)
+    kick_drift_predict(x, v, w, vp, wp, force, torque, np.zeros(len(x)), inv_mass, inv_inertia, mass, GRAVITY, DT, 1.0)
     np.testing.assert_allclose(vp[:3], v0[:3] + f0[:3] * (inv_mass[:3] * DT)[:, None], rtol=1e-14, atol=0)
 
 
@@ -78,7 +79,9 @@ def test_predict_velocities_adds_half_a_kick(half_dt):
 
 def test_reset_forces_gives_weight_to_free_spheres_only():
     x, v, w, force, torque, mass, inv_mass, inv_inertia = _state(seed=9)
-    reset_forces(force, torque, mass, inv_mass, GRAVITY)
+    rolling = np.ones(len(x))
+    reset_forces(force, torque, rolling, mass, inv_mass, GRAVITY)
+    np.testing.assert_array_equal(rolling, 0.0)
     expected = mass[:, None] * GRAVITY
     expected[3] = 0.0
     np.testing.assert_allclose(force, expected, rtol=1e-15, atol=0)
