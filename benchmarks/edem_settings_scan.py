@@ -63,7 +63,7 @@ def _one(job):
     t0 = time.perf_counter()
     res = run_drop((x, radius, info), params, 0.35, threads=1, bond_formation_distance=fd,
                    contact_while_bonded=setting["contact"] == "hertz",
-                   rolling_torque_cap=setting.get("rolling", "capped") == "capped")
+                   rolling_torque=setting.get("rolling", "capped"))
     s = res.summary
     return {**setting, "peak_force_N": s["peak_force_N"], "peak_force_stored_N": s["peak_force_stored_N"],
             "restitution": s["restitution"], "bonds_formed": s["bonds_formed"], "steps": s["steps"],

@@ -55,7 +55,7 @@ def model_conventions(settings: dict) -> dict:
     fd = settings.get("bond_formation_distance_mm")
     return {"bond_formation_distance": None if fd is None else float(fd) * 1e-3,
             "contact_while_bonded": bool(settings.get("contact_while_bonded", True)),
-            "rolling_torque_cap": settings.get("rolling_friction_torque", "capped") == "capped",
+            "rolling_torque": settings.get("rolling_friction_torque", "capped"),
             "plate_material": plate_material(settings)}
 
 
@@ -81,6 +81,11 @@ def plate_material(settings: dict):
         return None
     return {"density": float(plate["density_kg_m3"]), "shear_modulus": float(plate["shear_modulus_MPa"]) * 1e6,
             "poisson": float(plate["poisson_ratio"])}
+
+
+# the keys of config ``dem`` that :func:`pack` reads (the workflow passes these alone, so that a change of any
+# other, the time step or a bond law, does not repack)
+PACKING_KEYS = ("n_particles", "particle_radius_mm", "use_bulk_density")
 
 
 def pack(seed: int, props_json, settings: dict, outdir):

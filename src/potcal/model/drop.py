@@ -46,6 +46,7 @@ DEFAULT_START_GAP = 5.0e-4     # m
 # prolonged, up to SEPARATION_LOOKAHEAD, while a sphere is heading for the plate (:func:`heading_for_plate`).
 SEPARATION_HOLD = 5.0e-4
 SEPARATION_LOOKAHEAD = 2.0e-3  # s: the old hold; a sphere that would reach the plate within it keeps the run going
+ROLLING_TORQUES = ("capped", "uncapped", "implicit")   # dem.scenario's interaction key rolling_torque
 
 # the parameters: potcal/model/params.py (one table)
 PARAMS = params_table.REQUIRED
@@ -95,7 +96,7 @@ def load_params(spec) -> tuple[dict, dict]:
 def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_GAP,
                   rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, duration=0.05, threads=1,
                   time_step=None, bond_formation_distance=None, contact_while_bonded=True,
-                  rolling_torque_cap=True, plate_material=None):
+                  rolling_torque="capped", plate_material=None):
     """The drop's :class:`~dem.scenario.Scenario` (SI): the pot x (bottom at z = 0) placed start_gap above
     the plate at z = 0, falling at the analytic velocity; returns (scenario, v0, gap).
 
@@ -103,8 +104,10 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
     distance below which two spheres bond (None: 2 R_B, the bond disc's diameter, our default; EDEM
     judges it by a contact radius it says must exceed the physical one); ``contact_while_bonded``:
     whether spheres joined by an intact bond also push through Hertz-Mindlin (True, our default);
-    ``rolling_torque_cap``: the rolling-friction torque capped at I |w| / dt per contact (True, our
-    default) or EDEM's constant torque as documented (False).  ``plate_material``: the plate's
+    ``rolling_torque``: how EDEM's constant directional rolling torque is applied (``dem.scenario``'s
+    interaction key): ``capped`` at I |w| / dt per contact (the engine's default), ``uncapped`` (EDEM's torque
+    as documented) or ``implicit`` (summed per sphere and applied in its half kicks, so that it stops a spin
+    without reversing it: the one of the three that converges with the time step, docs/timestep.md).  ``plate_material``: the plate's
     density, shear_modulus (SI) and poisson (default :data:`STEEL`, the paper's steel)."""
     if not drop_height > 0:
         raise ScenarioError(f"drop height must be positive, got {drop_height * 1e3:g} mm")
@@ -142,9 +145,11 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
         settings["bonds"]["compressive_strength"] = si["bond_compressive_strength"]
     if si.get("bond_unloading_stiffness_ratio") is not None:   # optional: hysteretic bonds
         settings["bonds"]["unloading_stiffness_ratio"] = si["bond_unloading_stiffness_ratio"]
-    if not rolling_torque_cap:
+    if rolling_torque not in ROLLING_TORQUES:
+        raise ScenarioError(f"rolling torque: expected one of {', '.join(ROLLING_TORQUES)}, got {rolling_torque!r}")
+    if rolling_torque != "capped":   # (capped: the scenario as it always was)
         for inter in settings["interactions"]:
-            inter["rolling_torque_cap"] = False
+            inter["rolling_torque"] = rolling_torque
     if bond_formation_distance is not None:
         if not bond_formation_distance > 0:
             raise ScenarioError(f"bond formation distance must be positive, got {bond_formation_distance * 1e3:g} mm")
@@ -268,18 +273,61 @@ def heading_for_plate(z, vz, radius, lookahead):
     return bool(np.any(z - radius + np.minimum(vz, 0.0) * lookahead < 0.0))
 
 
+class PlateContactTimes:
+    """When the pot's first sphere touches the plate (z = 0) and when the last one leaves it, each between two
+    steps: the overlap r - z of each sphere that touches (or leaves) is interpolated linearly between the step
+    before and the step after, which is second-order accurate in the step where a step-quantised time would
+    be first-order (the contact duration then converges with the step like the forces do).
+
+    ``observe(z, overlap, t)`` at every step (the spheres' heights and plate overlaps at time t) returns
+    whether any sphere touches; ``first_contact`` (s) and ``last_release`` (s, the latest time a sphere left
+    the plate so far) are None until they happen."""
+
+    def __init__(self, z, radius, t):
+        self.radius = np.asarray(radius, dtype=float)
+        self.z_before = np.array(z, dtype=float)
+        self.t_before = float(t)
+        self.touching = np.zeros(len(self.z_before), bool)
+        self.first_contact = None
+        self.last_release = None
+
+    def observe(self, z, overlap, t):
+        touching = np.asarray(overlap) > 0.0
+        now = self.radius - np.asarray(z)            # the overlap (negative: the gap) at t
+        before = self.radius - self.z_before         # and at the step before
+        dt = t - self.t_before
+        if self.first_contact is None and touching.any():
+            came = touching & ~self.touching
+            self.first_contact = float(np.min(self.t_before + dt * _crossing(before[came], now[came])))
+        left = self.touching & ~touching
+        if left.any():
+            t_left = float(np.max(self.t_before + dt * _crossing(before[left], now[left])))
+            self.last_release = t_left if self.last_release is None else max(self.last_release, t_left)
+        self.touching = touching
+        self.z_before = np.array(z, dtype=float)
+        self.t_before = float(t)
+        return bool(touching.any())
+
+
+def _crossing(before, after):
+    """Where between two steps (0..1) an overlap going from ``before`` to ``after`` crosses 0 (linear)."""
+    span = after - before
+    frac = np.where(span != 0.0, -before / np.where(span != 0.0, span, 1.0), 1.0)
+    return np.clip(frac, 0.0, 1.0)
+
+
 def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
              rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, time_step=None, after_contact=0.03,
              separation_hold=SEPARATION_HOLD, threads=1, scale_bond_radius=False, vtk_interval=None,
              history_interval=HISTORY_INTERVAL, max_time=None, added_mass=0.0,
-             bond_formation_distance=None, contact_while_bonded=True, rolling_torque_cap=True,
+             bond_formation_distance=None, contact_while_bonded=True, rolling_torque="capped",
              label=None, plate_material=None):
     """One drop.  pot: folder (particles.csv, pot.json) or (x, radius, info); params: file or dict
     in paper units; drop_height in m.  The run stops ``separation_hold`` after the pot has left the
     plate (no plate contact; the rebound then follows from the ballistic flight of the centre of
     mass) or ``after_contact`` after the first contact.  ``added_mass`` (kg): the stem and leaves of a
     whole seedling, carried by the spheres in the top 20 % of the fill (:func:`add_top_mass`).
-    ``bond_formation_distance`` (m; None = 2 R_B), ``contact_while_bonded``, ``rolling_torque_cap``,
+    ``bond_formation_distance`` (m; None = 2 R_B), ``contact_while_bonded``, ``rolling_torque``,
     ``plate_material``: see :func:`drop_scenario`;
     with ``scale_bond_radius`` the formation distance scales with the bond radius.  ``label`` names the
     run in its progress bar and log lines (:class:`dem.progress.RunProgress`)."""
@@ -306,7 +354,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
                                 duration=est, threads=threads, time_step=time_step,
                                 bond_formation_distance=bond_formation_distance,
                                 contact_while_bonded=contact_while_bonded,
-                                rolling_torque_cap=rolling_torque_cap, plate_material=plate_material)
+                                rolling_torque=rolling_torque, plate_material=plate_material)
     threads_used = set_threads(threads)
     pot_mass = float(np.sum(sc.mass))
     sc.mass, sc.inertia, top = add_top_mass(sc.position, sc.radius, sc.mass, sc.inertia, added_mass)
@@ -373,34 +421,41 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
 
     class Recorder(Probe):
         """The drop's probe: a history row every ``every`` steps and at the steps nearest the paper's
-        1e-4 s storage grid, VTK frames, the plate contacts; stop rules: ``separation_hold`` after the
-        pot has left the plate, ``after_contact`` after the first contact."""
+        1e-4 s storage grid, VTK frames, the plate contacts; at every step the plate contacts' start and
+        end (:class:`PlateContactTimes`); stop rules: ``separation_hold`` after the pot has left the plate,
+        ``after_contact`` after the first contact."""
 
         def __init__(self):
             self.next_hist = every
             self.next_st = store_step_after(0)
             self.next_vtk = frames_every
-            self.first_contact = self.last_contact = self.separated_at = None
+            self.times = PlateContactTimes(sim.x[:, 2], sim.radius, sim.time)
+            self.separated_at = None
             self.held = None
+            self.next_step = sim.step + 1   # every step: the contact's start and end are tracked at each
 
         @property
-        def next_step(self):
-            return min(self.next_hist, self.next_st, self.next_vtk if self.next_vtk else 1 << 62)
+        def first_contact(self):
+            return self.times.first_contact
+
+        @property
+        def last_contact(self):
+            return self.times.last_release
 
         def observe(self, sim):
+            self.next_step = sim.step + 1
+            in_contact = self.times.observe(sim.x[:, 2], sim.wall_overlap[0], sim.time)
             stored = sim.step == self.next_st
-            n_on = sample(stored)
-            if stored:
-                self.next_st = store_step_after(sim.step)
-            if sim.step >= self.next_hist:
-                self.next_hist += every
+            if stored or sim.step >= self.next_hist:
+                sample(stored)
+                if stored:
+                    self.next_st = store_step_after(sim.step)
+                if sim.step >= self.next_hist:
+                    self.next_hist += every
             if self.next_vtk and sim.step >= self.next_vtk:
                 frames.append(frame_of(sim))
                 self.next_vtk += frames_every
-            if n_on:
-                if self.first_contact is None:
-                    self.first_contact = sim.time
-                self.last_contact = sim.time
+            if in_contact:
                 self.separated_at = None
             elif self.first_contact is not None and self.separated_at is None:
                 self.separated_at = sim.time
@@ -471,7 +526,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
         "bond_radius_scaled": bool(scale_bond_radius),
         "bond_formation_distance_mm": (sc.bonds["formation_distance"] * 1e3),
         "contact_while_bonded": bool(contact_while_bonded),
-        "rolling_torque_cap": bool(rolling_torque_cap),
+        "rolling_torque_cap": rolling_torque == "capped",
+        "rolling_torque": rolling_torque,
         "drop_height_mm": drop_height * 1e3,
         "start_gap_mm": gap * 1e3,
         "impact_velocity_m_s": v_impact,
@@ -631,9 +687,10 @@ def add_drop_arguments(p):
                    help="bond the spheres closer than this centre distance (default: 2 x the bond radius)")
     p.add_argument("--contact-while-bonded", action=argparse.BooleanOptionalAction, default=True,
                    help="spheres joined by an intact bond also push through Hertz-Mindlin (default: on)")
-    p.add_argument("--rolling-torque-cap", action=argparse.BooleanOptionalAction, default=True,
-                   help="cap each contact's rolling-friction torque at I |w| / dt (default: on; off: EDEM's "
-                        "constant torque as documented)")
+    p.add_argument("--rolling-torque", choices=ROLLING_TORQUES, default="capped",
+                   help="how EDEM's constant rolling-friction torque is applied: capped per contact at I |w| / dt, "
+                        "uncapped (EDEM's torque as documented) or implicit (per sphere in its half kicks: stops a "
+                        "spin without reversing it) (default: capped)")
     p.add_argument("--vtk-ms", type=float, default=None,
                    help="write a binary VTK frame every this many ms: OUTDIR/vtk/series.pvd (particles, "
                         "bonds, the plate; physical time) for ParaView (default: none)")
@@ -675,7 +732,7 @@ def run_drop_cli(args):
                        added_mass=added_g * 1e-3,
                        bond_formation_distance=None if fd is None else fd * 1e-3,
                        contact_while_bonded=getattr(args, "contact_while_bonded", True),
-                       rolling_torque_cap=getattr(args, "rolling_torque_cap", True))
+                       rolling_torque=getattr(args, "rolling_torque", "capped"))
     except (ScenarioError, BlowUpError) as exc:
         write_drop_failure(args.outdir, exc)
         raise
