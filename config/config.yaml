@@ -17,14 +17,15 @@ dem:
   n_particles: null            # null: fill the measured pot (pots.csv) at the paper's solid fraction (2587 here)
   particle_radius_mm: 1.3
   use_bulk_density: true       # particle density = Table 1's bulk density (357 kg/m^3)
-  rayleigh_fraction: 0.01     # the paper's "time step was 1%"
+  rayleigh_fraction: null     # the step chosen by convergence (docs/timestep.md); 0.01: the paper's "time step was 1%"
+  time_step_study: benchmarks/results/timestep_convergence.json   # the convergence study's result
   scale_bond_radius: false   # true for a coarse pot: bond radius scaled by sphere radius / 1.3 mm
   start_gap_mm: 0.5
   peak_force: stored          # the peak on the 1e-4 s save grid, as EDEM writes it (or `instantaneous`)
   # conventions EDEM leaves unstated (issue 13; the schema says what EDEM's manual documents for each)
   bond_formation_distance_mm: 5.12  # one fixed distance: about the paper's 42 027 bonds (41 568-41 950 on the 3 seeds, by machine), at every X11
   contact_while_bonded: false       # an intact bond alone carries its pair (no Hertz between them)
-  rolling_friction_torque: capped   # or `uncapped`: EDEM's constant torque without our I|w|/dt cap
+  rolling_friction_torque: implicit  # EDEM's constant rolling torque, applied per sphere in its half kicks (docs/timestep.md)
   # beyond EDEM's documented model (README, "Beside EDEM")
   bond_compressive_strength_MPa: null     # no compressive yield plateau
   bond_unloading_stiffness_ratio: 36.16   # hysteretic bonds: unloading stiffness u times the loading one X9

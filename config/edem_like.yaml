@@ -9,5 +9,8 @@
 # Extends config/config.yaml (Snakemake merges the two); results go to results_edem_like/.
 results_dir: results_edem_like
 dem:
+  rayleigh_fraction: 0.01             # the paper's step, at which this model was measured (its own convergence
+                                      # was not studied: the study of config.yaml's model does not apply)
+  rolling_friction_torque: capped     # the rolling torque as this model was run
   bond_unloading_stiffness_ratio: null   # EDEM's linear elastic bonds
   yield_pressure_pot_steel_MPa: null     # Hertz on the plate, as EDEM documents it

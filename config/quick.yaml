@@ -16,6 +16,7 @@ dem:
   peak_force: instantaneous
   bond_formation_distance_mm: null
   contact_while_bonded: true
+  rolling_friction_torque: capped
   bond_compressive_strength_MPa: null
   bond_unloading_stiffness_ratio: null
   yield_pressure_pot_steel_MPa: null

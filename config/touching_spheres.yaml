@@ -8,6 +8,9 @@
 # Extends config/config.yaml (Snakemake merges the two); results go to results_touching_spheres/.
 results_dir: results_touching_spheres
 dem:
+  rayleigh_fraction: 0.01             # the paper's step, at which this model was measured (its own convergence
+                                      # was not studied: the study of config.yaml's model does not apply)
+  rolling_friction_torque: capped     # the rolling torque as this model was run
   use_bulk_density: false
   peak_force: instantaneous
   bond_formation_distance_mm: null

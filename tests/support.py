@@ -25,11 +25,13 @@ def paper_table(name, **kw):
 def copy_project(dest: Path) -> Path:
     """A copy of what a user's clone holds that the workflow needs (not results or .snakemake)."""
     dest.mkdir(parents=True, exist_ok=True)
-    for item in ("Snakefile", "config", "workflow", "data", "profiles", "examples"):
+    for item in ("Snakefile", "config", "workflow", "data", "profiles", "examples",
+                 "benchmarks/results/timestep_convergence.json"):   # the time step the default config reads
         src = ROOT / item
         if src.is_dir():
             shutil.copytree(src, dest / item)
         else:
+            (dest / item).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / item)
     return dest
 

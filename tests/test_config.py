@@ -60,11 +60,16 @@ def test_long_strings_are_not_read():
 
 
 def test_nested_config_plans_through_snakemake(tmp_path):
-    """The README's kind of override, `--config 'dem={n_particles: 300}'`, plans (a dry run)."""
+    """The README's kind of override, `--config 'dem={n_particles: 300, ...}'`, plans (a dry run); without a
+    time step of its own, a pot of another resolution is refused, naming the key (potcal.timestep)."""
     work = copy_project(tmp_path / "p")
-    res = snakemake(work, "-n", "--config", "dem={n_particles: 300, seeds: [1]}", f"results_dir={tmp_path / 'out'}")
+    res = snakemake(work, "-n", "--config", "dem={n_particles: 300, seeds: [1], rayleigh_fraction: 0.05}",
+                    f"results_dir={tmp_path / 'out'}")
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
     assert "n300-r" in res.stdout                            # the 300-sphere packing is planned
+    assert not (tmp_path / "out").exists()
+    res = snakemake(work, "-n", "--config", "dem={n_particles: 300, seeds: [1]}", f"results_dir={tmp_path / 'out'}")
+    assert res.returncode != 0 and "config key 'dem.n_particles'" in res.stdout + res.stderr
     assert not (tmp_path / "out").exists()
 
 

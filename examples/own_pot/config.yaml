@@ -10,6 +10,12 @@
 #       --config results_dir=results_own_pot_quick                                   # quick resolution
 # Extends config/config.yaml (Snakemake merges them; `factors` is replaced as a whole).
 raw_dir: examples/own_pot/raw
+dem:
+  # this pot's X9 range (below) reaches beyond the 0.2-1.2 MN/m3 the time-step convergence study measured, so the
+  # workflow does not take its step by itself (docs/timestep.md): here it is set to the step the study chose, which
+  # held at its stiffest corner (X9 1.2, X11 2.6 mm; the stability limit there 45 % of the Rayleigh step) but was
+  # not measured at 1.6 MN/m3; rerun benchmarks/dem/timestep_convergence.py --configfile this file to check it
+  rayleigh_fraction: 0.1
 results_dir: results_own_pot
 optimisation:
   named_points: []            # the paper's optimum belongs to the paper's pot

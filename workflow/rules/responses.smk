@@ -43,7 +43,8 @@ if MODE == "dem":
             particles=f"{RES}/dem/packings/{DEM_TAG}/seed{{seed}}/particles.csv",
             info=f"{RES}/dem/packings/{DEM_TAG}/seed{{seed}}/pot.json",
         params:
-            dem=config["dem"],
+            # what the packing reads (potcal.dem_stage.PACKING_KEYS): another time step or bond law repacks nothing
+            dem={k: config["dem"][k] for k in PACKING_KEYS},
         threads: 1
         resources:  # enforced (potcal/limits.py) and sent to a cluster; measured: 45 s, 300 MB at paper resolution
             mem_mb=1000,

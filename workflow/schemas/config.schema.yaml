@@ -32,8 +32,9 @@ properties:
     type: object
     description: The DEM model of the pot and its drop test (responses = dem).
     default: {seeds: [1, 2, 3], n_particles: null, particle_radius_mm: 1.3, use_bulk_density: true,
-              rayleigh_fraction: 0.01, scale_bond_radius: false, start_gap_mm: 0.5, peak_force: stored,
-              bond_formation_distance_mm: 5.12, contact_while_bonded: false, rolling_friction_torque: capped,
+              rayleigh_fraction: null, time_step_study: benchmarks/results/timestep_convergence.json,
+              scale_bond_radius: false, start_gap_mm: 0.5, peak_force: stored,
+              bond_formation_distance_mm: 5.12, contact_while_bonded: false, rolling_friction_torque: implicit,
               bond_compressive_strength_MPa: null, bond_unloading_stiffness_ratio: 36.16,
               yield_pressure_pot_steel_MPa: 0.1,
               plate: {density_kg_m3: 7850, shear_modulus_MPa: 70000, poisson_ratio: 0.3}}
@@ -67,11 +68,23 @@ properties:
           of pot mass / sphere volume (false).
         default: true
       rayleigh_fraction:
-        type: number
+        type: [number, "null"]
         exclusiveMinimum: 0
         maximum: 1
-        description: Time step as a fraction of the Rayleigh step (benchmarks/dem/results/timestep.json).
-        default: 0.01
+        description: >-
+          The drop's time step as a fraction of the Rayleigh step. null (the default): the fraction the
+          time-step convergence study chose for this model (dem.time_step_study; docs/timestep.md): the largest
+          at which every observable at every measured height and design corner is within a third of its
+          seed-to-seed spread, and 0.5 %, of its converged value; refused for a model or factor ranges the study
+          did not measure. 0.01 is the paper's setting ("the time step was 1 %").
+        default: null
+      time_step_study:
+        type: string
+        description: >-
+          The result file of the time-step convergence study (benchmarks/dem/timestep_convergence.py) that a
+          null dem.rayleigh_fraction reads (its default_rayleigh_fraction, and the model and factor ranges it was
+          measured on); a relative path is taken from the working directory, else from the workflow's folder.
+        default: benchmarks/results/timestep_convergence.json
       scale_bond_radius:
         type: boolean
         description: >-
@@ -116,12 +129,16 @@ properties:
         default: false
       rolling_friction_torque:
         type: string
-        enum: [capped, uncapped]
+        enum: [capped, uncapped, implicit]
         description: >-
-          EDEM's constant directional torque -mu_r F_n R w/|w| per contact: capped (ours, the default) at
-          I |w| / dt per contact, so that one contact cannot reverse the spin within a step; uncapped: as
-          EDEM documents it (no cap is documented; the torque then reverses a slow spin every step).
-        default: capped
+          How EDEM's constant directional rolling torque -mu_r F_n R w/|w| is applied. implicit (the default):
+          summed over a sphere's contacts and applied in its half kicks so that it stops a spin and never
+          reverses it; a sphere whose other torques stay below its rolling resistance does not turn, at any
+          step (the one of the three that converges with the time step, docs/timestep.md). capped: per
+          contact, capped at I |w| / dt (the default before the step was chosen by convergence: a sphere
+          held by it creeps at a rate proportional to the step). uncapped: per contact, as EDEM documents it
+          (the torque then reverses a slow spin every step).
+        default: implicit
       bond_compressive_strength_MPa:
         type: [number, "null"]
         exclusiveMinimum: 0
