@@ -3,6 +3,7 @@
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/properties.smk"
+include: "workflow/rules/fits.smk"
 include: "workflow/rules/designs.smk"
 include: "workflow/rules/responses.smk"
 include: "workflow/rules/analysis.smk"

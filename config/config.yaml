@@ -6,10 +6,11 @@ results_dir: results         # output root
 paper_dir: data/raw/paper    # the paper's tables (replay mode and side-by-side comparison)
 responses: dem               # dem: run our DEM drop test per design point and seed; paper: replay the paper's Tables 4, 6, 8
 
-# The DEM model (responses: dem): the paper's resolution and its 1 % time-step policy, a bond-carried pot
-# (issue 13; README, "Beside EDEM"). The conventions EDEM leaves unstated are those identified on the paper's
-# Table 4 alone (benchmarks/edem_settings_scan.py); the bonds are hysteretic in compression, with u from the
-# 350 mm calibration (benchmarks/bond_yield_calibration.py, benchmarks/results/bond_hysteresis_calibration.json).
+# The DEM model (responses: dem): the paper's resolution, a bond-carried pot (README, "Beside EDEM"), at the time
+# step chosen by convergence (docs/timestep.md). The conventions EDEM leaves unstated are those identified on the
+# paper's Table 4 alone (benchmarks/edem_settings_scan.py); the bonds are hysteretic in compression. The numbers
+# beyond the paper's factors are fitted by the workflow to the data (results/dem/fits/): the formation distance to
+# the paper's bond count, the unloading ratio u to the measured rebound (workflow/rules/fits.smk).
 # Our earlier pot, whose touching spheres' Hertz contacts carry the load: config/touching_spheres.yaml;
 # the EDEM-like pot with EDEM's documented (elastic) bonds: config/edem_like.yaml.
 dem:
@@ -23,13 +24,14 @@ dem:
   start_gap_mm: 0.5
   peak_force: stored          # the peak on the 1e-4 s save grid, as EDEM writes it (or `instantaneous`)
   # conventions EDEM leaves unstated (issue 13; the schema says what EDEM's manual documents for each)
-  bond_formation_distance_mm: 5.12  # one fixed distance: about the paper's 42 027 bonds (41 568-41 950 on the 3 seeds, by machine), at every X11
+  bond_formation_distance_mm: null  # one distance at every X11, fitted to bond_count on the packings
+  bond_count: 42027                 # the paper's bond count
   contact_while_bonded: false       # an intact bond alone carries its pair (no Hertz between them)
   rolling_friction_torque: implicit  # EDEM's constant rolling torque, applied per sphere in its half kicks (docs/timestep.md)
   # beyond EDEM's documented model (README, "Beside EDEM")
   bond_compressive_strength_MPa: null     # no compressive yield plateau
-  bond_unloading_stiffness_ratio: 36.16   # hysteretic bonds: unloading stiffness u times the loading one X9
-  yield_pressure_pot_steel_MPa: 0.1       # Thornton's limit on the sphere-plate contacts: no first-touch spike
+  bond_unloading_stiffness_ratio: fit     # hysteretic bonds, unloading u times stiffer: u fitted to the measured rebound
+  yield_pressure_pot_steel_MPa: ultimate_stress   # Thornton's limit on the sphere-plate contacts: the pot's ultimate stress (X10's mid-range)
   plate: {density_kg_m3: 7850, shear_modulus_MPa: 70000, poisson_ratio: 0.3}   # the paper's steel plate
 
 edem_reproduction:            # beyond the paper: our DEM at EDEM's 35 published points (Tables 4, 6, 8)

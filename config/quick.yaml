@@ -15,6 +15,7 @@ dem:
   use_bulk_density: false
   peak_force: instantaneous
   bond_formation_distance_mm: null
+  bond_count: null                  # bonds below twice the bond radius (no fit to a count)
   contact_while_bonded: true
   rolling_friction_torque: capped
   bond_compressive_strength_MPa: null

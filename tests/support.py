@@ -13,7 +13,7 @@ PAPER = ROOT / "data" / "raw" / "paper"
 RAW = ROOT / "data" / "raw"
 # config ``dem``'s keys for the conventions EDEM leaves unstated and the model beyond EDEM's (what the
 # overlays touching_spheres.yaml, edem_like.yaml and quick.yaml set)
-DEM_CONVENTION_KEYS = ("bond_formation_distance_mm", "contact_while_bonded", "use_bulk_density", "peak_force",
+DEM_CONVENTION_KEYS = ("bond_formation_distance_mm", "bond_count", "contact_while_bonded", "use_bulk_density", "peak_force",
                        "bond_compressive_strength_MPa", "bond_unloading_stiffness_ratio",
                        "yield_pressure_pot_steel_MPa", "rolling_friction_torque")
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 from .errors import InputError
 
 MEASURABLE = {"restitution.pot_pot", "restitution.pot_steel", "static_friction.pot_pot", "static_friction.pot_steel"}
@@ -35,7 +37,10 @@ def coerce_command_line_strings(cfg, schema):
             return value
         types = node.get("type")
         types = [types] if isinstance(types, str) else list(types or [])
-        if isinstance(value, str) and types and "string" not in types:
+        # a string where the schema wants another type, or a string its pattern refuses (a number for a key
+        # that also takes one keyword): read it as YAML
+        if isinstance(value, str) and types and ("string" not in types or (
+                "pattern" in node and re.fullmatch(node["pattern"], value) is None)):
             if len(value) <= COMMAND_LINE_VALUE_MAX_CHARS:
                 try:
                     read = yaml.safe_load(value)

@@ -54,6 +54,8 @@ def model_conventions(settings: dict) -> dict:
     partial dict."""
     fd = settings.get("bond_formation_distance_mm")
     return {"bond_formation_distance": None if fd is None else float(fd) * 1e-3,
+            # a distance fitted to dem.bond_count was measured on the packing itself: not scaled again
+            "scale_formation_distance": settings.get("bond_count") is None,
             "contact_while_bonded": bool(settings.get("contact_while_bonded", True)),
             "rolling_torque": settings.get("rolling_friction_torque", "capped"),
             "plate_material": plate_material(settings)}
@@ -206,7 +208,7 @@ def reuse_drop(source_dir, run_id, factor_entries, settings: dict, target_drop_h
 
 
 def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, target_drop_height_mm, outdir,
-                   vtk_frame_interval_ms=None):
+                   vtk_frame_interval_ms=None, fits=()):
     """One drop of one design point on one packing; the outputs of potcal.model.drop plus our run record
     (and, with ``vtk_frame_interval_ms``, its ParaView frames in OUTDIR/vtk/, ms -> s here, once).
 
@@ -218,7 +220,11 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
     from .model.drop import run_drop, write_drop
     from .provenance import provenance, seal
 
+    from .calibration import with_fits
+
     point, stage, seed = split_run_id(run_id)
+    fit_records = [read_json(p) for p in fits]
+    config_settings, settings = settings, with_fits(settings, fit_records)
     design = pd.read_csv(design_csv)
     rows = design[design.run_id == point]
     if len(rows) != 1:
@@ -243,7 +249,11 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
     })
     if added_g:  # a seedling point; a pot run's summary is as before the added mass existed
         s.update({"specimen": str(row.get("specimen", "seedling")), "added_mass_g": added_g})
-    s["provenance"] = provenance(factor_entries, settings, target_drop_height_mm)
+    if fit_records:   # the fitted numbers this run used (results/dem/fits)
+        s["fits"] = {r["key"]: r["value"] for r in fit_records}
+    # the configuration's hash, as the workflow finds it when it plans ("fit" where a number is fitted: a refit
+    # reruns the runs through their inputs, the fit records)
+    s["provenance"] = provenance(factor_entries, config_settings, target_drop_height_mm)
     write_drop(result, outdir)
     e = s["restitution"]   # None where the pot did not leave the plate
     logging.getLogger(__name__).info(

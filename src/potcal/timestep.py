@@ -165,6 +165,14 @@ SAME_SWITCH = ("bond_formation_distance_mm", "bond_compressive_strength_MPa", "b
                "yield_pressure_pot_steel_MPa")
 
 
+def _switched_on(settings: dict, key: str) -> bool:
+    """Whether config ``dem``'s mechanism ``key`` is on: set to a number or to be fitted; the formation distance
+    is on where it is fixed or fitted to dem.bond_count (off: twice the bond radius)."""
+    if key == "bond_formation_distance_mm":
+        return settings.get(key) is not None or settings.get("bond_count") is not None
+    return settings.get(key) is not None
+
+
 def read_study(path) -> dict:
     """The convergence study's result file, with the keys :func:`resolve` reads checked."""
     path = Path(path)
@@ -203,7 +211,7 @@ def resolve(settings: dict, factors, study_path) -> tuple[float, str]:
                              f"({key}: {model[key]!r}), or a dem.rayleigh_fraction of its own (0.01 is the paper's)",
                              key=f"dem.{key}", got=settings.get(key))
     for key in SAME_SWITCH:
-        if key in model and (settings.get(key) is None) != (model[key] is None):
+        if key in model and _switched_on(settings, key) != _switched_on(model, key):
             state = "off (null)" if model[key] is None else "on"
             raise InputError("config", f"dem.{key} {state}, as in the model the time-step study {study_path} was "
                              "measured on, or a dem.rayleigh_fraction of its own (0.01 is the paper's)",

@@ -12,6 +12,7 @@ sys.path.insert(0, str(Path(workflow.basedir) / "src"))  # importable without an
 
 from potcal.config import check_config, coerce_command_line_strings  # noqa: E402
 from potcal.errors import InputError  # noqa: E402
+from potcal.calibration import fits_wanted  # noqa: E402
 from potcal.dem_stage import PACKING_KEYS  # noqa: E402
 from potcal.layout import CALIBRATION_STAGES, RUN_ID_PATTERN, Layout, dem_run_ids, packing_tag, stage_of  # noqa: E402
 from potcal.sheets import SHEETS, read_raw_dir  # noqa: E402
@@ -41,10 +42,16 @@ def input_path(path):
 
 MODE = config["responses"]
 if MODE == "dem":
-    # the drop's time step: dem.rayleigh_fraction, or (null) the one the convergence study chose for this model
-    # (potcal/timestep.py); the number goes into the runs' parameters, so another choice reruns them
+    # the model's numbers that the configuration derives rather than states (potcal/calibration.py): the plate's
+    # limiting pressure as the pot's ultimate stress; the fits (bond formation distance, unloading ratio) are
+    # jobs (fits.smk).  The drop's time step: dem.rayleigh_fraction, or (null) the one the convergence study
+    # chose for this model (potcal/timestep.py).  The numbers go into the runs' parameters, so another choice
+    # reruns them.
+    from potcal.calibration import check_fit_settings, resolve_yield_pressure  # noqa: E402
     from potcal.timestep import resolve as _resolve_time_step  # noqa: E402
 
+    config["dem"] = resolve_yield_pressure(config["dem"], config["factors"])
+    check_fit_settings(config["dem"])
     config["dem"]["rayleigh_fraction"], _ = _resolve_time_step(config["dem"], config["factors"],
                                                                input_path(config["dem"]["time_step_study"]))
 RAW = input_path(config["raw_dir"])

@@ -42,6 +42,7 @@ rule report:
         dem=[*DEM_FILES.values(), *DEM_FIGURES.values()] if MODE == "dem" else [],
         discrepancy=[*DISC_FILES.values(), *DISC_FIGURES.values()] if MODE == "dem" else [],
         edem=[*EDEM_FILES.values()] if MODE == "dem" and EDEM_ENABLED else [],
+        fits=[*FIT_RECORDS, *FIT_FIGURES],
         responses=[f"{OUT}/responses/{s}.csv" for s in STAGES],
         properties=f"{PROPS}/properties.json",
     output:

@@ -62,6 +62,7 @@ if MODE == "dem":
             particles=lambda wc: packing_of(wc.run_id),
             same_drop=same_drop_as,   # a drop an earlier run computes: its outputs are copied
             set_aside=set_aside_markers,   # where this run's record was found stale: its folder set aside
+            fits=FIT_RECORDS,   # the model's fitted numbers (fits.smk)
         output:
             summary=f"{OUT}/runs/{{run_id}}/summary.json",
             history=f"{OUT}/runs/{{run_id}}/force_history.csv",

@@ -34,9 +34,9 @@ properties:
     default: {seeds: [1, 2, 3], n_particles: null, particle_radius_mm: 1.3, use_bulk_density: true,
               rayleigh_fraction: null, time_step_study: benchmarks/results/timestep_convergence.json,
               scale_bond_radius: false, start_gap_mm: 0.5, peak_force: stored,
-              bond_formation_distance_mm: 5.12, contact_while_bonded: false, rolling_friction_torque: implicit,
-              bond_compressive_strength_MPa: null, bond_unloading_stiffness_ratio: 36.16,
-              yield_pressure_pot_steel_MPa: 0.1,
+              bond_formation_distance_mm: null, bond_count: 42027, contact_while_bonded: false,
+              rolling_friction_torque: implicit, bond_compressive_strength_MPa: null,
+              bond_unloading_stiffness_ratio: fit, yield_pressure_pot_steel_MPa: ultimate_stress,
               plate: {density_kg_m3: 7850, shear_modulus_MPa: 70000, poisson_ratio: 0.3}}
     additionalProperties: false
     properties:
@@ -110,14 +110,23 @@ properties:
         type: [number, "null"]
         exclusiveMinimum: 0
         description: >-
-          Centre distance [mm] below which two spheres are bonded when the drop starts; null: twice the
-          bond radius (the bond disc's diameter, our rule, so the bond count follows X11). EDEM bonds the
-          pairs "in contact" by a contact radius that its manual says must be set larger than the physical
-          radius; the paper states neither it nor the rule, and reports 42 027 bonds for every design
-          (5.12 mm gives 41 950, 41 908 and 41 568 bonds on the
-          packings of seeds 1-3 at the paper's resolution, within 1.1 % of it). Scaled with the bond radius when
-          scale_bond_radius is true.
-        default: 5.12
+          Centre distance [mm] below which two spheres are bonded when the drop starts, as a fixed number
+          (scaled with the bond radius when scale_bond_radius is true). null with dem.bond_count null: twice
+          the bond radius (the bond disc's diameter, our first rule, so the bond count follows X11). null with
+          a dem.bond_count (the default): fitted by the workflow to that count on the study's packings
+          (results/dem/fits/bond_formation.json). EDEM bonds the pairs "in contact" by a contact radius that its
+          manual says must be set larger than the physical radius; the paper states neither it nor the rule.
+        default: null
+      bond_count:
+        type: [integer, "null"]
+        minimum: 1
+        description: >-
+          The number of bonds the pot should carry, to which the workflow fits the bond formation distance
+          (the mean over the packings' seeds; rule fit_bond_formation); null: no fit (a fixed
+          dem.bond_formation_distance_mm, or twice the bond radius). 42027: the paper's count, the same for
+          every design. Needs dem.bond_formation_distance_mm null; the fitted distance is the packing's own (not
+          scaled by scale_bond_radius).
+        default: 42027
       contact_while_bonded:
         type: boolean
         description: >-
@@ -151,28 +160,34 @@ properties:
           grow less than linearly with the impact speed.
         default: null
       bond_unloading_stiffness_ratio:
-        type: [number, "null"]
+        type: [number, "null", string]
         minimum: 1
         maximum: 10000
+        pattern: "^fit$"      # the one string it takes
         description: >-
           Beyond EDEM's documented model: a bond's unloading (and tensile) normal stiffness over its loading
           one, X9 (Walton and Braun's hysteresis, in a bond). A compressed bond keeps the permanent set
           (1 - 1/u) of its largest compression and dissipates that share of the work done on it, so that the
-          force is set by X9 and the rebound by u (about 1/e^2 for one bond). null or 1: off, the bonds stay
-          linear elastic as EDEM's manual documents them. 36.16: the 350 mm calibration's value
-          (benchmarks/results/bond_hysteresis_calibration.json).
-        default: 36.16
+          force is set by X9 and the rebound by u. fit (the default): the workflow fits u so that the DEM
+          pot's whole-pot restitution at the calibration height, at the study's base point (every factor at
+          its average value), on the study's packings, equals the measured pot-steel restitution of
+          bounce.csv at that height (rule fit_unloading_ratio, results/dem/fits/unloading_ratio.json). A
+          number: that u. null or 1: off, the bonds stay linear elastic as EDEM's manual documents them.
+        default: fit
       yield_pressure_pot_steel_MPa:
-        type: [number, "null"]
+        type: [number, "null", string]
         exclusiveMinimum: 0
         maximum: 100000
+        pattern: "^ultimate_stress$"      # the one string it takes
         description: >-
           Beyond EDEM's documented model: Thornton's limiting contact pressure [MPa] of every sphere-plate
           contact (Hertz up to the yield overlap, then elastic-perfectly plastic, unloading on Thornton's
-          curve). null: off, Hertz as EDEM's manual documents it. In a bond-carried pot 0.1 MPa takes away
-          the 0.1 ms first-touch spike of the bottom spheres, so that the stored peak is the body's pulse at
-          every height (README, 'Beside EDEM'); the bond calibrations in benchmarks/ use it.
-        default: 0.1
+          curve). ultimate_stress (the default): the pot material's ultimate stress, the mid-range of the
+          ultimate_stress factor's levels (Table 3's X10: 0.11 MPa), taken as the stress at which the pot
+          yields on the plate (an identification, not a fit; 0.1 MPa was set by hand before). A number: that
+          pressure. null: off, Hertz as EDEM's manual documents it. In a bond-carried pot the limit takes away
+          the 0.1 ms first-touch spike of the bottom spheres, so that the stored peak is the body's pulse.
+        default: ultimate_stress
       plate:
         type: object
         description: >-

@@ -12,7 +12,7 @@ def step(sm):
     dem_stage.simulate_point(sm.input.design, sm.wildcards.run_id, Path(sm.input.particles).parent,
                              sm.params.factors, sm.params.dem, sm.params.target_drop_height_mm,
                              Path(sm.output.summary).parent,
-                             vtk_frame_interval_ms=sm.params.vtk_frame_interval_ms)
+                             vtk_frame_interval_ms=sm.params.vtk_frame_interval_ms, fits=list(sm.input.fits))
 
 
 run(step, snakemake)  # noqa: F821

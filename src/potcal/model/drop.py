@@ -321,7 +321,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
              separation_hold=SEPARATION_HOLD, threads=1, scale_bond_radius=False, vtk_interval=None,
              history_interval=HISTORY_INTERVAL, max_time=None, added_mass=0.0,
              bond_formation_distance=None, contact_while_bonded=True, rolling_torque="capped",
-             label=None, plate_material=None):
+             label=None, plate_material=None, scale_formation_distance=True):
     """One drop.  pot: folder (particles.csv, pot.json) or (x, radius, info); params: file or dict
     in paper units; drop_height in m.  The run stops ``separation_hold`` after the pot has left the
     plate (no plate contact; the rebound then follows from the ballistic flight of the centre of
@@ -329,7 +329,8 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     whole seedling, carried by the spheres in the top 20 % of the fill (:func:`add_top_mass`).
     ``bond_formation_distance`` (m; None = 2 R_B), ``contact_while_bonded``, ``rolling_torque``,
     ``plate_material``: see :func:`drop_scenario`;
-    with ``scale_bond_radius`` the formation distance scales with the bond radius.  ``label`` names the
+    with ``scale_bond_radius`` the formation distance scales with the bond radius (unless
+    ``scale_formation_distance`` is False: a distance fitted on this very packing).  ``label`` names the
     run in its progress bar and log lines (:class:`dem.progress.RunProgress`)."""
     from dem.progress import RunProgress
     from dem.runner import (Probe, bond_elastic_energy, build_simulation, contact_elastic_energy, run_loop,
@@ -346,7 +347,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     drop_height = float(drop_height)
     if scale_bond_radius:
         si = dict(si, bond_radius=si["bond_radius"] * radius / PAPER_RADIUS)
-        if bond_formation_distance is not None:
+        if bond_formation_distance is not None and scale_formation_distance:
             bond_formation_distance = bond_formation_distance * radius / PAPER_RADIUS
     fall_time = math.sqrt(2.0 * max(drop_height - min(start_gap, drop_height), 0.0) / GRAVITY)
     est = (math.sqrt(2 * min(start_gap, drop_height) / GRAVITY) if drop_height > 0 else 0) + after_contact + 0.01
