@@ -171,17 +171,16 @@ def _merged(*overlays):
 
 
 def test_the_default_is_the_table_4_pot_with_its_calibration_s_hysteretic_bonds():
-    """config.yaml: the conventions identified on Table 4 (a fixed formation distance, no Hertz between
-    bonded spheres, the bulk density, the save-grid peak), and u and the plate's limiting pressure those
-    of the calibration it names (its JSON)."""
-    import json
+    """config.yaml: the conventions identified on Table 4 (one formation distance at every X11, no Hertz
+    between bonded spheres, the bulk density, the save-grid peak), with the numbers beyond the paper's
+    factors left to the workflow's fits (issue 36): the formation distance fitted to the paper's bond
+    count, u to the measured rebound, the plate's limiting pressure the pot's ultimate stress."""
     dem = _merged()["dem"]
     assert dem["contact_while_bonded"] is False and dem["use_bulk_density"] is True
-    assert dem["peak_force"] == "stored" and dem["bond_formation_distance_mm"] == 5.12
-    solution = json.loads((ROOT / "benchmarks/results/bond_hysteresis_calibration.json").read_text())
-    solution = solution["solution_parameters"]
-    assert dem["bond_unloading_stiffness_ratio"] == solution["bond_unloading_stiffness_ratio"]
-    assert dem["yield_pressure_pot_steel_MPa"] == solution["yield_pressure_pot_steel_MPa"]
+    assert dem["peak_force"] == "stored"
+    assert dem["bond_formation_distance_mm"] is None and dem["bond_count"] == 42027
+    assert dem["bond_unloading_stiffness_ratio"] == "fit"
+    assert dem["yield_pressure_pot_steel_MPa"] == "ultimate_stress"
     assert dem["bond_compressive_strength_MPa"] is None
 
 
@@ -209,19 +208,20 @@ def test_the_schema_s_defaults_are_the_default_study():
     assert partial["dem"] == dict(CONFIG["dem"], seeds=[1])
 
 
-@pytest.mark.parametrize("overlay, results_dir, formation, bonded_hertz, bulk, peak, u, plate_yield", [
-    ("edem_like.yaml", "results_edem_like", 5.12, False, True, "stored", None, None),
+@pytest.mark.parametrize("overlay, results_dir, bond_count, bonded_hertz, bulk, peak, u, plate_yield", [
+    ("edem_like.yaml", "results_edem_like", 42027, False, True, "stored", None, None),
     ("touching_spheres.yaml", "results_touching_spheres", None, True, False, "instantaneous", None, None),
 ])
-def test_the_overlays_are_valid_configs_with_the_conventions_they_name(overlay, results_dir, formation,
+def test_the_overlays_are_valid_configs_with_the_conventions_they_name(overlay, results_dir, bond_count,
                                                                         bonded_hertz, bulk, peak, u, plate_yield):
     """edem_like.yaml (EDEM's elastic bonds on the Table 4 conventions) and touching_spheres.yaml (our
     pot before issue 13) over config.yaml: valid, merged rather than replacing (the seeds kept)."""
     cfg = _merged(overlay)
     dem = cfg["dem"]
     assert cfg["results_dir"] == results_dir
-    assert (dem["bond_formation_distance_mm"], dem["contact_while_bonded"], dem["use_bulk_density"],
-            dem["peak_force"]) == (formation, bonded_hertz, bulk, peak)
+    assert dem["bond_formation_distance_mm"] is None
+    assert (dem["bond_count"], dem["contact_while_bonded"], dem["use_bulk_density"],
+            dem["peak_force"]) == (bond_count, bonded_hertz, bulk, peak)
     assert (dem["bond_unloading_stiffness_ratio"], dem["yield_pressure_pot_steel_MPa"]) == (u, plate_yield)
     assert dem["bond_compressive_strength_MPa"] is None
     assert dem["seeds"] == CONFIG["dem"]["seeds"]          # merged, not replaced
