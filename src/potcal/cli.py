@@ -19,9 +19,91 @@ def _refuse_file_as_folder(path, option):
         raise ScenarioError(f"{option}: {path} is a file; expected a folder (new or existing)")
 
 
+def _require_positive(option, value, allow_none=False):
+    """A finite number > 0 for ``option`` (None allowed where ``allow_none``), else a ScenarioError naming it."""
+    import math
+    from dem.errors import ScenarioError
+    if value is None and allow_none:
+        return
+    if not (math.isfinite(value) and value > 0):
+        raise ScenarioError(f"{option}: must be a positive number, got {value:g}")
+
+
+MAX_BOND_RADII = 10_000       # rows of the bond table (the default range has 9)
+
+
+def _check_pot_options(args):
+    """The pot's shape and counts, checked here before the model builds anything (issue 39)."""
+    from dem.errors import ScenarioError
+    for option in ("top_side_mm", "bottom_side_mm", "height_mm", "mass_g"):
+        _require_positive("--" + option.replace("_", "-"), getattr(args, option))
+    _require_positive("--radius", args.radius, allow_none=True)
+    if args.n_particles is not None and args.n_particles < 1:
+        raise ScenarioError(f"--n-particles: must be at least 1, got {args.n_particles}")
+    if args.threads < 1:
+        raise ScenarioError(f"--threads: must be at least 1, got {args.threads}")
+
+
+def _bond_radii(args):
+    """The bond radii of ``potcal bonds`` (mm): --min-mm to --max-mm by --step-mm, each checked and the
+    count bounded before the range is built."""
+    import numpy as np
+    from dem.errors import ScenarioError
+    for option in ("min_mm", "max_mm", "step_mm"):
+        _require_positive("--" + option.replace("_", "-"), getattr(args, option))
+    if args.max_mm < args.min_mm:
+        raise ScenarioError(f"--max-mm: must be at least --min-mm ({args.min_mm:g}), got {args.max_mm:g}")
+    if (args.max_mm - args.min_mm) / args.step_mm + 1 > MAX_BOND_RADII:
+        raise ScenarioError(f"--step-mm: at most {MAX_BOND_RADII} bond radii from --min-mm to --max-mm, got "
+                            f"{(args.max_mm - args.min_mm) / args.step_mm + 1:.3g} with {args.step_mm:g}")
+    return np.round(np.arange(args.min_mm, args.max_mm + 1e-9, args.step_mm), 4)
+
+
+def _refuse_writing_over_the_pot(args):
+    """The bond table and its plot go beside or away from the pot, never over its particles.csv or pot.json."""
+    from pathlib import Path
+    from dem.errors import ScenarioError
+    from .safe_paths import real
+    inputs = {real(Path(args.pot) / name) for name in ("particles.csv", "pot.json")}
+    for option, path in (("-o/--output", args.output), ("--plot", args.plot)):
+        if path is not None and real(path) in inputs:
+            raise ScenarioError(f"{option}: {path} is an input of the command (the pot); choose another file")
+
+
+def _check_parameter_file(path):
+    """A drop's parameter file bounded before the model reads it: size, and for YAML the aliases, depth and
+    leading-zero integers (potcal.bounded_yaml); an InputError's message becomes a ScenarioError's."""
+    from pathlib import Path
+    from dem.errors import ScenarioError
+    from .bounded_yaml import check_yaml_text, read_text_bounded
+    from .errors import InputError
+    if not Path(path).is_file():
+        return                        # the model names a missing file itself
+    try:
+        text = read_text_bounded(path, "parameter file")
+        if Path(path).suffix.lower() != ".json":
+            check_yaml_text(text, path)
+        else:
+            _check_json_depth(text, path)
+    except InputError as exc:
+        raise ScenarioError(f"--params: {str(exc).replace('config key', 'key', 1)}") from None
+
+
+def _check_json_depth(text, path):
+    """JSON that Python's recursive reader can take (a syntax error is left to the model, which names it)."""
+    from .errors import InputError
+    try:
+        json.loads(text)
+    except RecursionError:
+        raise InputError(path, "JSON nested less deep than Python's reader allows", got="too deep") from None
+    except ValueError:
+        pass
+
+
 def _cmd_pot(args):
     from .model.pot import build_pot
     _refuse_file_as_folder(args.outdir, "-o/--outdir")
+    _check_pot_options(args)
     from .model.pot import Frustum
     frustum = Frustum(top_side=args.top_side_mm * 1e-3, bottom_side=args.bottom_side_mm * 1e-3,
                       height=args.height_mm * 1e-3)
@@ -34,10 +116,10 @@ def _cmd_pot(args):
 
 
 def _cmd_bonds(args):
-    import numpy as np
     from .model.pot import PAPER_RADIUS, bond_count_table, read_pot, write_bond_table
+    radii = _bond_radii(args)
+    _refuse_writing_over_the_pot(args)
     x, radius, _ = read_pot(args.pot)
-    radii = np.round(np.arange(args.min_mm, args.max_mm + 1e-9, args.step_mm), 4)
     # coarse pots: the paper's bond radii scaled by sphere radius / 1.3 mm (as drop does by default)
     rows = bond_count_table(x, radius, radii, scale=1.0 if args.no_scale else radius / PAPER_RADIUS)
     write_bond_table(args.output, rows, plot=args.plot)
@@ -55,6 +137,7 @@ def _cmd_sensor(args):
 
 def _cmd_drop(args):
     from .model.drop import run_drop_cli
+    _check_parameter_file(args.params)
     run_drop_cli(args)
 
 

@@ -27,12 +27,16 @@ def _fits(value, types) -> bool:
 def coerce_command_line_strings(cfg, schema):
     """Snakemake reads a nested ``--config`` value (``dem={n_particles: 300}``) with YAML's base loader,
     so its leaves arrive as strings (``'300'``).  Where the schema wants anything but a string, a string
-    leaf is read as YAML (the safe loader) and replaced by what it reads as when that has a type the
-    schema allows; otherwise it is left for the schema to refuse with its own message.  Values the schema
-    types as strings are never touched.  Returns ``cfg``, changed in place."""
-    import yaml
+    leaf is read as YAML 1.2 (bounded, a leading-zero integer refused naming the key: potcal.bounded_yaml)
+    and replaced by what it reads as when that has a type the schema allows; otherwise it is left for the
+    schema to refuse with its own message.  Values the schema types as strings are never touched.  Returns
+    ``cfg``, changed in place."""
+    from dem.errors import ScenarioError
+    from dem.yaml12 import load_yaml
 
-    def walk(value, node):
+    from .bounded_yaml import check_yaml_text, plain
+
+    def walk(value, node, key=None):
         if not isinstance(node, dict):
             return value
         types = node.get("type")
@@ -42,9 +46,10 @@ def coerce_command_line_strings(cfg, schema):
         if isinstance(value, str) and types and ("string" not in types or (
                 "pattern" in node and re.fullmatch(node["pattern"], value) is None)):
             if len(value) <= COMMAND_LINE_VALUE_MAX_CHARS:
+                check_yaml_text(value, "--config", key)
                 try:
-                    read = yaml.safe_load(value)
-                except yaml.YAMLError:
+                    read = plain(load_yaml(value))
+                except ScenarioError:
                     return value
                 if _fits(read, types):
                     value = read
@@ -55,16 +60,21 @@ def coerce_command_line_strings(cfg, schema):
             extra = node.get("additionalProperties")
             for k in list(value):
                 sub = props.get(k, extra if isinstance(extra, dict) else None)
-                value[k] = walk(value[k], sub)
+                value[k] = walk(value[k], sub, f"{key}.{k}" if key else str(k))
         elif isinstance(value, list) and isinstance(node.get("items"), dict):
             for i, item in enumerate(value):
-                value[i] = walk(item, node["items"])
+                value[i] = walk(item, node["items"], f"{key}[{i}]")
         return value
 
     return walk(cfg, schema)
 
 
-def check_config(cfg: dict, source="config") -> None:
+def check_config(cfg: dict, source="config", base=None) -> None:
+    """The cross-key rules; first, that the results folder is clear of the inputs and of the repository at
+    ``base`` (the workflow's folder; default this clone): :func:`potcal.safe_paths.check_results_dir`."""
+    from .safe_paths import check_results_dir
+
+    check_results_dir(cfg, source, base)
     factors = cfg.get("factors") or []
     if len(factors) < 2:
         raise InputError(source, "at least two screening factors", key="factors", got=len(factors))

@@ -85,6 +85,10 @@ def main(argv=None) -> int:
     ap.add_argument("report", help="the report's HTML file (results/<responses>/report.html)")
     ap.add_argument("--chromium", default=None, help="Chromium binary (default: chromium on PATH)")
     args = ap.parse_args(argv)
+    if not Path(args.report).is_file():
+        print(f"error: report: {args.report}: no such file (the report's HTML, results/<responses>/report.html)",
+              file=sys.stderr)
+        return 2
     res = check(Path(args.report), args.chromium)
     print(json.dumps(res, indent=1))
     return 1 if res["problems"] else 0

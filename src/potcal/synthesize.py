@@ -48,6 +48,7 @@ STATED_DETECTION = {
 }
 WATER_RANGE = (58.78, 62.47)
 N_PHASES = 256
+SHEET_FILES = {s.filename for s in SHEETS.values()} | {"provenance.csv"}   # what a data folder holds
 
 
 def _solve(fun, target, lo, hi):
@@ -61,14 +62,19 @@ def _solve(fun, target, lo, hi):
     return brentq(lambda x: fun(x) - target, lo, hi, xtol=1e-10 * max(abs(hi), 1.0))
 
 
-def planted_value(effect, magnitude, em: Emulator, beta, mass):
-    """The candidate's relative parameter (as in the discrepancy catalogue) for magnitude M."""
-    from potcal.model.effective_contact import drop_response, saturated_fraction
-
+def check_magnitude(effect, magnitude) -> None:
+    """The magnitude within the effect's range (``MAGNITUDES``)."""
     lo_m, hi_m = MAGNITUDES[effect][1]
     if not lo_m - 1e-12 <= magnitude <= hi_m + 1e-12:
         raise InputError(None, f"for {effect} a magnitude in [{lo_m:g}, {hi_m:g}] ({MAGNITUDES[effect][0]})",
                          option="--magnitude", got=magnitude)
+
+
+def planted_value(effect, magnitude, em: Emulator, beta, mass):
+    """The candidate's relative parameter (as in the discrepancy catalogue) for magnitude M."""
+    from potcal.model.effective_contact import drop_response, saturated_fraction
+
+    check_magnitude(effect, magnitude)
     if effect in ("none", "force_offset", "added_mass", "sensor_drift") or magnitude == 0:
         return float(magnitude)
     h = em.reference_height_m
@@ -232,6 +238,95 @@ def synthesize(effect="none", magnitude=0.0, seed=0, noise_cv=0.05, out_dir="syn
     return truth
 
 
+MAX_TRIALS = 10_000          # per specimen and height, and rebounds per height: far more than a lab drops
+MAX_HEIGHTS = 100
+TRUTH_KEYS = {"effect", "magnitude", "candidate_parameter", "irreducible_rmse_N"}   # what synthesize writes
+
+
+def check_options(a) -> None:
+    """The numbers of the command line, before anything is drawn: the magnitude in the effect's range, a seed
+    numpy takes, bounded counts."""
+    check_magnitude(a.effect, a.magnitude)
+    if a.seed < 0:
+        raise InputError(None, "a seed >= 0", option="--seed", got=a.seed)
+    for option, value in (("--trials-per-height", a.trials_per_height), ("--rebounds-per-height",
+                                                                           a.rebounds_per_height)):
+        if value > MAX_TRIALS:
+            raise InputError(None, f"at most {MAX_TRIALS}", option=option, got=value)
+    if len(a.heights_mm) > MAX_HEIGHTS:
+        raise InputError(None, f"at most {MAX_HEIGHTS} drop heights", option="--heights-mm", got=len(a.heights_mm))
+
+
+def _is_truth_file(path) -> bool:
+    """Whether ``path`` is a truth JSON that potcal synthesize wrote (the only file --force replaces)."""
+    import json
+
+    from .bounded_yaml import read_text_bounded
+    try:
+        data = json.loads(read_text_bounded(path, "truth JSON"))
+    except (InputError, ValueError, RecursionError):
+        return False
+    return isinstance(data, dict) and TRUTH_KEYS <= set(data)
+
+
+def _file_in_the_way(folder):
+    """The nearest existing path at or above ``folder`` where that is not a folder (None where it is)."""
+    for p in (folder, *folder.parents):
+        if p.exists():
+            return None if p.is_dir() else p
+    return None
+
+
+def check_targets(out, truth, sheets, force=False) -> None:
+    """Refuse to write over what synthesize did not write (issue 39): ``out`` (-o) that already holds sheets
+    (pots.csv, ..., provenance.csv), unless ``force``, and even then one in the repository's data folder or
+    one that would keep sheets of another data set beside the new ones; a ``truth`` (--truth) that exists
+    (with ``force``: unless it is a truth synthesize wrote) or lies inside ``out`` or the repository's data
+    folder.  Each message names the option and the path."""
+    from .safe_paths import REPO_ROOT
+
+    out, truth, data = Path(out), Path(truth), REPO_ROOT / "data"
+    for option, path in (("-o/--out", out), ("--truth", truth.parent)):
+        blocking = _file_in_the_way(path)
+        if blocking is not None:
+            raise InputError(None, "a path through folders (new or existing)", option=option,
+                             got=f"{blocking} is a file")
+    _check_truth_place(truth, out, data)
+    _check_sheet_folder(out, sheets, force, data)
+    if truth.is_dir() or (truth.exists() and not (force and _is_truth_file(truth))):
+        raise InputError(None, "a new file (--force replaces a truth file potcal synthesize wrote)",
+                         option="--truth", got=f"{truth} exists")
+
+
+def _check_truth_place(truth, out, data):
+    """The truth outside the sheets' folder (nothing there may reveal it) and the repository's data folder."""
+    from .safe_paths import inside
+
+    for folder, what in ((out, "--out (nothing in the data folder may reveal the truth)"),
+                         (data, f"the repository's data folder {data}")):
+        if inside(truth, folder):
+            raise InputError(None, f"a file outside {what}", option="--truth", got=str(truth))
+
+
+def _check_sheet_folder(out, sheets, force, data):
+    """-o: new or without sheets; with --force, outside the repository's data folder, and every sheet there
+    one that is written now (no sheet of another data set left beside the new ones)."""
+    from .safe_paths import inside
+
+    held = sorted(p.name for p in out.iterdir() if p.name in SHEET_FILES) if out.is_dir() else []
+    if held and not force:
+        raise InputError(None, "a new folder, or one without sheets (--force replaces them)", option="-o/--out",
+                         got=f"{out} holds {', '.join(held)}")
+    if held and inside(out, data):
+        raise InputError(None, f"a folder outside the repository's data folder {data} (its sheets are never "
+                               "replaced, not even with --force)", option="-o/--out", got=str(out))
+    kept = [name for name in held if name not in {SHEETS[k].filename for k in sheets if k in SHEETS}]
+    if kept:
+        raise InputError(None, "a folder whose sheets are all replaced (--force would keep "
+                               f"{', '.join(kept)} of another data set beside the new ones: remove them)",
+                         option="-o/--out", got=str(out))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="potcal synthesize", description=__doc__.split("\n\n")[0])
     ap.add_argument("--effect", default="none", choices=EFFECTS)
@@ -248,12 +343,13 @@ def main(argv=None):
     ap.add_argument("--sheets", nargs="+", default=["pots", "bounce", "tilt", "impacts"])
     ap.add_argument("--columns", nargs="*", default=["pot_id", "water_content_pct", "order"],
                     help="optional impacts.csv columns to write")
+    ap.add_argument("--force", action="store_true",
+                    help="replace the sheets in an existing -o folder (never in the repository's data folder) "
+                         "and a truth file written by an earlier run")
     a = ap.parse_args(argv)
-    if Path(a.truth).resolve().parent == Path(a.out).resolve():
-        print("error: --truth must not be inside --out (nothing in the data folder may reveal the truth)",
-              file=sys.stderr)
-        return 2
     try:
+        check_options(a)
+        check_targets(a.out, a.truth, a.sheets, a.force)
         synthesize(a.effect, a.magnitude, a.seed, a.noise_cv, a.out, a.truth, a.emulator, a.heights_mm,
                    a.trials_per_height, a.rebounds_per_height, sheets=a.sheets, columns=a.columns)
     except InputError as exc:

@@ -21,13 +21,25 @@ from potcal.edem_reproduction import TABLE_FILES as EDEM_TABLE_FILES  # noqa: E4
 
 BASE = Path(workflow.basedir)  # the workflow's folder (Snakefile, config/, data/raw/, workflow/)
 
+# --cores 0 would wait forever; every config file given is read again, bounded (size, aliases, depth) and by
+# YAML 1.2 (1e-2 a number, 010 refused), before anything walks it, and replaces Snakemake's YAML 1.1 reading
+from potcal import config_files  # noqa: E402
+from potcal.config import COMMAND_LINE_VALUE_MAX_CHARS  # noqa: E402
+
+config_files.check_cores(workflow.resource_settings.cores)
+CONFIG_AS_YAML12 = config_files.config_as_yaml12(
+    BASE / "config" / "config.yaml", workflow.overwrite_configfiles, workflow.config_settings.config,
+    workflow.config_settings.replace_workflow_config, COMMAND_LINE_VALUE_MAX_CHARS)
+
 configfile: str(BASE / "config" / "config.yaml")
+
+config_files.replace_config(config, CONFIG_AS_YAML12)
 
 
 # nested --config values arrive as strings: read them by the type the schema gives them
 coerce_command_line_strings(config, yaml.safe_load((BASE / "workflow" / "schemas" / "config.schema.yaml").read_text()))
 validate(config, schema="../schemas/config.schema.yaml", set_default=True)
-check_config(config)
+check_config(config, base=BASE)   # results_dir clear of the inputs and the repo (potcal/safe_paths.py)
 
 
 def input_path(path):

@@ -7,6 +7,10 @@ if MODE == "dem":
     DISC_FIGURES = LAYOUT.discrepancy_figures()
     EMULATOR = config["discrepancy"]["emulator"]
     EMULATOR_FILE = f"{DISC}/emulator.json" if EMULATOR == "dem" else input_path(EMULATOR)
+    if EMULATOR != "dem":  # a given emulator JSON is checked whole now, not after every DEM run
+        from potcal.emulator_file import check_emulator_json  # noqa: E402
+
+        check_emulator_json(EMULATOR_FILE, key="discrepancy.emulator")
 
     rule discrepancy_emulator:
         input:
