@@ -53,6 +53,8 @@ discrepancy:                  # beyond the paper: what the calibrated model gets
   assumed_trial_cv: 0.056     # trial scatter where per-trial values are not measured (provenance.csv)
   bootstrap: 2000
   seed: 0
+  dem_candidates: true        # the candidates run in the DEM itself on one packing (about 80 drops)
+  dem_design_points: 3        # design points per candidate over its physical range
 
 target:
   specimen: pot

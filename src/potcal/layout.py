@@ -149,6 +149,10 @@ class Layout:
         return {"verdict": f"{d}/verdict.json", "candidates": f"{d}/candidates.csv",
                 "residuals": f"{d}/residuals.csv", "catalogue": f"{d}/catalogue.csv"}
 
+    def dem_candidate_files(self):
+        d = f"{self.discrepancy}/dem"
+        return {"design": f"{d}/design.csv", "candidates": f"{d}/candidates.csv", "verdict": f"{d}/verdict.json"}
+
     def discrepancy_figures(self):
         d = f"{self.discrepancy}/figures"
         return {"by_height": f"{d}/force_residuals_by_height.png",

@@ -226,7 +226,10 @@ DEM_FIGURES = LAYOUT.dem_figures()
 def all_outputs():
     out = [f"{PROPS}/properties.json", *TABLE_FILES.values(), *FIGURE_FILES.values(), f"{OUT}/report.html"]
     if MODE == "dem":
-        out += [*DEM_FILES.values(), *DEM_FIGURES.values(), *DISC_FILES.values(), *DISC_FIGURES.values()]
+        out += [*DEM_FILES.values(), *DEM_FIGURES.values(), *DISC_FILES.values(), *DISC_FIGURES.values(),
+                f"{RES}/study_summary.json"]
+        if config["discrepancy"]["dem_candidates"]:
+            out += [*LAYOUT.dem_candidate_files().values(), f"{LAYOUT.discrepancy}/figures/dem_candidates.png"]
         if EDEM_ENABLED:
             out += [*EDEM_FILES.values()]
     return out

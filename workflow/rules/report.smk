@@ -41,6 +41,7 @@ rule report:
         paper_tables=list(PAPER_TABLES.values()),
         dem=[*DEM_FILES.values(), *DEM_FIGURES.values()] if MODE == "dem" else [],
         discrepancy=[*DISC_FILES.values(), *DISC_FIGURES.values()] if MODE == "dem" else [],
+        dem_candidates=([*DEM_CAND_FILES.values(), DEM_CAND_FIGURE] if MODE == "dem" and DEM_CANDIDATES else []),
         edem=[*EDEM_FILES.values()] if MODE == "dem" and EDEM_ENABLED else [],
         fits=[*FIT_RECORDS, *FIT_FIGURES],
         responses=[f"{OUT}/responses/{s}.csv" for s in STAGES],
@@ -56,3 +57,22 @@ rule report:
         log=f"{LOGS}/report.log",
     script:
         "../scripts/report.py"
+
+
+if MODE == "dem":
+
+    # what the study reaches, in one file: the README's table is rendered from it (potcal/study_table.py)
+    rule study_summary:
+        input:
+            validation=DEM_FILES["validation"],
+            edem=[EDEM_FILES["scores"]] if EDEM_ENABLED else [],
+            discrepancy=DISC_FILES["verdict"],
+            dem_candidates=[LAYOUT.dem_candidate_files()["verdict"]] if config["discrepancy"]["dem_candidates"] else [],
+        output:
+            summary=f"{RES}/study_summary.json",
+        params:   # the results folder: results/dem/tables/validation.csv's
+            results_dir=lambda wc, input: str(Path(input.validation).parents[2]),
+        log:
+            f"{LOGS}/study_summary.log",
+        script:
+            "../scripts/study_summary.py"

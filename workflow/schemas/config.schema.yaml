@@ -260,7 +260,7 @@ properties:
   discrepancy:
     type: object
     description: The discrepancy stage (DEM mode) - what the calibrated model gets wrong and which candidate mechanism explains it.
-    default: {emulator: dem, threshold_nats: 4.60517, threshold_misfit_nats: 0.0, ambiguity_nats: 2.302585, gof_alpha: 0.001, assumed_trial_cv: 0.056, bootstrap: 2000, seed: 0}
+    default: {emulator: dem, threshold_nats: 4.60517, threshold_misfit_nats: 0.0, ambiguity_nats: 2.302585, gof_alpha: 0.001, assumed_trial_cv: 0.056, bootstrap: 2000, seed: 0, dem_candidates: true, dem_design_points: 3}
     additionalProperties: false
     properties:
       emulator:
@@ -301,6 +301,16 @@ properties:
         type: integer
         description: Seed of the bootstrap.
         default: 0
+      dem_candidates:
+        type: boolean
+        description: "Run the candidate mechanisms in the DEM itself (potcal.discrepancy.dem_candidates): each physical candidate dropped on a small design over its parameter at every measured pot height on the first packing, each point recalibrated to the target force and rebound (X9, u), the measurement candidates read off the validation runs' stored plate contacts; scored on held-out heights. About 80 drops."
+        default: true
+      dem_design_points:
+        type: integer
+        minimum: 2
+        maximum: 9
+        description: Design points per candidate over its physical range (log-spaced where the range spans decades).
+        default: 3
   target:
     type: object
     description: The calibration target, a measured mean impact force.

@@ -1,0 +1,809 @@
+"""What the calibrated pot gets wrong, searched in the DEM itself (issue 36): each candidate mechanism is a
+setting of the engine (or of the virtual sensor on the stored plate contacts) with one parameter and a
+physical range; it is dropped on a small design over that parameter at every measured height, each design
+point recalibrated to the study's two targets (the pot force and the whole-pot restitution at the calibration
+height, through X9 and u), and scored on the heights it was not fitted to.
+
+The model of a candidate c at parameter theta: ln F(h; theta) at the measured heights h, from DEM drops at
+the design values of theta (each recalibrated), interpolated linearly in theta (or ln theta) between them.
+The data: the measured mean pot force per height with its standard error (the sheets' trial scatter over
+sqrt(n), or the assumed trial CV where the sheets do not measure it) and the model's own scatter (the
+replicate packings' spread).  Held out: each height other than the calibration height is predicted by the
+theta fitted to the others (least squares in ln F); its score is the log predictive density there.  The
+evidence for c is its summed held-out log density minus the baseline's, less ln(N)/2 for the parameter.
+A candidate whose fit lies at the edge of its physical range is reported as implausible and not named.
+Pairs are scored on the sum of the two candidates' effects on ln F (additive in log force; labelled so).
+
+``CANDIDATES`` lists them; :func:`evaluate_design` drops the design; :func:`score` ranks them;
+:func:`name_cause` gives the verdict.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class DemCandidate:
+    name: str
+    kind: str              # "physical": a setting of the drop; "measurement": the virtual sensor's reading
+    parameter: str         # the drop parameter (paper units) it sets, or the sensor setting
+    unit: str
+    lower: float
+    upper: float
+    log_scale: bool
+    source: str            # where the physical range comes from
+    signature: str         # what it does to the force against height
+    off: float | None = None   # the parameter's value in the baseline model (None: the mechanism absent)
+
+    def grid(self, n=3):
+        """The design values of the parameter: n points spanning its physical range."""
+        if self.log_scale:
+            return list(np.geomspace(self.lower, self.upper, n))
+        return list(np.linspace(self.lower, self.upper, n))
+
+
+CANDIDATES = (
+    DemCandidate(
+        "plate_yield_pressure", "physical", "yield_pressure_pot_steel_MPa", "MPa", 0.03, 1.0, True,
+        "Thornton's limiting pressure of the pot on the plate: the baseline takes the pot's ultimate stress (Table 3's "
+        "X10 mid-range, 0.11 MPa); the range spans half the bottom of X10's range to a compacted substrate's compressive "
+        "strength (order 1 MPa)",
+        "a higher limit stiffens the first contact of the base and lifts the force most at low speed",
+        off=None),
+    DemCandidate(
+        "bond_crushing", "physical", "bond_compressive_strength_MPa", "MPa", 0.002, 0.2, True,
+        "a crushing plateau of the substrate in compression: from a loose peat substrate's few kPa up to above X10's "
+        "range (the paper's bond strengths, 0.06-0.16 MPa)",
+        "the force stops growing with speed once the bonds crush: flatter at high speed", off=None),
+    DemCandidate(
+        "bond_damage", "physical", "ultimate_stress_MPa", "MPa", 0.003, 0.06, True,
+        "bond strength below the paper's X10 range (0.06-0.16 MPa): bonds break in the impact",
+        "bonds breaking soften the pot more the harder the impact", off=None),
+    DemCandidate(
+        "rate_dependent_damping", "physical", "damping_time_pot_steel_s", "s", 1.0e-6, 1.0e-4, True,
+        "Kuwabara-Kono viscoelastic damping at the pot-plate contact: dissipative times of soft wet media, "
+        "1 us to 0.1 ms (the contact lasts about 7 ms)",
+        "dissipation that grows with speed: force and rebound lower at high speed", off=0.0),
+    DemCandidate(
+        "sensor_scan_rate", "measurement", "scan_interval_ms", "ms", 10.0, 40.0, True,
+        "the I-Scan mat scans at up to 100 Hz (the paper does not state its rate): from 10 ms between frames at "
+        "100 Hz to 40 ms at 25 Hz; the reading is the largest frame, averaged over the frame's phase",
+        "frames miss the peak of a pulse of a few ms, less so for the longer pulses of the lower drops", off=None),
+    DemCandidate(
+        "sensor_saturation", "measurement", "saturation_MPa", "MPa", 0.02, 0.179, True,
+        "each sensel of the 5250 mat clips at 0.179 MPa at its nominal sensitivity, lower at a higher sensitivity "
+        "setting",
+        "the most loaded sensels under-read: flatter at high force", off=None),
+    DemCandidate(
+        "sensor_sensel_area", "measurement", "sensels_per_cm2", "1/cm^2", 1.0, 10.0, True,
+        "3.2 sensels per cm^2 for the 5250 mat; F = P A sums the loaded sensels, so the force does not depend on "
+        "the sensel area unless sensels are read below a threshold",
+        "none on the force (a control: a candidate the data cannot see)", off=None),
+)
+BY_NAME = {c.name: c for c in CANDIDATES}
+
+
+# ----------------------------------------------------------------------------- the model of a candidate
+def interpolate(grid, values, theta, log_scale):
+    """ln F at ``theta`` from the design ``grid`` (increasing) and its ln F ``values`` (rows: design points,
+    columns: heights), linear in theta or ln theta, held constant beyond the grid's ends."""
+    g = np.log(grid) if log_scale else np.asarray(grid, float)
+    t = math.log(theta) if log_scale else float(theta)
+    v = np.asarray(values, float)
+    return np.array([np.interp(t, g, v[:, k]) for k in range(v.shape[1])])
+
+
+def fit_theta(grid, values, y, s, mask, log_scale, n_search=81):
+    """The parameter (within the grid's span) that minimises sum over ``mask`` of ((ln y - ln F)/s)^2, by a dense
+    search then a golden-section refinement; returns (theta, chi2)."""
+    g = np.asarray(grid, float)
+    lo, hi = (math.log(g[0]), math.log(g[-1])) if log_scale else (g[0], g[-1])
+
+    def chi2(t):
+        th = math.exp(t) if log_scale else t
+        r = (np.log(y) - interpolate(grid, values, th, log_scale)) / s
+        return float(np.sum(r[mask] ** 2))
+
+    ts = np.linspace(lo, hi, n_search)
+    cs = [chi2(t) for t in ts]
+    k = int(np.argmin(cs))
+    a, b = ts[max(k - 1, 0)], ts[min(k + 1, n_search - 1)]
+    phi = (math.sqrt(5.0) - 1.0) / 2.0
+    c, d = b - phi * (b - a), a + phi * (b - a)
+    for _ in range(40):
+        if chi2(c) < chi2(d):
+            b, d = d, c
+            c = b - phi * (b - a)
+        else:
+            a, c = c, d
+            d = a + phi * (b - a)
+    t = 0.5 * (a + b)
+    best = min((t, chi2(t)), (ts[k], cs[k]), key=lambda p: p[1])
+    return (math.exp(best[0]) if log_scale else best[0]), best[1]
+
+
+def log_density(y, mean_log, s):
+    """ln N(ln y; mean_log, s^2) of a measured mean y (per height)."""
+    r = (np.log(y) - mean_log) / s
+    return -0.5 * r * r - np.log(s) - 0.5 * math.log(2.0 * math.pi)
+
+
+def held_out(grid, values, y, s, calibration, log_scale):
+    """Leave one height out over the heights other than ``calibration`` (an index): theta fitted to the
+    others, the held-out height's log density at it.  Returns (total log density, per-height log density,
+    per-height predictions, per-height fitted theta)."""
+    n = len(y)
+    others = [k for k in range(n) if k != calibration]
+    dens, pred, thetas = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+    for k in others:
+        mask = np.zeros(n, bool)
+        mask[[o for o in others if o != k]] = True
+        th, _ = fit_theta(grid, values, y, s, mask, log_scale)
+        m = interpolate(grid, values, th, log_scale)
+        dens[k] = log_density(y[k], m[k], s[k])
+        pred[k] = math.exp(m[k])
+        thetas[k] = th
+    return float(np.nansum(dens)), dens, pred, thetas
+
+
+@dataclass
+class CandidateResult:
+    name: str
+    grid: list
+    log_force: np.ndarray          # (design points, heights), each point recalibrated
+    log_scale: bool
+
+    def table(self, heights):
+        return {f"{h:g}": [float(math.exp(v)) for v in self.log_force[:, k]] for k, h in enumerate(heights)}
+
+
+def score(results: dict, baseline_log_force, y, s, calibration, threshold_nats=math.log(100.0), alpha=0.001,
+          n_data=None):
+    """The held-out evidence of every candidate (and of every pair, additive in ln F) against the baseline.
+
+    ``results``: {name: CandidateResult}; ``baseline_log_force``: ln F of the calibrated model per height; y,
+    s: measured mean force and the standard error of its log per height; ``calibration``: the index of the
+    calibration height.  Returns (rows sorted by evidence, the baseline's held-out log density)."""
+    from scipy import stats
+
+    n = len(y) if n_data is None else int(n_data)
+    penalty = 0.5 * math.log(max(n, 2))
+    base = np.asarray(baseline_log_force, float)
+    others = [k for k in range(len(y)) if k != calibration]
+    base_dens = float(np.sum(log_density(y[others], base[others], s[others])))
+    base_chi2 = float(np.sum(((np.log(y) - base) / s)[others] ** 2))
+    rows = []
+    for name, r in results.items():
+        total, dens, pred, thetas = held_out(r.grid, r.log_force, y, s, calibration, r.log_scale)
+        th_all, chi2 = fit_theta(r.grid, r.log_force, y, s, np.isin(np.arange(len(y)), others), r.log_scale)
+        edge = _at_edge(th_all, r.grid, r.log_scale)
+        dof = max(len(others) - 1, 1)
+        rows.append({"candidate": name, "kind": BY_NAME[name].kind if name in BY_NAME else "pair",
+                     "theta": th_all, "theta_at_range_edge": edge, "chi2": chi2, "dof": dof,
+                     "gof_p": float(stats.chi2.sf(chi2, dof)), "heldout_log_density": total,
+                     "evidence_nats": total - base_dens - penalty,
+                     "heldout_prediction_N": {str(k): float(pred[k]) for k in others},
+                     "heldout_theta": {str(k): float(thetas[k]) for k in others}})
+    # pairs: effects added in ln F (each candidate's effect against the baseline), fitted jointly on a grid
+    names = sorted(results)
+    for a, b in itertools.combinations(names, 2):
+        rows.append(_pair_row(results[a], results[b], base, y, s, calibration, base_dens, penalty, others))
+    rows.sort(key=lambda r: -r["evidence_nats"])
+    for r in rows:
+        r["passes_gof"] = bool(r["gof_p"] >= alpha)
+        r["named_if_best"] = bool(r["evidence_nats"] >= threshold_nats and r["passes_gof"]
+                                  and not r["theta_at_range_edge"])
+    baseline = {"heldout_log_density": base_dens, "chi2": base_chi2, "dof": len(others),
+                "gof_p": float(stats.chi2.sf(base_chi2, len(others)))}
+    return rows, baseline
+
+
+def _at_edge(theta, grid, log_scale, share=0.02):
+    g = np.asarray(grid, float)
+    if log_scale:
+        t, lo, hi = math.log(theta), math.log(g[0]), math.log(g[-1])
+    else:
+        t, lo, hi = theta, g[0], g[-1]
+    return bool(t <= lo + share * (hi - lo) or t >= hi - share * (hi - lo))
+
+
+def _pair_row(ra, rb, base, y, s, calibration, base_dens, penalty, others, n_grid=25):
+    """A pair: ln F = baseline + (effect of a at theta_a) + (effect of b at theta_b), fitted on a grid."""
+    def effect(r, th):
+        return interpolate(r.grid, r.log_force, th, r.log_scale) - base
+
+    def span(r):
+        return list(np.geomspace(r.grid[0], r.grid[-1], n_grid)) if r.log_scale else list(
+            np.linspace(r.grid[0], r.grid[-1], n_grid))
+
+    grid = [(ta, tb, base + effect(ra, ta) + effect(rb, tb)) for ta in span(ra) for tb in span(rb)]
+
+    def best(mask):
+        chi = [float(np.sum(((np.log(y) - m) / s)[mask] ** 2)) for _, _, m in grid]
+        k = int(np.argmin(chi))
+        return grid[k], chi[k]
+
+    total = 0.0
+    for k in others:
+        mask = np.zeros(len(y), bool)
+        mask[[o for o in others if o != k]] = True
+        (_, _, m), _ = best(mask)
+        total += float(log_density(y[k], m[k], s[k]))
+    mask = np.isin(np.arange(len(y)), others)
+    (ta, tb, _), chi2 = best(mask)
+    from scipy import stats
+    dof = max(len(others) - 2, 1)
+    return {"candidate": f"{ra.name}+{rb.name}", "kind": "pair", "theta": [ta, tb],
+            "theta_at_range_edge": _at_edge(ta, ra.grid, ra.log_scale) or _at_edge(tb, rb.grid, rb.log_scale),
+            "chi2": chi2, "dof": dof, "gof_p": float(stats.chi2.sf(chi2, dof)), "heldout_log_density": total,
+            "evidence_nats": total - base_dens - 2.0 * penalty, "approximation": "effects added in ln F"}
+
+
+def name_cause(rows, baseline, alpha=0.001):
+    """The verdict: the best candidate (or pair) that :func:`score` marks as nameable; else 'none' where the
+    baseline passes its goodness of fit, 'unexplained' where it does not (with the nearest candidate)."""
+    nameable = [r for r in rows if r["named_if_best"]]
+    if nameable:
+        best = nameable[0]
+        return {"verdict": "named", "cause": best["candidate"], "evidence_nats": best["evidence_nats"],
+                "theta": best["theta"], "nearest": best["candidate"]}
+    nearest = rows[0]["candidate"] if rows else None
+    if baseline["gof_p"] >= alpha:
+        return {"verdict": "none", "cause": "none", "nearest": nearest}
+    return {"verdict": "unexplained", "cause": "unexplained", "nearest": nearest,
+            "nearest_evidence_nats": rows[0]["evidence_nats"] if rows else None,
+            "nearest_implausible": bool(rows[0]["theta_at_range_edge"]) if rows else None}
+
+
+# ----------------------------------------------------------------------------- the DEM design
+@dataclass
+class Model:
+    """The calibrated model as the candidates start from it: the drop's parameter set (paper units, the
+    fits and extras applied), config ``dem`` with its fits, the packing, the heights and the targets."""
+    params: dict
+    settings: dict
+    packing: str
+    heights_mm: list
+    calibration_height_mm: float
+    force_target_N: float
+    restitution_target: float
+
+
+def _drop(model: Model, params: dict, height_mm: float):
+    """One drop of the model with ``params``: (peak force as the study reads it, restitution, the plate
+    contacts)."""
+    from .. import dem_stage
+    from ..model.drop import run_drop
+
+    s = model.settings
+    res = run_drop(model.packing, params, height_mm * 1e-3, rayleigh_fraction=float(s["rayleigh_fraction"]),
+                   start_gap=float(s["start_gap_mm"]) * 1e-3, threads=1,
+                   scale_bond_radius=bool(s.get("scale_bond_radius", False)),
+                   label=f"candidate {height_mm:g} mm", **dem_stage.model_conventions(s))
+    force = float(res.summary[dem_stage.PEAK_FORCE_KEYS[s["peak_force"]]])
+    return force, float(res.summary["restitution"] or 0.0), res.plate_contacts, res.summary["wall_seconds"]
+
+
+X9 = "bond_stiffness_MN_per_m3"
+U = "bond_unloading_stiffness_ratio"
+
+
+def calibrated_keys(params: dict) -> list:
+    """The parameters the recalibration moves: X9 for the force level, and u for the rebound where the model
+    has hysteretic bonds (without them the rebound is not a target: the model has no parameter for it)."""
+    return [X9, U] if params.get(U) is not None else [X9]
+
+
+def recalibrate(model: Model, params: dict, jacobian, max_drops=4, force_tol=0.003, restitution_tol=0.01):
+    """(X9, u) moved so that the drop at the calibration height gives the measured force and restitution (X9
+    alone, to the force, for a model without u): Newton steps in (ln X9, ln u) with ``jacobian`` (d(ln F,
+    ln e)/d(ln X9, ln u), the baseline's), updated by Broyden's rule.  Returns (params, the last drop's force
+    and restitution, drops used, converged)."""
+    keys = calibrated_keys(params)
+    k = len(keys)
+    x = np.log([params[key] for key in keys])
+    target = np.log([model.force_target_N, model.restitution_target])[:k]
+    tol = np.array([force_tol, restitution_tol])[:k]
+    J = np.array(jacobian, float)[:k, :k]
+    p = dict(params)
+    f, e, _, _ = _drop(model, p, model.calibration_height_mm)
+    drops = 1
+    r = np.log([f, max(e, 1e-6)])[:k] - target
+    while drops < max_drops and not np.all(np.abs(r) <= tol):
+        step = np.clip(-np.linalg.solve(J, r), -math.log(3.0), math.log(3.0))
+        x_new = x + step
+        p = dict(params, **{key: float(math.exp(v)) for key, v in zip(keys, x_new)})
+        if U in keys:
+            p[U] = max(p[U], 1.0)        # u >= 1: unloading at least as stiff as loading
+        f, e, _, _ = _drop(model, p, model.calibration_height_mm)
+        drops += 1
+        r_new = np.log([f, max(e, 1e-6)])[:k] - target
+        dx, dr = x_new - x, r_new - r
+        if float(dx @ dx) > 0:
+            J = J + np.outer(dr - J @ dx, dx) / float(dx @ dx)
+        x, r = x_new, r_new
+    return p, (f, e), drops, bool(np.all(np.abs(r) <= tol))
+
+
+def _jacobian_drop(job):
+    import numba
+    numba.set_num_threads(1)
+    model, changes = job
+    f, e, _, _ = _drop(model, dict(model.params, **changes), model.calibration_height_mm)
+    return f, e
+
+
+def baseline_jacobian(model: Model, mapper=map):
+    """d(ln F, ln e)/d(ln X9, ln u) at the calibrated model and the calibration height, from three drops
+    (X9 up 10 %, u up 20 %; two drops and the X9 column alone for a model without u), run through
+    ``mapper``."""
+    with_u = U in calibrated_keys(model.params)
+    jobs = [(model, {}), (model, {X9: model.params[X9] * 1.1})]
+    if with_u:
+        jobs.append((model, {U: model.params[U] * 1.2}))
+    res = list(mapper(_jacobian_drop, jobs))
+    (f0, e0), (f1, e1) = res[0], res[1]
+    d1, d2 = math.log(1.1), math.log(1.2)
+    col_u = ([math.log(res[2][0] / f0) / d2, math.log(res[2][1] / e0) / d2] if with_u else [0.0, 1.0])
+    safe = (lambda a, b: math.log(a / b) / d1 if a > 0 and b > 0 else 0.0)
+    return [[math.log(f1 / f0) / d1, col_u[0]], [safe(e1, e0), col_u[1]]]
+
+
+def physical_point(job):
+    """One design point of a physical candidate, in a worker: recalibrated at the calibration height, then
+    dropped at every height.  Returns its record."""
+    import numba
+    numba.set_num_threads(1)
+    model, cand, theta, jac = job["model"], BY_NAME[job["candidate"]], job["theta"], job["jacobian"]
+    params = dict(model.params, **{cand.parameter: float(theta)})
+    params, (f_cal, e_cal), drops, ok = recalibrate(model, params, jac)
+    forces, rest, seconds = {}, {}, 0.0
+    for h in model.heights_mm:
+        if math.isclose(h, model.calibration_height_mm):
+            forces[f"{h:g}"], rest[f"{h:g}"] = f_cal, e_cal
+            continue
+        f, e, _, w = _drop(model, params, h)
+        forces[f"{h:g}"], rest[f"{h:g}"] = f, e
+        seconds += w
+    return {"candidate": cand.name, "theta": float(theta), "X9": params[X9], "u": params.get(U),
+            "recalibration_drops": drops, "recalibrated": ok, "force_N": forces, "restitution": rest}
+
+
+SCAN_PHASES = 20     # frame phases averaged over for the scan-rate candidate
+
+
+def sensor_readings(contacts, candidate, theta):
+    """The readings the mat gives of stored plate contacts under a measurement candidate at ``theta``: one per
+    frame phase for the scan rate (a trial's reading depends on where its frames fall), else one."""
+    from ..model.sensor import SensorSpec, peak_force_over_phases, read_sensor
+
+    if candidate.name == "sensor_scan_rate":
+        return peak_force_over_phases(contacts, scan_rate=1.0e3 / float(theta), n_phases=SCAN_PHASES)[1]
+    if candidate.name == "sensor_saturation":
+        spec = SensorSpec(saturation=float(theta) * 1e6)
+    elif candidate.name == "sensor_sensel_area":
+        spec = SensorSpec(sensels_per_cm2=float(theta))
+    else:
+        raise ValueError(candidate.name)
+    rd = read_sensor(contacts, scan_rate=1.0e5, spec=spec)   # every stored sample: the sensor's limits alone
+    return np.array([float(np.max(rd.force)) if rd.force.size else 0.0])
+
+
+def sensor_reading(contacts, candidate, theta):
+    """The mean force the mat reads from stored plate contacts under a measurement candidate at ``theta``."""
+    return float(np.mean(sensor_readings(contacts, candidate, theta)))
+
+
+def reading_scatter(contacts, candidate, theta):
+    """The trial-to-trial coefficient of variation the candidate alone gives the readings (the spread over the
+    frame phase of a scan; 0 for the others)."""
+    r = sensor_readings(contacts, candidate, theta)
+    return float(np.std(r) / np.mean(r)) if r.size > 1 and np.mean(r) > 0 else 0.0
+
+
+def scaled_contacts(contacts, factor):
+    out = dict(contacts)
+    out["normal_force"] = np.asarray(contacts["normal_force"], float) * factor
+    return out
+
+
+def measurement_points(candidate, grid, contacts_by_height, calibration_height_mm, force_target_N):
+    """The measurement candidate's design: at each theta the reading of the baseline's stored contacts at every
+    height, with the force level scaled so that the calibration height reads the measured force (the level a
+    recalibrated X9 would give: the contact forces scaled as one, the pulse's shape kept)."""
+    out = []
+    cal = contacts_by_height[calibration_height_mm]
+    for theta in grid:
+        lo, hi = 0.05, 20.0
+        for _ in range(40):   # the reading grows with the level: bisection in ln(level)
+            mid = math.sqrt(lo * hi)
+            if sensor_reading(scaled_contacts(cal, mid), candidate, theta) < force_target_N:
+                lo = mid
+            else:
+                hi = mid
+        level = math.sqrt(lo * hi)
+        out.append({"candidate": candidate.name, "theta": float(theta), "level": level,
+                    "force_N": {f"{h:g}": sensor_reading(scaled_contacts(c, level), candidate, theta)
+                                for h, c in contacts_by_height.items()},
+                    "reading_cv": {f"{h:g}": reading_scatter(c, candidate, theta)
+                                   for h, c in contacts_by_height.items()}})
+    return out
+
+
+def evaluate_design(model: Model, contacts_by_height: dict, candidates=CANDIDATES, n_grid=3, workers=1):
+    """Every candidate's design: physical ones dropped (each point recalibrated; ``workers`` processes),
+    measurement ones read off the baseline's stored contacts.  Returns (the design's records, the
+    baseline's Jacobian)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    # every drop in the workers: forked before this process starts the engine's OpenMP threads (which do not
+    # survive a fork)
+    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+    try:
+        mapper = pool.map if pool else map
+        jac = baseline_jacobian(model, mapper)
+        jobs = [{"model": model, "candidate": c.name, "theta": th, "jacobian": jac}
+                for c in candidates if c.kind == "physical" for th in c.grid(n_grid)]
+        records = list(mapper(physical_point, jobs))
+    finally:
+        if pool:
+            pool.shutdown()
+    for c in candidates:
+        if c.kind == "measurement":
+            records += measurement_points(c, c.grid(n_grid), contacts_by_height, model.calibration_height_mm,
+                                          model.force_target_N)
+    return records, jac
+
+
+def results_from_records(records, heights_mm):
+    """{candidate: CandidateResult} from the design's records (ln F per design point and height)."""
+    out = {}
+    for name in sorted({r["candidate"] for r in records}):
+        rs = sorted((r for r in records if r["candidate"] == name), key=lambda r: r["theta"])
+        values = np.log([[max(r["force_N"][f"{h:g}"], 1e-9) for h in heights_mm] for r in rs])
+        out[name] = CandidateResult(name, [r["theta"] for r in rs], values, BY_NAME[name].log_scale)
+    return out
+
+
+# ----------------------------------------------------------------------------- the stage
+def measured_means(raw_dir, specimen="pot", assumed_trial_cv=0.056):
+    """Per measured height (mm, increasing) of ``specimen``: the geometric mean force (N) and the standard
+    error of its log, from the sheets (potcal.discrepancy.observations: only the per-height means are
+    evidence where the sheets' per-trial forces are not measured, with the assumed trial scatter)."""
+    from ..sheets import read_raw_dir
+    from .observations import observations
+
+    obs = observations(read_raw_dir(raw_dir), raw_dir, assumed_trial_cv)
+    t = obs.trials[obs.trials.specimen == specimen]
+    heights, y, se = [], [], []
+    for h_m, g in sorted(t.groupby("drop_height_m"), key=lambda kv: kv[0]):
+        logs = np.log(g.force_N.to_numpy(float))
+        sigma = obs.sigma_force if obs.sigma_force is not None else float(np.std(logs, ddof=1))
+        heights.append(round(h_m * 1e3, 6))
+        y.append(float(np.exp(logs.mean())))
+        se.append(sigma / math.sqrt(len(logs)))
+    return heights, np.array(y), np.array(se), obs.notes
+
+
+def model_scatter(observations_by_height: dict) -> float:
+    """The model's own scatter in ln F of one packing: the replicate packings' SD of ln F at each height,
+    pooled over the heights (0 with one packing)."""
+    ss, dof = 0.0, 0
+    for forces in observations_by_height.values():
+        f = np.log(np.asarray(forces, float))
+        if f.size > 1:
+            ss += float(np.sum((f - f.mean()) ** 2))
+            dof += f.size - 1
+    return math.sqrt(ss / dof) if dof else 0.0
+
+
+def stage_inputs(val_summaries, specimen="pot"):
+    """From the validation runs' summaries of ``specimen``: {height: {seed: (run folder, summary)}}."""
+    from pathlib import Path
+
+    from ..io import read_json
+
+    runs = {}
+    for path in val_summaries:
+        s = read_json(path)
+        if s.get("specimen", "pot") != specimen:
+            continue
+        runs.setdefault(float(s["drop_height_mm"]), {})[int(s["seed"])] = (Path(path).parent, s)
+    return runs
+
+
+def extension_candidate(rows, verdict):
+    """The single candidate the extension reruns: the named cause, else the best-scoring single candidate
+    (labelled nearest); a named pair is rerun through its better half, labelled so."""
+    singles = [r for r in rows if r["kind"] != "pair"]
+    if verdict["verdict"] == "named" and "+" not in verdict["cause"]:
+        return next(r for r in singles if r["candidate"] == verdict["cause"]), "named cause"
+    if verdict["verdict"] == "named":
+        halves = verdict["cause"].split("+")
+        return next(r for r in singles if r["candidate"] in halves), "the better half of the named pair"
+    return singles[0], "nearest candidate (not named)"
+
+
+def run_stage(val_summaries, packings: dict, settings: dict, raw_dir, restitution_target, calibration_height_mm,
+              out: dict, threshold_nats=math.log(100.0), gof_alpha=0.001, assumed_trial_cv=0.056, n_grid=3,
+              workers=1, candidates=CANDIDATES, n_boot=500, emulator=None):
+    """The DEM candidate stage: the design dropped (:func:`evaluate_design`), scored on held-out heights
+    (:func:`score`), the verdict (:func:`name_cause`), and the extension (:func:`extended_model`: the named cause,
+    or the nearest candidate, rerun on every packing; its held-out gain).  ``packings``: {seed: the packing's
+    folder}, the first seed the design's; ``emulator``: the emulator stage's JSON, checked against the DEM
+    (:func:`emulator_check`); ``settings``: config ``dem`` with the fits applied;
+    ``restitution_target``: the measured whole-pot restitution at the calibration height; ``out``: paths
+    {design, candidates, verdict}.  Returns the verdict."""
+    import json
+    from pathlib import Path
+
+    import pandas as pd
+
+    from ..io import write_json
+    from ..model.sensor import load_contacts
+
+    runs = stage_inputs(val_summaries)
+    heights, y, se, notes = measured_means(raw_dir, "pot", assumed_trial_cv)
+    missing = [h for h in heights if h not in runs]
+    if missing:
+        raise ValueError(f"no validation run of the pot at {missing} mm (the measured heights)")
+    cal = int(np.argmin([abs(h - calibration_height_mm) for h in heights]))
+    if not math.isclose(heights[cal], calibration_height_mm):
+        raise ValueError(f"the calibration height {calibration_height_mm:g} mm is not a measured height {heights}")
+    first = min(runs[heights[cal]])
+    seeds = sorted(set.intersection(*(set(runs[h]) for h in heights)))
+    forces = {h: [runs[h][k][1]["impact_force_N"] for k in seeds] for h in heights}
+    sigma_model = model_scatter(forces)
+    s = np.sqrt(se ** 2 + sigma_model ** 2)
+    baseline = np.log([runs[h][first][1]["impact_force_N"] for h in heights])
+    contacts = {k: {h: load_contacts(runs[h][k][0] / "plate_contacts.npz") for h in heights} for k in seeds}
+    model = Model(dict(runs[heights[cal]][first][1]["parameters_paper_units"]), dict(settings),
+                  str(packings[first]), list(heights), heights[cal], float(y[cal]), float(restitution_target))
+    records, jac = evaluate_design(model, contacts[first], candidates, n_grid=n_grid, workers=workers)
+    results = results_from_records(records, heights)
+    rows, base = score(results, baseline, y, s, cal, threshold_nats, gof_alpha)
+    verdict = name_cause(rows, base, gof_alpha)
+    row, label = extension_candidate(rows, verdict)
+    extended = extended_model(model, BY_NAME[row["candidate"]], row["theta"], jac,
+                              {k: packings[k] for k in seeds}, contacts, workers=workers)
+    table = extension_table(heights, y, se, {k: {h: runs[h][k][1]["impact_force_N"] for h in heights}
+                                             for k in seeds}, extended, trial_cv=assumed_trial_cv)
+    verdict["extension_account"] = extension_account(row, table, assumed_trial_cv, heights[cal])
+    if emulator is not None:   # the emulator stage's pre-screen, checked against the DEM it stands for
+        verdict["emulator_check"] = emulator_check(emulator, runs, heights)
+    verdict["extension"] = {"label": label, **extended, **table,
+                            **heldout_gain(results[row["candidate"]], baseline, y, s, cal, n_boot=n_boot)}
+    verdict.update({
+        "heights_mm": heights, "calibration_height_mm": heights[cal], "measured_force_N": y.tolist(),
+        "log_standard_error": s.tolist(), "measurement_log_se": se.tolist(), "model_log_scatter": sigma_model,
+        "baseline_force_N": np.exp(baseline).tolist(), "baseline": base, "jacobian_lnF_lne_per_lnX9_lnu": jac,
+        "packing_seed": first, "seeds": seeds, "notes": notes, "threshold_nats": threshold_nats,
+        "gof_alpha": gof_alpha, "scores": rows,
+        "catalogue": [{"name": c.name, "kind": c.kind, "parameter": c.parameter, "unit": c.unit,
+                       "range": [c.lower, c.upper], "source": c.source, "signature": c.signature}
+                      for c in candidates]})
+    design = pd.DataFrame([{"candidate": r["candidate"], "theta": r["theta"],
+                            **{f"force_{h:g}mm_N": r["force_N"][f"{h:g}"] for h in heights},
+                            **{k: r.get(k) for k in ("X9", "u", "level", "recalibration_drops", "recalibrated")}}
+                           for r in records])
+    for key, path in out.items():
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+    design.to_csv(out["design"], index=False)
+    pd.DataFrame([{k: (json.dumps(_jsonable(v)) if isinstance(v, (dict, list)) else v) for k, v in r.items()}
+                  for r in rows]).to_csv(out["candidates"], index=False)
+    verdict = _jsonable(verdict)
+    write_json(verdict, out["verdict"])
+    return verdict
+
+
+def _jsonable(value):
+    """numpy scalars and arrays in ``value`` as Python numbers and lists (what a JSON file holds)."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [_jsonable(v) for v in value.tolist()]
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def figure(design_csv, verdict: dict, path) -> None:
+    """Left: the measured pot force per height (2 standard errors), the calibrated model and each candidate at
+    the parameter fitted to the held-out heights; right: each candidate's held-out evidence (nats)."""
+    import pandas as pd
+
+    from ..plots import plt
+
+    design = pd.read_csv(design_csv)
+    heights = np.array(verdict["heights_mm"], float)
+    y, s = np.array(verdict["measured_force_N"]), np.array(verdict["log_standard_error"])
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 5.6), gridspec_kw={"width_ratios": [1.3, 1]})
+    ax.errorbar(heights, y, yerr=[y - y * np.exp(-2 * s), y * np.exp(2 * s) - y], fmt="ko", capsize=3,
+                label="measured (2 SE)")
+    ax.plot(heights, verdict["baseline_force_N"], "k--", label="calibrated DEM")
+    rows = verdict.get("scores", [])
+    for r in rows:
+        if r["kind"] == "pair" or r["candidate"] not in set(design.candidate):
+            continue
+        d = design[design.candidate == r["candidate"]].sort_values("theta")
+        values = np.log(d[[f"force_{h:g}mm_N" for h in heights]].to_numpy(float))
+        ax.plot(heights, np.exp(interpolate(d.theta.to_numpy(), values, r["theta"], BY_NAME[r["candidate"]].log_scale)),
+                "-", lw=1, label=f"{r['candidate']} ({r['theta']:.3g} {BY_NAME[r['candidate']].unit})")
+    ext = verdict.get("extension")
+    if ext:
+        ax.plot(heights, [r["extended_N"] for r in ext["rows"]], "b-", lw=2.5, alpha=0.6,
+                label=f"extended: {ext['candidate']} ({ext['label']}), every packing")
+    ax.set_xlabel("drop height (mm)")
+    ax.set_ylabel("pot impact force (N)")
+    ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
+    top = [r for r in rows][:10]
+    bx.barh([r["candidate"] for r in top][::-1], [r["evidence_nats"] for r in top][::-1],
+            color=["tab:blue" if r["named_if_best"] else "0.6" for r in top][::-1])
+    bx.axvline(verdict["threshold_nats"], color="k", ls=":", lw=1)
+    bx.axvline(0.0, color="k", lw=0.5)
+    bx.set_xlabel("held-out evidence against the calibrated DEM (nats)")
+    bx.tick_params(axis="y", labelsize=7)
+    fig.suptitle(f"DEM candidates: {verdict['verdict']}"
+                 + (f" ({verdict['cause']})" if verdict["verdict"] == "named" else ""))
+    fig.tight_layout()
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
+# ----------------------------------------------------------------------------- the extended model
+def speed_exponent(heights_mm, forces):
+    """The slope of ln F against ln v (v = sqrt(2 g h)) over the heights: F grows as v to this power."""
+    v = np.sqrt(2.0 * 9.81 * np.asarray(heights_mm, float) * 1e-3)
+    return float(np.polyfit(np.log(v), np.log(np.asarray(forces, float)), 1)[0])
+
+
+def heldout_rmse(result: CandidateResult | None, baseline_log_force, y, s, calibration):
+    """Leave-one-height-out RMSE (N) over the heights other than the calibration height: the candidate's
+    prediction of each from the parameter fitted to the others (None: the calibrated model, which has none)."""
+    others = [k for k in range(len(y)) if k != calibration]
+    if result is None:
+        pred = np.exp(np.asarray(baseline_log_force, float))
+    else:
+        pred = held_out(result.grid, result.log_force, y, s, calibration, result.log_scale)[2]
+    return float(np.sqrt(np.mean((pred[others] - y[others]) ** 2)))
+
+
+def heldout_gain(result: CandidateResult, baseline_log_force, y, s, calibration, n_boot=500, seed=0):
+    """RMSE of the calibrated model over that of the candidate on held-out heights, with a bootstrap interval
+    (the measured means redrawn within their standard errors, the candidate refitted each time)."""
+    base = heldout_rmse(None, baseline_log_force, y, s, calibration)
+    ext = heldout_rmse(result, baseline_log_force, y, s, calibration)
+    rng = np.random.default_rng(seed)
+    gains = []
+    for _ in range(int(n_boot)):
+        yb = y * np.exp(s * rng.standard_normal(len(y)))
+        gains.append(heldout_rmse(None, baseline_log_force, yb, s, calibration)
+                     / max(heldout_rmse(result, baseline_log_force, yb, s, calibration), 1e-12))
+    return {"baseline_heldout_rmse_N": base, "extended_heldout_rmse_N": ext, "gain": base / max(ext, 1e-12),
+            "gain_ci_95": [float(np.percentile(gains, 2.5)), float(np.percentile(gains, 97.5))],
+            "bootstrap": int(n_boot)}
+
+
+def _seed_drop(job):
+    import numba
+    numba.set_num_threads(1)
+    model, params, packing, h = job
+    f, e, _, _ = _drop(Model(**{**model.__dict__, "packing": packing}), params, h)
+    return f, e
+
+
+def extended_model(model: Model, candidate: DemCandidate, theta, jacobian, packings: dict, contacts: dict,
+                   workers=1):
+    """The model extended by ``candidate`` at ``theta``, recalibrated at the calibration height on the first
+    packing (X9 and u for a physical candidate, the force level for a measurement one) and rerun on every
+    packing at every height.  ``packings``: {seed: folder}; ``contacts``: {seed: {height: the validation run's
+    stored plate contacts}}.  Returns {"force_N": {seed: {height: F}}, "restitution": ..., the settings}."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    heights = model.heights_mm
+    out = {"candidate": candidate.name, "theta": float(theta)}
+    if candidate.kind == "measurement":
+        level = measurement_points(candidate, [theta], contacts[min(contacts)], model.calibration_height_mm,
+                                   model.force_target_N)[0]["level"]
+        out["level"] = level
+        out["force_N"] = {str(seed): {f"{h:g}": sensor_reading(scaled_contacts(c[h], level), candidate, theta)
+                                      for h in heights} for seed, c in contacts.items()}
+        out["reading_cv"] = {str(seed): {f"{h:g}": reading_scatter(scaled_contacts(c[h], level), candidate, theta)
+                                         for h in heights} for seed, c in contacts.items()}
+        return out
+    params, _, drops, ok = recalibrate(model, dict(model.params, **{candidate.parameter: float(theta)}), jacobian)
+    out.update({"X9": params[X9], "u": params.get(U), "recalibration_drops": drops, "recalibrated": ok})
+    jobs = [(model, params, str(packings[seed]), h) for seed in sorted(packings) for h in heights]
+    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+    try:
+        res = list((pool.map if pool else map)(_seed_drop, jobs))
+    finally:
+        if pool:
+            pool.shutdown()
+    out["force_N"], out["restitution"] = {}, {}
+    for (_, _, packing, h), (f, e) in zip(jobs, res):
+        seed = next(k for k, v in packings.items() if str(v) == packing)
+        out["force_N"].setdefault(str(seed), {})[f"{h:g}"] = f
+        out["restitution"].setdefault(str(seed), {})[f"{h:g}"] = e
+    return out
+
+
+def extension_table(heights, y, se_measured, baseline_by_seed: dict, extended: dict, trial_cv=None):
+    """Per height: the measured mean and its 95 % interval, the calibrated and the extended model (mean over
+    the packings) with their errors, and whether each is inside the interval; and the speed exponents."""
+    rows = []
+    for k, h in enumerate(heights):
+        lo, hi = y[k] * math.exp(-1.96 * se_measured[k]), y[k] * math.exp(1.96 * se_measured[k])
+        b = float(np.mean([f[h] for f in baseline_by_seed.values()]))
+        e = float(np.mean([f[f"{h:g}"] for f in extended["force_N"].values()]))
+        row = {"drop_height_mm": h, "measured_N": float(y[k]), "interval_95_N": [lo, hi],
+               "calibrated_N": b, "calibrated_error_pct": 100 * (b / y[k] - 1), "calibrated_inside": lo <= b <= hi,
+               "extended_N": e, "extended_error_pct": 100 * (e / y[k] - 1), "extended_inside": lo <= e <= hi}
+        if "reading_cv" in extended:
+            row["extended_trial_cv"] = float(np.mean([c[f"{h:g}"] for c in extended["reading_cv"].values()]))
+        rows.append(row)
+    return {"rows": rows,
+            "speed_exponent": {"measured": speed_exponent(heights, y),
+                               "calibrated": speed_exponent(heights, [r["calibrated_N"] for r in rows]),
+                               "extended": speed_exponent(heights, [r["extended_N"] for r in rows])},
+            "stated_trial_cv": trial_cv}
+
+
+def extension_account(row, table, stated_trial_cv, calibration_height_mm):
+    """What the extended model still misses, and why its candidate is (not) named, in sentences."""
+    out = []
+    if not row["passes_gof"]:
+        out.append(f"{row['candidate']} at {row['theta']:.3g} fails the goodness of fit on the held-out heights "
+                   f"(chi2 {row['chi2']:.1f} on {row['dof']} degrees of freedom, p = {row['gof_p']:.2g}).")
+    if row["theta_at_range_edge"]:
+        out.append(f"{row['candidate']} fits only at the edge of its physical range ({row['theta']:.3g}): implausible.")
+    cvs = [r.get("extended_trial_cv") for r in table["rows"] if r.get("extended_trial_cv")]
+    if cvs and stated_trial_cv and max(cvs) > 3 * stated_trial_cv:
+        out.append(f"At {row['theta']:.3g} the readings would scatter from trial to trial with a CV of {100 * min(cvs):.0f}-"
+                   f"{100 * max(cvs):.0f} % (the frames miss most of the pulse), against the {100 * stated_trial_cv:.1f} % "
+                   "the paper states: the measurement contradicts it.")
+    missed = [r for r in table["rows"] if not r["extended_inside"]]
+    for r in missed:
+        out.append(f"At {r['drop_height_mm']:g} mm the extended model gives {r['extended_N']:.2f} N against the measured "
+                   f"{r['measured_N']:.2f} N ({r['extended_error_pct']:+.0f} %, outside the 95 % interval).")
+    e = table["speed_exponent"]
+    out.append(f"The force grows with the impact speed as v^{e['measured']:.2f} in the measurements, v^{e['calibrated']:.2f} "
+               f"in the calibrated DEM and v^{e['extended']:.2f} in the extended one.")
+    return out
+
+
+def emulator_check(emulator_path, runs: dict, heights, tolerance_sd=3.0, floor=0.01):
+    """The one-contact emulator (the emulator stage's pre-screen) against the DEM it stands for: its peak
+    force, contact duration and (at every height where the pot rebounds) restitution beside the validation
+    runs' mean at every height; each agrees where within ``tolerance_sd`` seed SDs, or ``floor`` (relative)
+    where the seeds agree closer than that.  ``runs``: :func:`stage_inputs`'s.  Returns the table and
+    whether the emulator passes (where it does not, the DEM's verdict is the stage's)."""
+    from ..model.effective_contact import drop_response
+    from .emulator import Emulator
+
+    em = Emulator.read(emulator_path)
+    rows, passes = [], True
+    for h in heights:
+        r = drop_response(em.pot_mass_kg, h * 1e-3, em.stiffness, em.exponent, em.damping_ratio)
+        row = {"drop_height_mm": h}
+        for name, em_value, key in (("peak_force_N", r["peak_force"], "impact_force_N"),
+                                    ("contact_duration_s", r["contact_duration"], "contact_duration_s"),
+                                    ("restitution", r["restitution"], "restitution")):
+            values = [s[key] for _, s in runs[h].values() if s.get(key) is not None]
+            if not values:
+                continue
+            mean, sd = float(np.mean(values)), float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
+            ok = abs(em_value - mean) <= max(tolerance_sd * sd, floor * abs(mean))
+            passes &= bool(ok)
+            row.update({f"{name}_emulator": float(em_value), f"{name}_dem": mean, f"{name}_dem_sd": sd,
+                        f"{name}_agrees": bool(ok)})
+        rows.append(row)
+    return {"rows": rows, "passes": bool(passes), "tolerance": f"{tolerance_sd:g} seed SDs or {100 * floor:g} %"}

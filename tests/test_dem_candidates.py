@@ -1,0 +1,185 @@
+"""The DEM candidate stage's reasoning (potcal.discrepancy.dem_candidates) on planted data: a design whose
+candidate 'A' at a known parameter makes the measured forces must be named, with its parameter recovered;
+data with nothing planted (the baseline within its errors) must name nothing; a cause that only fits at
+the edge of its physical range must not be named. No DEM here: the design's ln F are made by hand."""
+import math
+
+import numpy as np
+import pytest
+
+from potcal.discrepancy import dem_candidates as dc
+
+HEIGHTS = [50.0, 150.0, 250.0, 350.0]
+CAL = 3
+BASE = np.log([2.6, 4.4, 5.7, 6.84])          # the calibrated model: F about proportional to v
+
+
+def _design(effect_at_50, grid=(0.1, 0.3, 1.0), log_scale=True):
+    """A candidate whose effect on ln F falls linearly from ``effect_at_50(theta)`` at 50 mm to 0 at the
+    calibration height (recalibrated there), on a 3-point design."""
+    weights = np.array([1.0, 2.0 / 3.0, 1.0 / 3.0, 0.0])
+    return np.array([BASE + effect_at_50(t) * weights for t in grid]), list(grid)
+
+
+def _results(**effects):
+    out = {}
+    for name, fun in effects.items():
+        values, grid = _design(fun)
+        out[name] = dc.CandidateResult(name, grid, values, True)
+    return out
+
+
+def _measured(theta_true, fun, noise, s):
+    values, grid = _design(fun)
+    mean = dc.interpolate(grid, values, theta_true, True)
+    return np.exp(mean + noise * s)
+
+
+S = np.full(4, 0.03)
+
+
+def test_interpolation_and_the_fit_recover_a_planted_parameter():
+    values, grid = _design(lambda t: 0.4 * math.log(t / 0.1) / math.log(10.0))
+    y = np.exp(dc.interpolate(grid, values, 0.5, True))
+    theta, chi2 = dc.fit_theta(grid, values, y, S, np.array([True, True, True, False]), True)
+    assert theta == pytest.approx(0.5, rel=1e-3) and chi2 < 1e-8
+    # beyond the grid the model is held at its end
+    assert np.allclose(dc.interpolate(grid, values, 5.0, True), values[-1])
+
+
+def test_a_planted_cause_is_named_with_its_parameter():
+    """The measured force made by candidate A at 0.4 (noise within the errors): A named, not B (whose effect
+    has the wrong sign) nor C (none)."""
+    fun_a = lambda t: 0.45 * math.log(t / 0.1) / math.log(10.0)          # noqa: E731
+    res = _results(A=fun_a, B=lambda t: -0.3 * math.log(t / 0.1) / math.log(10.0), C=lambda t: 0.0)
+    y = _measured(0.4, fun_a, np.array([0.5, -0.8, 0.3, 0.0]), S)
+    rows, base = dc.score(res, BASE, y, S, CAL)
+    verdict = dc.name_cause(rows, base)
+    assert base["gof_p"] < 1e-3                       # the baseline is rejected
+    assert verdict["verdict"] == "named" and verdict["cause"] == "A"
+    assert verdict["theta"] == pytest.approx(0.4, rel=0.1)
+    by = {r["candidate"]: r for r in rows}
+    assert by["A"]["evidence_nats"] > math.log(100.0) > by["B"]["evidence_nats"]
+    assert by["C"]["evidence_nats"] < 0               # no effect: the penalty alone
+
+
+def test_nothing_planted_names_nothing():
+    """The measured forces are the baseline's within their errors: verdict 'none' (the baseline passes its
+    goodness of fit), whatever the candidates can do."""
+    res = _results(A=lambda t: 0.45 * math.log(t / 0.1) / math.log(10.0),
+                   B=lambda t: -0.3 * math.log(t / 0.1) / math.log(10.0))
+    y = np.exp(BASE + np.array([0.6, -0.9, 0.4, 0.0]) * S)
+    rows, base = dc.score(res, BASE, y, S, CAL)
+    verdict = dc.name_cause(rows, base)
+    assert verdict["verdict"] == "none" and verdict["cause"] == "none"
+    assert all(not r["named_if_best"] for r in rows if r["evidence_nats"] > 0) or \
+        max(r["evidence_nats"] for r in rows) < math.log(100.0)
+
+
+def test_a_cause_that_fits_only_at_its_range_edge_is_not_named():
+    """The data need twice the effect A can give inside its range: A's fit sits at the edge, and the verdict
+    is 'unexplained' with A the nearest, flagged implausible."""
+    fun_a = lambda t: 0.2 * math.log(t / 0.1) / math.log(10.0)          # noqa: E731
+    res = _results(A=fun_a)
+    y = np.exp(BASE + np.array([0.45, 0.3, 0.15, 0.0]) * 2.0)
+    rows, base = dc.score(res, BASE, y, S, CAL)
+    verdict = dc.name_cause(rows, base)
+    assert rows[0]["theta_at_range_edge"]
+    assert verdict["verdict"] == "unexplained" and verdict["nearest"] == "A" and verdict["nearest_implausible"]
+
+
+def test_held_out_heights_are_predicted_without_themselves():
+    """Leave one height out: the parameter fitted to the other held-out heights only (a height's own
+    measurement moved far does not move its own fitted parameter)."""
+    fun_a = lambda t: 0.45 * math.log(t / 0.1) / math.log(10.0)          # noqa: E731
+    values, grid = _design(fun_a)
+    y = _measured(0.4, fun_a, np.zeros(4), S)
+    _, _, _, thetas = dc.held_out(grid, values, y, S, CAL, True)
+    y2 = y.copy()
+    y2[0] *= 3.0
+    _, _, _, thetas2 = dc.held_out(grid, values, y2, S, CAL, True)
+    assert thetas2[0] == pytest.approx(thetas[0], rel=1e-6)
+    assert thetas2[1] != pytest.approx(thetas[1], rel=1e-3)
+
+
+def _contacts(peak, duration=0.007, n=701, spread=0.01):
+    """Plate contacts of a half-sine pulse of ``peak`` N over ``duration`` s, on 16 contacts in a square."""
+    t = np.linspace(0.0, duration, n)
+    f = peak * np.sin(np.pi * t / duration)
+    g = np.linspace(-spread, spread, 4)
+    xs, ys = np.meshgrid(g, g)
+    k = xs.size
+    return {"time_fall": t, "offsets": np.arange(n + 1) * k, "x": np.tile(xs.ravel(), n),
+            "y": np.tile(ys.ravel(), n), "normal_force": np.repeat(f / k, k)}
+
+
+def test_the_sensor_candidates_read_what_the_mat_would():
+    """Saturation clips only above the sensels' limit (a control below it); a slower scan reads less than
+    the continuous peak; the sensel count changes nothing below saturation."""
+    c = _contacts(6.0)
+    sat, scan, area = dc.BY_NAME["sensor_saturation"], dc.BY_NAME["sensor_scan_rate"], dc.BY_NAME["sensor_sensel_area"]
+    pitch_area = 1e-4 / 3.2
+    per_sensel = 6.0 / 16 / pitch_area                 # Pa on each loaded sensel at the peak
+    assert dc.sensor_reading(c, sat, 2 * per_sensel * 1e-6) == pytest.approx(6.0, rel=1e-3)
+    assert dc.sensor_reading(c, sat, 0.5 * per_sensel * 1e-6) == pytest.approx(3.0, rel=1e-3)
+    slow = dc.sensor_reading(c, scan, 10.0)
+    assert 0.3 * 6.0 < slow < 6.0 and dc.sensor_reading(c, scan, 1.0) > slow
+    assert dc.sensor_reading(c, area, 5.0) == pytest.approx(6.0, rel=1e-3)
+
+
+def test_the_measurement_design_meets_the_calibration_force():
+    """Each measurement design point's force level is scaled so that the calibration height reads the
+    measured force, as a recalibrated X9 would."""
+    contacts = {50.0: _contacts(2.6), 350.0: _contacts(6.84, duration=0.006)}
+    pts = dc.measurement_points(dc.BY_NAME["sensor_scan_rate"], [2.0, 10.0], contacts, 350.0, 6.84)
+    for p in pts:
+        assert p["force_N"]["350"] == pytest.approx(6.84, rel=1e-4)
+    assert pts[1]["level"] > pts[0]["level"] > 1.0
+
+
+def test_the_measured_means_use_the_assumed_scatter_where_trials_are_not_measured(tmp_path):
+    """The shipped sheets' per-trial forces are reconstructed around Table 2's means: the standard error
+    is the assumed trial CV over sqrt(n), and the means are Table 2's."""
+    from pathlib import Path
+    raw = Path(__file__).resolve().parents[1] / "data" / "raw"
+    heights, y, se, notes = dc.measured_means(raw, "pot", assumed_trial_cv=0.056)
+    assert heights == HEIGHTS
+    assert y == pytest.approx([3.95, 4.75, 5.64, 6.84], rel=0.01)
+    assert se == pytest.approx(np.full(4, math.sqrt(math.log1p(0.056 ** 2)) / math.sqrt(5)))
+    assert any("assumed" in n for n in notes)
+
+
+def test_the_model_scatter_pools_the_packings():
+    sd = dc.model_scatter({50.0: [2.0, 2.0 * math.exp(0.02)], 350.0: [6.8, 6.8 * math.exp(-0.02)], 150.0: [4.4]})
+    assert sd == pytest.approx(math.sqrt(2 * 0.02 ** 2 / 2 / 2))
+
+
+def test_the_speed_exponent_of_a_power_law():
+    v = np.sqrt(2 * 9.81 * np.array(HEIGHTS) * 1e-3)
+    assert dc.speed_exponent(HEIGHTS, 3.0 * v ** 0.53) == pytest.approx(0.53, abs=1e-12)
+
+
+def test_the_gain_of_a_planted_cause_and_of_none():
+    """Held-out RMSE: the candidate that made the data predicts each held-out height (gain far above 1, its
+    interval too); a candidate with no effect has the baseline's RMSE (gain 1)."""
+    fun_a = lambda t: 0.45 * math.log(t / 0.1) / math.log(10.0)          # noqa: E731
+    res = _results(A=fun_a, C=lambda t: 0.0)
+    y = _measured(0.4, fun_a, np.zeros(4), S)
+    g = dc.heldout_gain(res["A"], BASE, y, S, CAL, n_boot=100)
+    assert g["extended_heldout_rmse_N"] < 1e-3 * g["baseline_heldout_rmse_N"]
+    assert g["gain_ci_95"][0] > 1.5
+    g0 = dc.heldout_gain(res["C"], BASE, y, S, CAL, n_boot=20)
+    assert g0["gain"] == pytest.approx(1.0, rel=1e-9)
+
+
+def test_the_extension_table_says_inside_or_outside():
+    y = np.array([3.95, 4.75, 5.64, 6.84])
+    se = np.full(4, 0.025)
+    base = {1: dict(zip(HEIGHTS, [2.62, 4.47, 5.73, 6.85])), 2: dict(zip(HEIGHTS, [2.64, 4.45, 5.75, 6.83]))}
+    ext = {"force_N": {"1": {f"{h:g}": f for h, f in zip(HEIGHTS, [3.9, 4.7, 5.7, 6.84])},
+                       "2": {f"{h:g}": f for h, f in zip(HEIGHTS, [4.0, 4.8, 5.6, 6.84])}}}
+    t = dc.extension_table(HEIGHTS, y, se, base, ext)
+    assert [r["calibrated_inside"] for r in t["rows"]] == [False, False, True, True]
+    assert all(r["extended_inside"] for r in t["rows"])
+    assert t["rows"][0]["calibrated_N"] == pytest.approx(2.63)
+    assert t["speed_exponent"]["calibrated"] > 0.9 > 0.6 > t["speed_exponent"]["extended"]
