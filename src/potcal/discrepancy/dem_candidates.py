@@ -406,6 +406,9 @@ def reading_scatter(contacts, candidate, theta):
 
 
 def scaled_contacts(contacts, factor):
+    """Stored plate contacts with every force times ``factor``, the pulse's shape and duration kept: the level
+    a recalibrated X9 would give, to first order (a linear contact's duration changes too, as 1/sqrt of its
+    stiffness; kept here so that the reading grows with the level and the level is found by bisection)."""
     out = dict(contacts)
     out["normal_force"] = np.asarray(contacts["normal_force"], float) * factor
     return out
@@ -413,8 +416,8 @@ def scaled_contacts(contacts, factor):
 
 def measurement_points(candidate, grid, contacts_by_height, calibration_height_mm, force_target_N):
     """The measurement candidate's design: at each theta the reading of the baseline's stored contacts at every
-    height, with the force level scaled so that the calibration height reads the measured force (the level a
-    recalibrated X9 would give: the contact forces scaled as one, the pulse's shape kept)."""
+    height, with the force level scaled so that the calibration height reads the measured force (as a
+    recalibrated X9 would: :func:`scaled_contacts`)."""
     out = []
     cal = contacts_by_height[calibration_height_mm]
     for theta in grid:

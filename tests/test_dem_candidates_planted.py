@@ -1,0 +1,101 @@
+"""Planted in the DEM (issue 36, item 6), on a coarse pot: the "measured" forces are DEM drops of a pot with an
+effect switched on (a physical one in the engine, a measurement one through the virtual sensor on its stored
+plate contacts), with noise at the sheets' standard error; the calibrated model is the pot without it,
+recalibrated to the planted pot's force and rebound at the calibration height. The stage, run blind on that
+(its design dropped on the calibrated model), must name what was planted, and name nothing when the
+"measured" pot is the model itself on another packing.
+
+Not here (measured, and left open): a scan rate planted through the sensor on this coarse pot is found at its
+value (20 ms) but fails the goodness of fit, because a 25-100 Hz reading of its short pulse depends on the
+pulse's fine shape, which the recalibrated model does not reproduce to the errors; the pair (plate limit and
+scan rate) is therefore not named either."""
+import math
+
+import numpy as np
+import pytest
+
+from potcal.discrepancy import dem_candidates as dc
+from potcal.model.drop import PAPER_OPTIMUM
+from potcal.model.pot import build_pot
+
+pytestmark = pytest.mark.slow
+
+HEIGHTS = [50.0, 150.0, 250.0, 350.0]
+CAL = 3
+SE = 0.02                      # the measured means' standard error of ln F
+SETTINGS = {"rayleigh_fraction": 0.05, "start_gap_mm": 0.5, "scale_bond_radius": True, "peak_force": "instantaneous",
+            "bond_formation_distance_mm": None, "bond_count": None, "contact_while_bonded": True,
+            "rolling_friction_torque": "capped"}
+PARAMS = dict(PAPER_OPTIMUM, bond_unloading_stiffness_ratio=8.0)
+CANDS = (dc.BY_NAME["plate_yield_pressure"], dc.BY_NAME["rate_dependent_damping"], dc.BY_NAME["sensor_scan_rate"])
+
+
+@pytest.fixture(scope="module")
+def pots(tmp_path_factory):
+    root = tmp_path_factory.mktemp("coarse")
+    for seed in (1, 2):
+        build_pot(root / f"seed{seed}", n_particles=300, seed=seed, bond_table=False)
+    return {seed: str(root / f"seed{seed}") for seed in (1, 2)}
+
+
+def _truth(pots, seed, physical=None, measurement=None):
+    """The planted pot's drops: (force per height as the mat reads it, restitution at the calibration
+    height).  A measurement effect reads the pot's stored plate contacts through the virtual sensor, their
+    forces scaled as one (potcal.discrepancy.dem_candidates.scaled_contacts) so that the mat reads at the
+    calibration height what the pot's force is there: on this coarse pot, whose force hardly depends on X9, a
+    short pulse read at 25-100 Hz loses more of its peak than X9 can recalibrate."""
+    params = dict(PARAMS, **({physical[0].parameter: physical[1]} if physical else {}))
+    model = dc.Model(params, SETTINGS, pots[seed], HEIGHTS, HEIGHTS[CAL], 1.0, 1.0)
+    forces, contacts, e_cal = [], {}, None
+    for h in HEIGHTS:
+        f, e, c, _ = dc._drop(model, params, h)
+        forces.append(f)
+        contacts[h] = c
+        if h == HEIGHTS[CAL]:
+            e_cal = e
+    if measurement:
+        read = dc.measurement_points(measurement[0], [measurement[1]], contacts, HEIGHTS[CAL], forces[CAL])[0]
+        forces = [read["force_N"][f"{h:g}"] for h in HEIGHTS]
+    return np.array(forces), e_cal
+
+
+def _blind_stage(pots, y, e_target, se=SE, n_grid=3):
+    """The stage as the workflow runs it, told only the measured forces and rebound: the model recalibrated to
+    them at the calibration height, its design dropped, scored."""
+    model = dc.Model(dict(PARAMS), SETTINGS, pots[1], HEIGHTS, HEIGHTS[CAL], float(y[CAL]), float(e_target))
+    jac = dc.baseline_jacobian(model)
+    calibrated, _, _, _ = dc.recalibrate(model, dict(PARAMS), jac)
+    model = dc.Model(calibrated, SETTINGS, pots[1], HEIGHTS, HEIGHTS[CAL], float(y[CAL]), float(e_target))
+    base, contacts = [], {}
+    for h in HEIGHTS:
+        f, _, c, _ = dc._drop(model, calibrated, h)
+        base.append(f)
+        contacts[h] = c
+    records, _ = dc.evaluate_design(model, contacts, CANDS, n_grid=n_grid)
+    results = dc.results_from_records(records, HEIGHTS)
+    s = np.full(len(HEIGHTS), se)
+    rows, baseline = dc.score(results, np.log(base), y, s, CAL)
+    return dc.name_cause(rows, baseline), rows
+
+
+NOISE = np.array([0.7, -0.5, 0.3, 0.0])     # in standard errors: one fixed draw, within the errors
+
+
+def test_a_plate_limit_planted_in_the_dem_is_named(pots):
+    """A pot whose contacts on the plate yield at 0.1 MPa (the calibrated model's plate is elastic). On the
+    coarse pot the limit lifts the 50 mm force by about 5 % against the 350 mm one, and its effect is not
+    monotonic in the limit: sheets with a 1 % standard error (about 30 trials per height at the paper's CV)
+    and a five-point design."""
+    cand = dc.BY_NAME["plate_yield_pressure"]
+    f, e = _truth(pots, 1, physical=(cand, 0.1))
+    verdict, rows = _blind_stage(pots, f * np.exp(0.01 * NOISE), e, se=0.01, n_grid=5)
+    assert verdict["verdict"] == "named" and verdict["cause"] == "plate_yield_pressure", rows[:3]
+    assert math.log(verdict["theta"] / 0.1) == pytest.approx(0.0, abs=math.log(2.0))
+
+
+def test_nothing_planted_names_nothing(pots):
+    """The "measured" pot is the model itself on another packing: no cause is named."""
+    f, e = _truth(pots, 2)
+    verdict, rows = _blind_stage(pots, f * np.exp(SE * NOISE), e)
+    assert verdict["verdict"] != "named", rows[:3]
+
