@@ -283,3 +283,51 @@ def test_provenance_names_versions_and_code():
     assert {"numpy", "numba", "snakemake", "statsmodels", "pyDOE3", "python"} <= set(p["versions"])
     assert all(p["versions"][k] for k in ("numpy", "numba", "statsmodels", "pyDOE3"))
     assert p["engine_version"]
+
+
+def test_a_record_copied_into_another_run_s_folder_is_stale(tmp_path):
+    """A run's record names its run: another run's intact folder copied into place is redone (issue 39)."""
+    import shutil
+    d = tmp_path / "pb01-aaaa-s1"
+    fake_run(d)
+    other = tmp_path / "pb02-bbbb-s1"
+    shutil.copytree(d, other)
+    assert pv.check_run(d) is None
+    assert "is run pb01-aaaa-s1's (copied into this folder)" in pv.check_run(other)
+
+
+def test_a_run_whose_packing_or_fit_changed_is_stale(tmp_path):
+    """The record holds the sha256 of its inputs (the packing's particles.csv, the fit records): a changed
+    input makes the run stale; the same bytes keep it current."""
+    packing = tmp_path / "particles.csv"
+    packing.write_text("x,y,z,r\n0,0,0,1\n")
+    d = tmp_path / "run"
+    fake_run(d)
+    rec = json.loads((d / "summary.json").read_text())
+    rec["provenance"]["inputs_sha256"] = {"particles.csv": pv.file_sha256(packing)}
+    (d / "summary.json").write_text(json.dumps(rec))
+    pv.seal(d)
+    assert pv.check_run(d, inputs={"particles.csv": packing}) is None
+    packing.write_text("x,y,z,r\n0,0,0,1\n")          # the same bytes rewritten
+    assert pv.check_run(d, inputs={"particles.csv": packing}) is None
+    packing.write_text("x,y,z,r\n0,0,0,1.0000001\n")
+    assert "particles.csv" in pv.check_run(d, inputs={"particles.csv": packing})
+    assert pv.stale_runs(tmp_path, inputs_of=lambda run_id: {"particles.csv": packing}) != {}
+
+
+def test_a_packing_changed_by_hand_is_refused(tmp_path):
+    """pot.json records its particles.csv (sha256 and count): a truncated or edited packing is found."""
+    import numpy as np
+    from potcal.model.pot import write_pot
+    x = np.random.default_rng(1).uniform(0, 0.01, (30, 3))
+    write_pot(tmp_path, x, {"n_particles": 30}, 0.001)
+    assert pv.check_packing(tmp_path) is None
+    lines = (tmp_path / "particles.csv").read_text().splitlines(True)
+    (tmp_path / "particles.csv").write_text("".join(lines[:11]))
+    assert "not the file its pot.json records" in pv.check_packing(tmp_path)
+    info = json.loads((tmp_path / "pot.json").read_text())
+    del info["particles_sha256"]                       # a packing written before the hash: by its count
+    (tmp_path / "pot.json").write_text(json.dumps(info))
+    assert "10 spheres where its pot.json records 30" in pv.check_packing(tmp_path)
+    (tmp_path / "particles.csv").write_text("".join(lines))
+    assert pv.check_packing(tmp_path) is None

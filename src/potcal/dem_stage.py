@@ -185,8 +185,11 @@ def reuse_drop(source_dir, run_id, factor_entries, settings: dict, target_drop_h
         raise ValueError(f"{source_dir} is the drop on seed {rec.get('seed')}, not on seed {seed} of {run_id}")
     for key in ("record_sha256", "files_sha256"):
         rec.pop(key, None)
+    inputs_sha256 = (rec.get("provenance") or {}).get("inputs_sha256")   # the same drop: the same inputs
     rec.update({"run_id": run_id, "point_id": point, "stage": stage, "computed_as": rec["run_id"],
                 "provenance": provenance(factor_entries, settings, target_drop_height_mm)})
+    if inputs_sha256:
+        rec["provenance"]["inputs_sha256"] = inputs_sha256
     outdir.mkdir(parents=True, exist_ok=True)
     tmp = outdir / f".tmp-reuse-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
@@ -253,7 +256,9 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
         s["fits"] = {r["key"]: r["value"] for r in fit_records}
     # the configuration's hash, as the workflow finds it when it plans ("fit" where a number is fitted: a refit
     # reruns the runs through their inputs, the fit records)
-    s["provenance"] = provenance(factor_entries, config_settings, target_drop_height_mm)
+    s["provenance"] = provenance(factor_entries, config_settings, target_drop_height_mm,
+                                 inputs={"particles.csv": Path(pot_dir) / "particles.csv",
+                                         **{Path(p).name: p for p in fits}})
     write_drop(result, outdir)
     e = s["restitution"]   # None where the pot did not leave the plate
     logging.getLogger(__name__).info(

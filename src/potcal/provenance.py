@@ -153,12 +153,35 @@ def package_versions() -> dict:
     return out
 
 
-def provenance(factor_entries, settings, target_drop_height_mm) -> dict:
+def provenance(factor_entries, settings, target_drop_height_mm, inputs=None) -> dict:
+    """A run's provenance block; ``inputs``: {name: path} of the files it was computed from (the packing's
+    particles.csv, the fit records), whose sha256 it records under ``inputs_sha256``."""
     from dem import __version__ as engine_version
-    return {"config_sha256": config_sha256(factor_entries, settings, target_drop_height_mm),
-            "code_sha256": code_sha256(), "code_bytes_sha256": code_bytes_sha256(), "git_describe": git_describe(),
-            "engine_version": engine_version,
-            "versions": package_versions()}
+    out = {"config_sha256": config_sha256(factor_entries, settings, target_drop_height_mm),
+           "code_sha256": code_sha256(), "code_bytes_sha256": code_bytes_sha256(), "git_describe": git_describe(),
+           "engine_version": engine_version,
+           "versions": package_versions()}
+    if inputs:
+        out["inputs_sha256"] = {name: file_sha256(path) for name, path in sorted(inputs.items())}
+    return out
+
+
+def check_packing(folder):
+    """Why the packing in ``folder`` cannot be used, or None: pot.json unreadable, or particles.csv not the
+    file it records (``particles_sha256``, ``n_particles``): changed, truncated or damaged by hand."""
+    folder = Path(folder)
+    try:
+        info = json.loads((folder / "pot.json").read_text())
+        data = (folder / "particles.csv").read_bytes()
+    except (OSError, ValueError) as exc:
+        return f"its pot.json or particles.csv cannot be read ({type(exc).__name__})"
+    want = info.get("particles_sha256") if isinstance(info, dict) else None
+    if want is not None and _sha256_bytes(data) != want:
+        return "particles.csv is not the file its pot.json records (changed, truncated or damaged)"
+    rows = max(data.count(b"\n") - 1, 0)
+    if isinstance(info, dict) and "n_particles" in info and rows != int(info["n_particles"]):
+        return f"particles.csv has {rows} spheres where its pot.json records {info['n_particles']}"
+    return None
 
 
 def seal(outdir) -> dict:
@@ -174,10 +197,12 @@ def seal(outdir) -> dict:
     return rec
 
 
-def check_run(outdir, config_hash=None, code_hash=None):
+def check_run(outdir, config_hash=None, code_hash=None, inputs=None):
     """Why the run in ``outdir`` cannot be reused, or None: its record unreadable, edited or unsealed,
-    a file of it changed or missing, or computed under another configuration or code.  ``code_hash``: one
-    hash, or several (:func:`code_hashes`), any of which the record's code hashes may match."""
+    another run's (copied into this folder), a file of it changed or missing, computed under another
+    configuration or code, or from inputs that have changed since.  ``code_hash``: one hash, or several
+    (:func:`code_hashes`), any of which the record's code hashes may match; ``inputs``: {name: path} of the
+    files the run is computed from now, compared with the record's ``inputs_sha256``."""
     outdir = Path(outdir)
     try:
         rec = json.loads((outdir / RECORD).read_text())
@@ -188,6 +213,8 @@ def check_run(outdir, config_hash=None, code_hash=None):
     want = rec.pop("record_sha256")
     if _sha256_bytes(canonical(rec)) != want:
         return "its record was edited or damaged (checksum mismatch)"
+    if rec.get("run_id") not in (None, outdir.name):
+        return f"its record is run {rec.get('run_id')}'s (copied into this folder)"
     for name, digest in (rec.get("files_sha256") or {}).items():
         p = outdir / name
         if not p.exists():
@@ -200,11 +227,16 @@ def check_run(outdir, config_hash=None, code_hash=None):
     current = {code_hash} if isinstance(code_hash, str) else set(code_hash or ())
     if code_hash is not None and not current & {prov.get("code_sha256"), prov.get("code_bytes_sha256")} - {None}:
         return f"it was computed by other code (git {prov.get('git_describe')})"
+    for name, digest in (prov.get("inputs_sha256") or {}).items():
+        path = (inputs or {}).get(name)
+        if path is not None and Path(path).exists() and file_sha256(path) != digest:
+            return f"its input {name} ({path}) has changed since it ran"
     return None
 
 
-def stale_runs(runs_dir, config_hash=None, code_hash=None) -> dict:
-    """{run folder: reason} for every run in ``runs_dir`` with a record that cannot be reused."""
+def stale_runs(runs_dir, config_hash=None, code_hash=None, inputs_of=None) -> dict:
+    """{run folder: reason} for every run in ``runs_dir`` with a record that cannot be reused;
+    ``inputs_of``: run id -> {name: path} of its inputs now (:func:`check_run`)."""
     runs_dir = Path(runs_dir)
     if not runs_dir.is_dir():
         return {}
@@ -212,7 +244,7 @@ def stale_runs(runs_dir, config_hash=None, code_hash=None) -> dict:
     for d in sorted(p for p in runs_dir.iterdir() if p.is_dir() and not p.name.startswith(".")):
         if not (d / RECORD).exists():
             continue          # not run yet, failed or deleted: the workflow's rule all asks for it
-        why = check_run(d, config_hash, code_hash)
+        why = check_run(d, config_hash, code_hash, inputs_of(d.name) if inputs_of else None)
         if why:
             out[d] = why
     return out

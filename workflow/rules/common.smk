@@ -93,12 +93,29 @@ EDEM_PAPER_FILES = dict(EDEM_TABLE_FILES)  # the paper tables it reads: potcal/e
 STALE_RUNS = {}     # run id: (tag, why): the runs found stale now
 SET_ASIDE = {}      # run id: [the markers in {OUT}/stale_runs/], listed once per parse
 if MODE == "dem":
+    from snakemake.exceptions import WorkflowError  # noqa: E402
+
     from potcal import provenance  # noqa: E402
 
     SET_ASIDE = provenance.set_aside_markers(f"{OUT}/stale_runs")
     if workflow.is_main_process:   # a job's own parse (a cluster job) finds its run already set aside
+        # a packing changed or truncated by hand is refused here, before any run uses it
+        for _seed in SEEDS:
+            _packing = LAYOUT.packing_dir(DEM_TAG, _seed)
+            if Path(_packing, "pot.json").exists():
+                _why = provenance.check_packing(_packing)
+                if _why:
+                    raise WorkflowError(f"the packing {_packing}: {_why}. Delete that folder and rerun the same "
+                                        "command: the packing and every run on it are redone.")
+        # a run is stale when its packing's particles.csv or a fit record it used has changed since
+        def _inputs_of(run_id):
+            if not re.fullmatch(RUN_ID_PATTERN, run_id):
+                return {}
+            seed = int(run_id.rsplit("-s", 1)[1])
+            return {"particles.csv": f"{LAYOUT.packing_dir(DEM_TAG, seed)}/particles.csv",
+                    **{f"{name}.json": f"{OUT}/fits/{name}.json" for name in fits_wanted(DEM)}}
         for _d, _why in provenance.stale_runs(f"{OUT}/runs", provenance.config_sha256_of(config),
-                                              provenance.code_hashes()).items():
+                                              provenance.code_hashes(), inputs_of=_inputs_of).items():
             if not re.fullmatch(RUN_ID_PATTERN, _d.name):
                 continue           # not a run of this workflow (no job reads it)
             _tag = provenance.unique_tag(f"{OUT}/stale_runs", _d.name, provenance.record_tag(_d))

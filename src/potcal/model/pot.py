@@ -30,6 +30,7 @@ at least (1 - 1 %) R, its top below the rim), overlaps below 1 % of R.  Same see
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import time
@@ -375,7 +376,10 @@ def write_pot(outdir, x, info, radius):
     """DIR/particles.csv (scenario particle format, material 'pot') and DIR/pot.json, atomically."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    write_text(outdir / "particles.csv", particles_csv_text(x, radius))
+    text = particles_csv_text(x, radius)
+    write_text(outdir / "particles.csv", text)
+    # the file it describes, so that a packing changed or truncated by hand is found (potcal.provenance)
+    info = dict(info, particles_sha256=hashlib.sha256(text.encode()).hexdigest())
     write_text(outdir / "pot.json", json.dumps(info, indent=2) + "\n")
 
 
