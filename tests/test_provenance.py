@@ -331,3 +331,25 @@ def test_a_packing_changed_by_hand_is_refused(tmp_path):
     assert "10 spheres where its pot.json records 30" in pv.check_packing(tmp_path)
     (tmp_path / "particles.csv").write_text("".join(lines))
     assert pv.check_packing(tmp_path) is None
+
+
+def test_an_edited_sealed_record_is_refused_by_the_gather(tmp_path):
+    """A sealed record (a DEM run's, a replayed point's) edited by hand is refused by name where the
+    responses are gathered, never used; an intact one is gathered."""
+    import pandas as pd
+
+    from potcal.dem_stage import gather
+    d = tmp_path / "runs" / "pb01"
+    d.mkdir(parents=True)
+    (d / "summary.json").write_text(json.dumps({"run_id": "pb01", "impact_force_N": 6.5, "mode": "paper"}))
+    pv.seal(d)
+    design = tmp_path / "design.csv"
+    pd.DataFrame({"run_id": ["pb01"]}).to_csv(design, index=False)
+    gather(design, [d / "summary.json"], tmp_path / "r.csv", tmp_path / "o.csv")
+    assert pd.read_csv(tmp_path / "o.csv").impact_force_N.tolist() == [6.5]
+    rec = json.loads((d / "summary.json").read_text())
+    rec["impact_force_N"] = 7.5
+    (d / "summary.json").write_text(json.dumps(rec))
+    assert not pv.record_seal_ok(rec)
+    with pytest.raises(ValueError, match="pb01/summary.json: the record was edited"):
+        gather(design, [d / "summary.json"], tmp_path / "r.csv", tmp_path / "o.csv")

@@ -268,9 +268,17 @@ def simulate_point(design_csv, run_id, pot_dir, factor_entries, settings: dict, 
 
 
 def gather(design_csv, summaries, responses_csv, observations_csv):
-    """Per point: mean, sd and n over replicates (``responses``); per run: one row (``observations``)."""
+    """Per point: mean, sd and n over replicates (``responses``); per run: one row (``observations``).  A
+    sealed record (``record_sha256``: every DEM run, every replayed point) that was edited or damaged since
+    is refused by name, never used."""
+    from .provenance import record_seal_ok
+
     design = pd.read_csv(design_csv)
     recs = [read_json(p) for p in summaries]
+    for path, rec in zip(summaries, recs):
+        if not record_seal_ok(rec):
+            raise ValueError(f"{path}: the record was edited or damaged since it was written (its record_sha256 "
+                             "does not match): delete its folder and rerun the same command to redo it")
     obs = pd.DataFrame([{
         "run_id": r["run_id"], "point_id": r.get("point_id", r["run_id"]), "seed": r.get("seed"),
         "impact_force_N": r["impact_force_N"], "restitution": r.get("restitution"),

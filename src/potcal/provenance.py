@@ -197,6 +197,15 @@ def seal(outdir) -> dict:
     return rec
 
 
+def record_seal_ok(rec) -> bool:
+    """Whether a record (a dict read from summary.json) is as sealed: no ``record_sha256`` (unsealed) or one
+    that matches the rest of it."""
+    if not isinstance(rec, dict) or "record_sha256" not in rec:
+        return True
+    rest = {k: v for k, v in rec.items() if k != "record_sha256"}
+    return _sha256_bytes(canonical(rest)) == rec["record_sha256"]
+
+
 def check_run(outdir, config_hash=None, code_hash=None, inputs=None):
     """Why the run in ``outdir`` cannot be reused, or None: its record unreadable, edited or unsealed,
     another run's (copied into this folder), a file of it changed or missing, computed under another

@@ -105,7 +105,8 @@ def replay_point(design_csv, run_id, stage, paper_table_csv, out_json):
     params = {c: float(row[c]) for c in design.columns if c.startswith("X") and not c.endswith("_coded")}
     record = {"run_id": run_id, "stage": stage, "mode": "paper", "parameters": params, **r}
     write_json(record, out_json)
-    return record
+    from .provenance import seal
+    return seal(Path(out_json).parent)   # sealed as a DEM run is: an edit by hand is found (dem_stage.gather)
 
 
 def gather_responses(design_csv, summaries, out_csv, observations_csv):
