@@ -183,3 +183,94 @@ def test_the_extension_table_says_inside_or_outside():
     assert all(r["extended_inside"] for r in t["rows"])
     assert t["rows"][0]["calibrated_N"] == pytest.approx(2.63)
     assert t["speed_exponent"]["calibrated"] > 0.9 > 0.6 > t["speed_exponent"]["extended"]
+
+
+def test_the_extension_reruns_the_named_cause_or_the_nearest():
+    rows = [{"candidate": "A+B", "kind": "pair"}, {"candidate": "B", "kind": "physical"},
+            {"candidate": "A", "kind": "measurement"}]
+    assert dc.extension_candidate(rows, {"verdict": "named", "cause": "A"}) == (rows[2], "named cause")
+    assert dc.extension_candidate(rows, {"verdict": "named", "cause": "A+B"})[1] == "the better half of the named pair"
+    assert dc.extension_candidate(rows, {"verdict": "named", "cause": "A+B"})[0] is rows[1]
+    assert dc.extension_candidate(rows, {"verdict": "unexplained"}) == (rows[1], "nearest candidate (not named)")
+
+
+def test_the_account_says_what_the_extension_still_misses():
+    row = {"candidate": "sensor_scan_rate", "theta": 20.0, "passes_gof": False, "chi2": 124.8, "dof": 2,
+           "gof_p": 8e-28, "theta_at_range_edge": False}
+    table = {"rows": [{"drop_height_mm": 50.0, "extended_inside": False, "extended_N": 2.98, "measured_N": 3.93,
+                       "extended_error_pct": -24.2, "extended_trial_cv": 1.48},
+                      {"drop_height_mm": 350.0, "extended_inside": True, "extended_N": 6.85, "measured_N": 6.84,
+                       "extended_error_pct": 0.2, "extended_trial_cv": 1.64}],
+             "speed_exponent": {"measured": 0.53, "calibrated": 0.98, "extended": 0.84}}
+    text = " ".join(dc.extension_account(row, table, 0.056, 350.0))
+    assert "fails the goodness of fit" in text and "chi2 124.8 on 2" in text
+    assert "CV of 148-164 %" in text and "5.6 %" in text
+    assert "At 50 mm the extended model gives 2.98 N against the measured 3.93 N (-24 %" in text
+    assert "At 350 mm" not in text and "v^0.53" in text and "v^0.98" in text and "v^0.84" in text
+    ok = dict(row, passes_gof=True)
+    quiet = {"rows": [dict(r, extended_inside=True, extended_trial_cv=0.05) for r in table["rows"]],
+             "speed_exponent": table["speed_exponent"]}
+    assert dc.extension_account(ok, quiet, 0.056, 350.0) == [
+        "The force grows with the impact speed as v^0.53 in the measurements, v^0.98 in the calibrated DEM and "
+        "v^0.84 in the extended one."]
+    assert "edge of its physical range" in " ".join(dc.extension_account(dict(ok, theta_at_range_edge=True), quiet,
+                                                                         0.056, 350.0))
+
+
+def test_the_design_s_records_become_each_candidate_s_table():
+    recs = [{"candidate": "bond_crushing", "theta": 0.2, "force_N": {"50": 2.0, "350": 6.0}},
+            {"candidate": "bond_crushing", "theta": 0.002, "force_N": {"50": 3.0, "350": 6.1}}]
+    r = dc.results_from_records(recs, [50.0, 350.0])["bond_crushing"]
+    assert r.grid == [0.002, 0.2] and r.log_scale
+    assert np.allclose(r.log_force, np.log([[3.0, 6.1], [2.0, 6.0]]))
+
+
+def test_the_recalibration_moves_u_only_where_the_model_has_it():
+    assert dc.calibrated_keys({dc.X9: 0.5, dc.U: 36.0}) == [dc.X9, dc.U]
+    assert dc.calibrated_keys({dc.X9: 0.5}) == [dc.X9] == dc.calibrated_keys({dc.X9: 0.5, dc.U: None})
+
+
+def test_the_verdict_is_plain_json():
+    v = dc._jsonable({"a": np.float64(1.5), "b": [np.bool_(True), np.int64(3)], "c": np.array([1.0, 2.0]), 4: "x"})
+    assert v == {"a": 1.5, "b": [True, 3], "c": [1.0, 2.0], "4": "x"}
+    assert type(v["a"]) is float and type(v["b"][0]) is bool and type(v["b"][1]) is int
+
+
+def _summary(tmp, run, h, seed, force, specimen="pot", **extra):
+    import json
+    d = tmp / run
+    d.mkdir()
+    (d / "summary.json").write_text(json.dumps({"drop_height_mm": h, "seed": seed, "impact_force_N": force,
+                                                "specimen": specimen, **extra}))
+    return d / "summary.json"
+
+
+def test_the_stage_reads_the_validation_runs_by_height_and_seed(tmp_path):
+    paths = [_summary(tmp_path, "val01-s1", 50.0, 1, 2.6), _summary(tmp_path, "val01-s2", 50.0, 2, 2.62),
+             _summary(tmp_path, "val02-s1", 350.0, 1, 6.8), _summary(tmp_path, "sd-s1", 350.0, 1, 7.5,
+                                                                    specimen="seedling")]
+    runs = dc.stage_inputs(paths)
+    assert sorted(runs) == [50.0, 350.0] and sorted(runs[50.0]) == [1, 2]
+    assert runs[350.0][1][1]["impact_force_N"] == 6.8          # the seedling run is not the pot's
+    assert runs[50.0][2][0] == tmp_path / "val01-s2"
+
+
+def test_the_emulator_is_checked_against_the_dem_it_stands_for(tmp_path):
+    """An emulator whose contact is the DEM's passes; one whose pulse is twice as long fails on the duration."""
+    import json
+
+    from potcal.model.effective_contact import drop_response
+    em = {"stiffness_N_per_m_n": 900.0, "exponent": 1.0, "damping_ratio": -0.3, "pot_mass_kg": 0.015,
+          "sensel_fractions": [1.0], "sensel_area_m2": 3.1e-5}
+    path = tmp_path / "em.json"
+    path.write_text(json.dumps(em))
+    runs = {}
+    for h in (50.0, 350.0):
+        r = drop_response(0.015, h * 1e-3, 900.0, 1.0, -0.3)
+        runs[h] = {k: (None, {"impact_force_N": r["peak_force"] * f, "contact_duration_s": r["contact_duration"] * f,
+                              "restitution": r["restitution"]}) for k, f in ((1, 1.0), (2, 1.001))}
+    check = dc.emulator_check(path, runs, [50.0, 350.0])
+    assert check["passes"] and all(r["peak_force_N_agrees"] for r in check["rows"])
+    path.write_text(json.dumps(dict(em, stiffness_N_per_m_n=225.0)))   # 4x softer: the pulse twice as long
+    check = dc.emulator_check(path, runs, [50.0, 350.0])
+    assert not check["passes"] and not any(r["contact_duration_s_agrees"] for r in check["rows"])

@@ -57,9 +57,22 @@ MODULES = {
                  "tests/test_discrepancy.py::test_planted_cause_is_named[added_mass-clear]",
                  "tests/test_discrepancy.py::test_planted_cause_is_named[sensor_saturation-clear]",
                  "tests/test_discrepancy.py::test_nothing_planted_gives_none[108]"]),
+    # the DEM candidate stage's reasoning (issue 36): scores, held-out fits, verdict, the sensor readings, the
+    # extension's tables, on hand-made designs; the functions that drop the pot (_drop, recalibrate,
+    # evaluate_design, physical_point, extended_model, run_stage) are judged by the slow planted-in-the-DEM
+    # tests and the workflow, not here
+    "dem_candidates": (["src/potcal/discrepancy/dem_candidates.py"], ["tests/test_dem_candidates.py"]),
+    # the README's table of what the study reaches
+    "study_table": (["src/potcal/study_table.py"], ["tests/test_study_table.py"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
-FUNCTIONS = {"analyse": ["analyse"]}
+FUNCTIONS = {"analyse": ["analyse"],
+             "dem_candidates": ["grid", "interpolate", "fit_theta", "log_density", "held_out", "score", "_at_edge",
+                                "_pair_row", "name_cause", "calibrated_keys", "sensor_readings", "sensor_reading",
+                                "reading_scatter", "scaled_contacts", "measurement_points", "results_from_records",
+                                "measured_means", "model_scatter", "stage_inputs", "extension_candidate",
+                                "speed_exponent", "heldout_rmse", "heldout_gain", "extension_table",
+                                "extension_account", "emulator_check", "_jsonable"]}
 # pytest's marker expression for a module's tests (default: pyproject's, 'not slow')
 MARKERS = {"analyse": "not slow or slow"}
 STATES = ("killed", "survived", "no tests", "timeout", "suspicious", "skipped", "segfault", "not checked")
