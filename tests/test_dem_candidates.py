@@ -86,6 +86,7 @@ def test_a_cause_that_fits_only_at_its_range_edge_is_not_named():
     verdict = dc.name_cause(rows, base)
     assert rows[0]["theta_at_range_edge"]
     assert verdict["verdict"] == "unexplained" and verdict["nearest"] == "A" and verdict["nearest_implausible"]
+    assert verdict["cause"] == "unexplained" and verdict["nearest_evidence_nats"] == rows[0]["evidence_nats"]
 
 
 def test_held_out_heights_are_predicted_without_themselves():
@@ -134,6 +135,8 @@ def test_the_measurement_design_meets_the_calibration_force():
     pts = dc.measurement_points(dc.BY_NAME["sensor_scan_rate"], [2.0, 10.0], contacts, 350.0, 6.84)
     for p in pts:
         assert p["force_N"]["350"] == pytest.approx(6.84, rel=1e-4)
+    assert [p["theta"] for p in pts] == [2.0, 10.0] and all(p["candidate"] == "sensor_scan_rate" for p in pts)
+    assert set(pts[0]["reading_cv"]) == {"50", "350"} and pts[1]["reading_cv"]["50"] > 0
     assert pts[1]["level"] > pts[0]["level"] > 1.0
 
 
@@ -177,8 +180,13 @@ def test_the_extension_table_says_inside_or_outside():
     se = np.full(4, 0.025)
     base = {1: dict(zip(HEIGHTS, [2.62, 4.47, 5.73, 6.85])), 2: dict(zip(HEIGHTS, [2.64, 4.45, 5.75, 6.83]))}
     ext = {"force_N": {"1": {f"{h:g}": f for h, f in zip(HEIGHTS, [3.9, 4.7, 5.7, 6.84])},
-                       "2": {f"{h:g}": f for h, f in zip(HEIGHTS, [4.0, 4.8, 5.6, 6.84])}}}
-    t = dc.extension_table(HEIGHTS, y, se, base, ext)
+                       "2": {f"{h:g}": f for h, f in zip(HEIGHTS, [4.0, 4.8, 5.6, 6.84])}},
+           "reading_cv": {"1": {f"{h:g}": 0.1 for h in HEIGHTS}, "2": {f"{h:g}": 0.3 for h in HEIGHTS}}}
+    t = dc.extension_table(HEIGHTS, y, se, base, ext, trial_cv=0.056)
+    assert t["rows"][0]["interval_95_N"] == pytest.approx([3.95 * math.exp(-1.96 * 0.025),
+                                                          3.95 * math.exp(1.96 * 0.025)])
+    assert t["rows"][0]["extended_trial_cv"] == pytest.approx(0.2) and t["stated_trial_cv"] == 0.056
+    assert t["rows"][1]["extended_N"] == pytest.approx(4.75) and t["rows"][1]["extended_error_pct"] == pytest.approx(0.0)
     assert [r["calibrated_inside"] for r in t["rows"]] == [False, False, True, True]
     assert all(r["extended_inside"] for r in t["rows"])
     assert t["rows"][0]["calibrated_N"] == pytest.approx(2.63)
@@ -249,8 +257,13 @@ def test_the_stage_reads_the_validation_runs_by_height_and_seed(tmp_path):
     paths = [_summary(tmp_path, "val01-s1", 50.0, 1, 2.6), _summary(tmp_path, "val01-s2", 50.0, 2, 2.62),
              _summary(tmp_path, "val02-s1", 350.0, 1, 6.8), _summary(tmp_path, "sd-s1", 350.0, 1, 7.5,
                                                                     specimen="seedling")]
+    import json
+    older = tmp_path / "val03-s1"
+    older.mkdir()
+    (older / "summary.json").write_text(json.dumps({"drop_height_mm": 150.0, "seed": 1, "impact_force_N": 4.4}))
+    paths.append(older / "summary.json")      # a record without a specimen is the pot's
     runs = dc.stage_inputs(paths)
-    assert sorted(runs) == [50.0, 350.0] and sorted(runs[50.0]) == [1, 2]
+    assert sorted(runs) == [50.0, 150.0, 350.0] and sorted(runs[50.0]) == [1, 2]
     assert runs[350.0][1][1]["impact_force_N"] == 6.8          # the seedling run is not the pot's
     assert runs[50.0][2][0] == tmp_path / "val01-s2"
 
@@ -274,3 +287,53 @@ def test_the_emulator_is_checked_against_the_dem_it_stands_for(tmp_path):
     path.write_text(json.dumps(dict(em, stiffness_N_per_m_n=225.0)))   # 4x softer: the pulse twice as long
     check = dc.emulator_check(path, runs, [50.0, 350.0])
     assert not check["passes"] and not any(r["contact_duration_s_agrees"] for r in check["rows"])
+
+
+def test_a_height_between_whole_millimetres_is_kept(tmp_path):
+    """The measured heights as the sheets give them, to the micrometre (a drop from 50.5 mm is not 50 mm)."""
+    import shutil
+    from pathlib import Path
+    raw = tmp_path / "raw"
+    shutil.copytree(Path(__file__).resolve().parents[1] / "data" / "raw", raw)
+    impacts = (raw / "impacts.csv").read_text().splitlines(True)
+    head = impacts[0].split(",")
+    k = head.index("drop_height_mm")
+    rows = [line.split(",") for line in impacts[1:]]
+    for r in rows:
+        if r[k] == "50":
+            r[k] = "50.5"
+    (raw / "impacts.csv").write_text(impacts[0] + "".join(",".join(r) for r in rows))
+    heights, _, _, _ = dc.measured_means(raw, "pot")
+    assert heights == [50.5, 150.0, 250.0, 350.0]
+
+
+def test_the_edges_of_a_physical_range():
+    """A fit within 2 % of the range's ends (in ln theta for a log range) is at its edge; inside is not."""
+    grid = [0.01, 1.0]
+    span = np.log(100.0)
+    assert dc._at_edge(0.01 * np.exp(0.019 * span), grid, True)
+    assert not dc._at_edge(0.01 * np.exp(0.021 * span), grid, True)
+    assert dc._at_edge(np.exp(-0.019 * span), grid, True) and not dc._at_edge(np.exp(-0.021 * span), grid, True)
+    assert dc._at_edge(0.019, [0.0, 1.0], False) and not dc._at_edge(0.5, [0.0, 1.0], False)
+
+
+def test_a_planted_pair_is_fitted_on_log_ranges():
+    """Two candidates over three decades each, the data made by both: the pair's row holds its fit, with each
+    parameter near the planted one (the joint search spaced in ln theta where the range is logarithmic)."""
+    grid = (0.001, 0.03, 1.0)
+    fa = lambda t: 0.3 * math.log(t / 0.001) / math.log(1000.0)      # noqa: E731
+    fb = lambda t: -0.2 * math.log(t / 0.001) / math.log(1000.0)     # noqa: E731
+    w_a, w_b = np.array([1.0, 2 / 3, 1 / 3, 0.0]), np.array([0.0, 1.0, 1.0, 0.0])
+    res = {"A": dc.CandidateResult("A", list(grid), np.array([BASE + fa(t) * w_a for t in grid]), True),
+           "B": dc.CandidateResult("B", list(grid), np.array([BASE + fb(t) * w_b for t in grid]), True)}
+    planted = (0.003, 0.1)
+    y = np.exp(dc.interpolate(list(grid), res["A"].log_force, planted[0], True)
+               + dc.interpolate(list(grid), res["B"].log_force, planted[1], True) - BASE)
+    rows, base = dc.score(res, BASE, y, S, CAL)
+    pair = next(r for r in rows if r["kind"] == "pair")
+    assert pair["candidate"] == "A+B" and pair["chi2"] < 0.5 and pair["dof"] == 1
+    assert pair["heldout_log_density"] > base["heldout_log_density"]
+    assert abs(math.log(pair["theta"][0] / planted[0])) < math.log(1.5)
+    assert abs(math.log(pair["theta"][1] / planted[1])) < math.log(1.5)
+    single = next(r for r in rows if r["candidate"] == "A")
+    assert "heldout_log_density" in single and single["dof"] == 2

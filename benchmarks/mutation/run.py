@@ -67,7 +67,7 @@ MODULES = {
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
-             "dem_candidates": ["grid", "interpolate", "fit_theta", "log_density", "held_out", "score", "_at_edge",
+             "dem_candidates": ["interpolate", "fit_theta", "log_density", "held_out", "score", "_at_edge",
                                 "_pair_row", "name_cause", "calibrated_keys", "sensor_readings", "sensor_reading",
                                 "reading_scatter", "scaled_contacts", "measurement_points", "results_from_records",
                                 "measured_means", "model_scatter", "stage_inputs", "extension_candidate",
@@ -95,7 +95,7 @@ def configure(work: Path, mutate, tests, markers=None):
     text = py.read_text()
     text += ("\n[tool.mutmut]\nsource_paths = [\"src/\"]\n"
              f"only_mutate = {json.dumps(mutate)}\n"
-             "also_copy = [\"data/\", \"config/\", \"workflow/\", \"examples/\", \"Snakefile\"]\n"
+             "also_copy = [\"data/\", \"config/\", \"workflow/\", \"examples/\", \"Snakefile\", \"README.md\", \"benchmarks/results/\"]\n"
              f"pytest_add_cli_args_test_selection = {json.dumps(tests)}\n"
              # -n 0: pytest-xdist (the default run's -n 2) off; mutmut runs each mutant's tests itself
              "pytest_add_cli_args = [\"-p\", \"no:cacheprovider\", \"-q\", \"-x\", \"-n\", \"0\""

@@ -191,7 +191,7 @@ def score(results: dict, baseline_log_force, y, s, calibration, threshold_nats=m
     # pairs: effects added in ln F (each candidate's effect against the baseline), fitted jointly on a grid
     names = sorted(results)
     for a, b in itertools.combinations(names, 2):
-        rows.append(_pair_row(results[a], results[b], base, y, s, calibration, base_dens, penalty, others))
+        rows.append(_pair_row(results[a], results[b], base, y, s, base_dens, penalty, others))
     rows.sort(key=lambda r: -r["evidence_nats"])
     for r in rows:
         r["passes_gof"] = bool(r["gof_p"] >= alpha)
@@ -211,7 +211,7 @@ def _at_edge(theta, grid, log_scale, share=0.02):
     return bool(t <= lo + share * (hi - lo) or t >= hi - share * (hi - lo))
 
 
-def _pair_row(ra, rb, base, y, s, calibration, base_dens, penalty, others, n_grid=25):
+def _pair_row(ra, rb, base, y, s, base_dens, penalty, others, n_grid=25):
     """A pair: ln F = baseline + (effect of a at theta_a) + (effect of b at theta_b), fitted on a grid."""
     def effect(r, th):
         return interpolate(r.grid, r.log_force, th, r.log_scale) - base
