@@ -13,6 +13,7 @@ import copy
 import hashlib
 import json
 import os
+import re
 import subprocess
 import sys
 import time
@@ -515,3 +516,17 @@ def test_nothing_here_touched_the_repository():
         pytest.skip("not a git clone")
     res = subprocess.run(["git", "status", "--porcelain", "--", "data"], capture_output=True, text=True, cwd=ROOT)
     assert res.stdout == "", res.stdout
+
+
+def test_paraview_frames_are_bounded_before_the_run():
+    """--vtk-ms (paraview.vtk_frame_interval_ms): a non-positive interval is refused, and so is one whose
+    frames the run could hold in memory past the limit, naming the option, the value and the limit."""
+    from dem.errors import ScenarioError
+    from potcal.model.drop import MAX_VTK_FRAME_VALUES, vtk_frame_steps
+    assert vtk_frame_steps(None, 1e-6, 0.09, 2587) is None
+    assert vtk_frame_steps(2.5e-4, 7e-6, 0.09, 2587) == 36          # the workflow's 0.25 ms at paper resolution
+    for bad in (0.0, -1e-3, float("nan"), float("inf")):
+        with pytest.raises(ScenarioError, match=r"--vtk-ms \(paraview.vtk_frame_interval_ms\): a frame interval > 0"):
+            vtk_frame_steps(bad, 1e-6, 0.09, 2587)
+    with pytest.raises(ScenarioError, match=re.escape(f"more than the limit of {MAX_VTK_FRAME_VALUES:.3g}")):
+        vtk_frame_steps(1e-9, 7e-6, 0.09, 2587)                       # every step: 13 000 frames

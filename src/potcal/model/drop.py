@@ -169,6 +169,28 @@ def _plate_contact_extras(si):
     return out
 
 
+MAX_VTK_FRAME_VALUES = 1_500_000   # spheres x frames held until written (a frame holds about 1.2 kB a sphere: 1.8 GB)
+
+
+def vtk_frame_steps(vtk_interval, dt, longest_run, n_spheres):
+    """Steps between ParaView frames for a frame every ``vtk_interval`` s (None: no frames), refused before
+    the run where the interval is not a positive number or the frames the run can take (its longest
+    simulated time over the interval, times the spheres) would pass :data:`MAX_VTK_FRAME_VALUES`."""
+    if vtk_interval is None:
+        return None
+    if not (math.isfinite(vtk_interval) and vtk_interval > 0):
+        raise ScenarioError(f"--vtk-ms (paraview.vtk_frame_interval_ms): a frame interval > 0, got "
+                            f"{vtk_interval * 1e3:g} ms")
+    steps = max(1, int(round(vtk_interval / dt)))
+    frames = longest_run / (steps * dt) + 2
+    if frames * n_spheres > MAX_VTK_FRAME_VALUES:
+        raise ScenarioError(
+            f"--vtk-ms (paraview.vtk_frame_interval_ms): {vtk_interval * 1e3:g} ms would hold up to {frames:.3g} "
+            f"frames of {n_spheres} spheres in memory, more than the limit of {MAX_VTK_FRAME_VALUES:.3g} sphere "
+            f"frames; at least {longest_run * n_spheres / (MAX_VTK_FRAME_VALUES - 2 * n_spheres) * 1e3:.3g} ms")
+    return steps
+
+
 def add_top_mass(position, radius, mass, inertia, added_mass, top_fraction=ADDED_MASS_TOP_FRACTION):
     """Distribute ``added_mass`` (kg) over the spheres whose centre lies in the top ``top_fraction``
     of the fill height (lowest sphere bottom to highest sphere top), in proportion to their masses:
@@ -412,11 +434,11 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     el0 = elastic()
     com0 = mass_mean(sim.x[:, 2])
     sample(False)
-    frames_every = max(1, int(round(vtk_interval / dt))) if vtk_interval else None
-    if frames_every:
-        frames.append(frame_of(sim))
     hard_end = max_time if max_time is not None else (
         math.sqrt(2 * gap / GRAVITY) + 5.0 * gap / max(v0, 1e-3) + after_contact + 0.05)
+    frames_every = vtk_frame_steps(vtk_interval, dt, hard_end, sim.n)
+    if frames_every:
+        frames.append(frame_of(sim))
 
     longest_hold = max(separation_hold, SEPARATION_LOOKAHEAD)   # while a sphere heads for the plate
 
@@ -729,7 +751,7 @@ def run_drop_cli(args):
                        after_contact=args.after_contact_ms * 1e-3, separation_hold=hold_ms * 1e-3,
                        threads=args.threads,
                        scale_bond_radius=args.scale_bond_radius,
-                       vtk_interval=args.vtk_ms * 1e-3 if args.vtk_ms else None,
+                       vtk_interval=None if args.vtk_ms is None else args.vtk_ms * 1e-3,
                        added_mass=added_g * 1e-3,
                        bond_formation_distance=None if fd is None else fd * 1e-3,
                        contact_while_bonded=getattr(args, "contact_while_bonded", True),
