@@ -530,3 +530,20 @@ def test_paraview_frames_are_bounded_before_the_run():
             vtk_frame_steps(bad, 1e-6, 0.09, 2587)
     with pytest.raises(ScenarioError, match=re.escape(f"more than the limit of {MAX_VTK_FRAME_VALUES:.3g}")):
         vtk_frame_steps(1e-9, 7e-6, 0.09, 2587)                       # every step: 13 000 frames
+
+
+def test_a_drop_that_cannot_finish_within_its_rule_says_so_before_it_starts():
+    """Inside a rule that declares a runtime, a drop whose fewest steps at the fastest measured speed already
+    take longer is refused before it starts, naming the rule, the steps, the limit and the key to change."""
+    from dem.errors import ScenarioError
+    from potcal.limits import declared_limits, declared_runtime
+    from potcal.model.drop import check_declared_runtime
+    check_declared_runtime(3.2e-3, 7e-10, 2587)                 # outside a rule: no limit
+    with declared_limits("rule simulate_point (run_id=pb01-s1)", runtime_min=30):
+        assert declared_runtime() == ("rule simulate_point (run_id=pb01-s1)", 30)
+        check_declared_runtime(3.2e-3, 7e-6, 2587)              # the default step: well within
+        with pytest.raises(ScenarioError, match=r"rule simulate_point \(run_id=pb01-s1\): this drop takes at least "
+                                                r"4\.57e\+06 steps of 2587 spheres.*more than the 30 min its rule "
+                                                r"declares.*dem\.rayleigh_fraction"):
+            check_declared_runtime(3.2e-3, 7e-10, 2587)
+    assert declared_runtime() == (None, None)

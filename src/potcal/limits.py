@@ -22,6 +22,15 @@ class ResourceLimitExceeded(RuntimeError):
     pass
 
 
+_DECLARED = {"what": None, "runtime_min": None}   # the limits of the block running now (declared_limits)
+
+
+def declared_runtime():
+    """(what, runtime in minutes) the running block declares (:func:`declared_limits`); (None, None) outside
+    one: for a job to say, before it starts, that it cannot finish within its rule's runtime."""
+    return _DECLARED["what"], _DECLARED["runtime_min"]
+
+
 def resident_mb() -> float:
     """The process's resident memory now, MB (the peak so far where /proc is missing)."""
     try:
@@ -45,6 +54,7 @@ def declared_limits(what: str, runtime_min=None, mem_mb=None, poll=1.0):
     if (runtime_min is None and mem_mb is None) or threading.current_thread() is not threading.main_thread():
         yield
         return
+    _DECLARED.update(what=what, runtime_min=runtime_min)
     start = time.monotonic()
     done = threading.Event()
     reason = []
@@ -73,3 +83,4 @@ def declared_limits(what: str, runtime_min=None, mem_mb=None, poll=1.0):
     finally:
         done.set()
         signal.signal(signal.SIGUSR1, previous)
+        _DECLARED.update(what=None, runtime_min=None)

@@ -169,6 +169,27 @@ def _plate_contact_extras(si):
     return out
 
 
+FASTEST_SPHERE_STEP = 3.0e-7   # s per sphere and step: a quarter of the fastest drop measured on one core
+SHORTEST_CONTACT = 3.0e-3      # s: no drop of a pot ends sooner after its first touch (about 7 ms measured)
+
+
+def check_declared_runtime(shortest_run, dt, n_spheres):
+    """Before the run: refuse a drop that cannot finish within the runtime its rule declares
+    (potcal.limits.declared_runtime), from the fewest steps it can take (``shortest_run`` over ``dt``) at the
+    fastest a sphere-step can go (:data:`FASTEST_SPHERE_STEP`); outside a rule with a runtime, nothing."""
+    from ..limits import declared_runtime
+    what, runtime_min = declared_runtime()
+    if not runtime_min:
+        return
+    steps = shortest_run / dt
+    seconds = steps * n_spheres * FASTEST_SPHERE_STEP
+    if seconds > 60.0 * runtime_min:
+        raise ScenarioError(
+            f"{what}: this drop takes at least {steps:.3g} steps of {n_spheres} spheres (time step {dt:.3g} s), "
+            f"at least {seconds / 60:.3g} min at the fastest measured speed, more than the {runtime_min:g} min "
+            "its rule declares (resources: runtime): raise the time step (dem.rayleigh_fraction) or the runtime")
+
+
 MAX_VTK_FRAME_VALUES = 1_500_000   # spheres x frames held until written (a frame holds about 1.2 kB a sphere: 1.8 GB)
 
 
@@ -437,6 +458,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     hard_end = max_time if max_time is not None else (
         math.sqrt(2 * gap / GRAVITY) + 5.0 * gap / max(v0, 1e-3) + after_contact + 0.05)
     frames_every = vtk_frame_steps(vtk_interval, dt, hard_end, sim.n)
+    check_declared_runtime(gap / max(v0, 1e-3) + SHORTEST_CONTACT, dt, sim.n)
     if frames_every:
         frames.append(frame_of(sim))
 
