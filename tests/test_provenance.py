@@ -353,3 +353,28 @@ def test_an_edited_sealed_record_is_refused_by_the_gather(tmp_path):
     assert not pv.record_seal_ok(rec)
     with pytest.raises(ValueError, match="pb01/summary.json: the record was edited"):
         gather(design, [d / "summary.json"], tmp_path / "r.csv", tmp_path / "o.csv")
+
+
+def test_the_workflow_s_config_hash_is_the_run_s():
+    """config_sha256_of(config) hashes what simulate_point passes a run: the factors, dem, the target height."""
+    config = {"factors": FACTORS, "dem": DEM, "target": {"drop_height_mm": 350, "specimen": "pot"}, "other": 1}
+    assert pv.config_sha256_of(config) == pv.config_sha256(FACTORS, DEM, 350)
+    assert pv.config_sha256_of(dict(config, target={"drop_height_mm": 250})) != pv.config_sha256(FACTORS, DEM, 350)
+
+
+def test_only_a_set_aside_folder_s_marker_is_listed(tmp_path):
+    """A marker in a folder whose name is not <run>-<tag> (a user's own folder) is no run's."""
+    good = tmp_path / "pb01-0a1b2c3d-s1-0123456789ab"
+    junk = tmp_path / "my notes"
+    for d in (good, junk):
+        d.mkdir()
+        (d / pv.MARKER).write_text("{}")
+    (tmp_path / "pb02-0a1b2c3d-s1-0123456789ab").mkdir()          # no marker
+    assert pv.set_aside_markers(tmp_path) == {"pb01-0a1b2c3d-s1": [f"{tmp_path}/{good.name}/{pv.MARKER}"]}
+
+
+def test_a_git_checkout_is_described():
+    """The record names the commit where the code is a git checkout (this repository is one in CI too)."""
+    import re
+    described = pv.git_describe(pv.ROOT)
+    assert described is not None and re.fullmatch(r"[0-9a-f]{7,40}(-dirty)?|.+-g[0-9a-f]{7,40}(-dirty)?", described)

@@ -198,3 +198,35 @@ def test_the_rule_reads_only_its_observables():
     assert ts.analyse(rows, {1, 2, 3})["default_rayleigh_fraction"] < 0.02
     assert ts.analyse(rows, {1, 2, 3}, rule_observables=("peak_force_stored_N", "restitution"))[
         "default_rayleigh_fraction"] == 0.2
+
+
+def test_each_case_carries_its_reference_and_its_errors():
+    """Every case of the analysis holds its values, fractions, Richardson reference (and its uncertainty) and
+    the observed order: the reference of an exactly second-order error is the error-free value."""
+    rows = planted_rows(lambda obs, f: 0.5 * f * f if obs == "peak_force_stored_N" else 0.0, SPREAD)
+    case = ts.analyse(rows, {1, 2, 3})["cases"][0]["observables"]["peak_force_stored_N"]
+    assert {"values", "fractions", "reference", "reference_uncertainty", "observed_order",
+            "relative_error"} <= set(case)
+    assert case["relative_error"] == [ts._relative(y, case["reference"]) for y in case["values"]]
+    assert case["observed_order"] == pytest.approx(2.0, rel=1e-6)
+
+
+def test_a_relative_error_against_a_zero_reference():
+    assert ts._relative(2.0, 1.0) == 1.0 and ts._relative(0.5, 2.0) == -0.75
+    assert ts._relative(0.0, 0.0) == 0.0 and ts._relative(1e-3, 0.0) == math.inf
+
+
+def test_the_refusals_name_the_study_s_file_and_what_it_must_hold(tmp_path):
+    path = tmp_path / "study.json"
+    path.write_text('{"default_rayleigh_fraction": 0.0, "model": {}, "factors": []}')
+    with pytest.raises(InputError, match=r"default_rayleigh_fraction: a fraction of the Rayleigh step in \(0, 1\]"):
+        ts.read_study(path)
+    with pytest.raises(InputError, match=r"the time-step convergence study's result \(benchmarks/dem/"
+                                         r"timestep_convergence.py\).*cannot be read"):
+        ts.read_study(tmp_path / "absent.json")
+
+
+def test_a_model_refusal_names_the_config(study):
+    with pytest.raises(InputError) as err:
+        ts.resolve(dict(MODEL, rayleigh_fraction=None, contact_while_bonded=True), FACTORS, study)
+    assert str(err.value).startswith("config, config key 'dem.contact_while_bonded'")

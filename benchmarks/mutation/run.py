@@ -64,6 +64,11 @@ MODULES = {
     "dem_candidates": (["src/potcal/discrepancy/dem_candidates.py"], ["tests/test_dem_candidates.py"]),
     # the README's table of what the study reaches
     "study_table": (["src/potcal/study_table.py"], ["tests/test_study_table.py"]),
+    # the time step by convergence (reference, analysis, the rule) and the workflow's fits
+    "timestep": (["src/potcal/timestep.py"], ["tests/test_timestep.py"]),
+    "calibration": (["src/potcal/calibration.py"], ["tests/test_calibration.py"]),
+    # run records, stale runs, what is hashed
+    "provenance": (["src/potcal/provenance.py"], ["tests/test_provenance.py"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
