@@ -378,3 +378,11 @@ def test_a_git_checkout_is_described():
     import re
     described = pv.git_describe(pv.ROOT)
     assert described is not None and re.fullmatch(r"[0-9a-f]{7,40}(-dirty)?|.+-g[0-9a-f]{7,40}(-dirty)?", described)
+
+
+def test_the_inputs_a_run_records_are_those_that_exist(tmp_path):
+    packing = tmp_path / "particles.csv"
+    packing.write_text("x,y,z,r\n0,0,0,1\n")
+    prov = pv.provenance(FACTORS, DEM, 350, inputs={"particles.csv": packing, "fit.json": tmp_path / "absent.json"})
+    assert prov["inputs_sha256"] == {"particles.csv": pv.file_sha256(packing)}
+    assert "inputs_sha256" not in pv.provenance(FACTORS, DEM, 350, inputs={"fit.json": tmp_path / "absent.json"})

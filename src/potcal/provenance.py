@@ -155,14 +155,15 @@ def package_versions() -> dict:
 
 def provenance(factor_entries, settings, target_drop_height_mm, inputs=None) -> dict:
     """A run's provenance block; ``inputs``: {name: path} of the files it was computed from (the packing's
-    particles.csv, the fit records), whose sha256 it records under ``inputs_sha256``."""
+    particles.csv, the fit records), whose sha256 it records under ``inputs_sha256`` (those that exist)."""
     from dem import __version__ as engine_version
     out = {"config_sha256": config_sha256(factor_entries, settings, target_drop_height_mm),
            "code_sha256": code_sha256(), "code_bytes_sha256": code_bytes_sha256(), "git_describe": git_describe(),
            "engine_version": engine_version,
            "versions": package_versions()}
-    if inputs:
-        out["inputs_sha256"] = {name: file_sha256(path) for name, path in sorted(inputs.items())}
+    present = {name: path for name, path in (inputs or {}).items() if Path(path).is_file()}
+    if present:   # (a caller without the file, such as a stubbed drop, records none)
+        out["inputs_sha256"] = {name: file_sha256(path) for name, path in sorted(present.items())}
     return out
 
 
