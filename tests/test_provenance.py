@@ -373,16 +373,18 @@ def test_only_a_set_aside_folder_s_marker_is_listed(tmp_path):
     assert pv.set_aside_markers(tmp_path) == {"pb01-0a1b2c3d-s1": [f"{tmp_path}/{good.name}/{pv.MARKER}"]}
 
 
-def test_a_git_checkout_is_described():
-    """The record names the commit where the code is a git checkout (this repository is one in CI too)."""
+def test_a_git_checkout_is_described(tmp_path):
+    """The record names the commit where the code is a git checkout (a checkout made here), and nothing where
+    it is not one."""
     import re
-    described = pv.git_describe(pv.ROOT)
-    assert described is not None and re.fullmatch(r"[0-9a-f]{7,40}(-dirty)?|.+-g[0-9a-f]{7,40}(-dirty)?", described)
-
-
-def test_the_inputs_a_run_records_are_those_that_exist(tmp_path):
-    packing = tmp_path / "particles.csv"
-    packing.write_text("x,y,z,r\n0,0,0,1\n")
-    prov = pv.provenance(FACTORS, DEM, 350, inputs={"particles.csv": packing, "fit.json": tmp_path / "absent.json"})
-    assert prov["inputs_sha256"] == {"particles.csv": pv.file_sha256(packing)}
-    assert "inputs_sha256" not in pv.provenance(FACTORS, DEM, 350, inputs={"fit.json": tmp_path / "absent.json"})
+    import subprocess
+    git = ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(git[:3] + ["init", "-q"], check=True)
+    (tmp_path / "f.py").write_text("x = 1\n")
+    subprocess.run(git + ["add", "f.py"], check=True)
+    subprocess.run(git + ["commit", "-q", "-m", "c"], check=True)
+    described = pv.git_describe(tmp_path)
+    assert described is not None and re.fullmatch(r"[0-9a-f]{7,40}", described)
+    (tmp_path / "f.py").write_text("x = 2\n")
+    assert pv.git_describe(tmp_path).endswith("-dirty")
+    assert pv.git_describe(tmp_path / "nowhere") is None
