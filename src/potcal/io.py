@@ -29,6 +29,8 @@ def read_json(path):
 def _json_default(o):
     import numpy as np
 
+    if isinstance(o, np.bool_):
+        return bool(o)
     if isinstance(o, np.integer):
         return int(o)
     if isinstance(o, np.floating):

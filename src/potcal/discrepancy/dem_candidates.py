@@ -20,6 +20,7 @@ Pairs are scored on the sum of the two candidates' effects on ln F (additive in 
 from __future__ import annotations
 
 import itertools
+import json
 import math
 from dataclasses import dataclass
 
@@ -541,7 +542,6 @@ def run_stage(val_summaries, packings: dict, settings: dict, raw_dir, restitutio
     (:func:`emulator_check`); ``settings``: config ``dem`` with the fits applied;
     ``restitution_target``: the measured whole-pot restitution at the calibration height; ``out``: paths
     {design, candidates, verdict}.  Returns the verdict."""
-    import json
     from pathlib import Path
 
     import pandas as pd
@@ -604,18 +604,10 @@ def run_stage(val_summaries, packings: dict, settings: dict, raw_dir, restitutio
 
 
 def _jsonable(value):
-    """numpy scalars and arrays in ``value`` as Python numbers and lists (what a JSON file holds)."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return [_jsonable(v) for v in value.tolist()]
-    if isinstance(value, np.bool_):
-        return bool(value)
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
+    """``value`` as a JSON file holds it: numpy scalars and arrays as Python numbers and lists, keys as
+    strings (the project's JSON writer's own conversions, potcal.io)."""
+    from ..io import _json_default
+    return json.loads(json.dumps(value, default=_json_default))
 
 
 def figure(design_csv, verdict: dict, path) -> None:
