@@ -41,17 +41,23 @@ for k, r in enumerate((r0, np.nextafter(r0, 1.0), np.nextafter(r0, 0.0))):
 
 import yaml  # noqa: E402
 
-from potcal.dem_stage import model_conventions, model_extras  # noqa: E402
+from potcal.calibration import resolve_yield_pressure, with_fits  # noqa: E402
+from potcal.dem_stage import model_conventions  # noqa: E402
+from potcal.timestep import resolve as resolve_time_step  # noqa: E402
 
 results = sys.argv[1] if len(sys.argv) > 1 else "results"
 ref_files = sorted(glob.glob(f"{results}/dem/runs/val04-*-s1/summary.json"))
 if not ref_files:
     sys.exit(f"{results}/dem/runs/val04-*-s1/summary.json: not found; run command 1 first")
 ref = json.load(open(ref_files[0]))
-settings = yaml.safe_load(open("config/config.yaml"))["dem"]
+config = yaml.safe_load(open("config/config.yaml"))
+# the model as the workflow runs it: the plate's limit resolved, the run's fits applied, the chosen step
+settings = resolve_yield_pressure(config["dem"], config["factors"])
+settings = with_fits(settings, [json.load(open(p)) for p in sorted(glob.glob(f"{results}/dem/fits/*.json"))])
+settings["rayleigh_fraction"], _ = resolve_time_step(settings, config["factors"], settings["time_step_study"])
 build_pot("/tmp/roundoff_default", n_particles=None, radius=np.nextafter(PAPER_RADIUS, 1.0), seed=1, mass=0.015,
           use_bulk_density=True)
-res = run_drop("/tmp/roundoff_default", {**ref["parameters"], **model_extras(settings)}, 0.35,
+res = run_drop("/tmp/roundoff_default", ref["parameters_paper_units"], 0.35,
                rayleigh_fraction=float(settings["rayleigh_fraction"]), start_gap=float(settings["start_gap_mm"]) * 1e-3,
                **model_conventions(settings))
 s = res.summary
