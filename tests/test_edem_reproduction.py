@@ -454,3 +454,54 @@ def test_a_first_order_prediction_at_or_below_zero_is_reported_not_logged(tmp_pa
     held = pts[pts.table.isin(er.HELD_OUT_TABLES)]
     assert first["non_positive_predictions"] == int((predict(held) <= 0).sum())
     assert r["monotone_x5_edem_sign"]["rms_log_ratio"] == pytest.approx(0.0, abs=1e-12)
+
+
+# --- issue 38: the mutation run's survivors ------------------------------------------------------------------
+
+def test_each_row_carries_its_run_and_replicates_and_the_definition_names_the_keys(tmp_path):
+    result, table, _ = _responses(tmp_path, lambda e: 1.1 * e, lambda es: es[0])
+    pts = er.published_points(PAPER, FACTORS)
+    assert table.table.tolist() == pts.table.tolist()
+    assert table.run.tolist() == pts.table_run.astype(int).tolist()       # every row, Table 4's and the rest
+    assert table.n_replicates.tolist() == [3] * 12 + [1] * (len(table) - 12)
+    assert table.ours_sd_N.tolist() == [0.1] * 12 + [0.2] * (len(table) - 12)
+    # the prose definition names the keys it defines as the result spells them
+    for key in ("edem_repeat_log_sd", "x5_interaction_alias", "rms_log_ratio_tables6_8_scaled_on_table4",
+                "ours_largest_order_violation", "held_out_floors"):
+        assert key in result and f"{key}:" in result["definition"], key
+    assert "(<= 0: ours keeps them all)" in result["definition"]
+
+
+def test_table4_levels_must_be_the_papers_to_the_last_digits(tmp_path):
+    _responses(tmp_path, lambda e: e, lambda es: es[0])
+    pb = pd.read_csv(tmp_path / "pb_design.csv")
+    pts = er.published_points(PAPER, FACTORS)
+    pts4 = pts[pts.table == "table4"]
+    pb_resp = pd.read_csv(tmp_path / "pb.csv")
+    assert len(er._ours_for_table4(pts4, pb, pb_resp, SYMBOLS)) == 12
+    off = pb.copy()
+    off["X9"] = off["X9"] * (1 + 1e-10)      # a level printed to 10 significant digits: not the paper's
+    with pytest.raises(ValueError, match="factor levels differ from Table 3's"):
+        er._ours_for_table4(pts4, off, pb_resp, SYMBOLS)
+    near = pb.copy()
+    near["X9"] = near["X9"] * (1 + 1e-13)    # round-off: the same level
+    assert len(er._ours_for_table4(pts4, near, pb_resp, SYMBOLS)) == 12
+
+
+def test_interaction_alias_names_its_factor():
+    coded, t4 = _pb12()
+    assert er.interaction_alias(coded, t4.edem_N.to_numpy())["factor"] == "X5"
+    a = er.interaction_alias(coded, t4.edem_N.to_numpy(), factor="X9", large=("X1", "X11"))
+    assert a["factor"] == "X9" and [i["pair"] for i in a["interactions"]] == ["X1*X11"]
+
+
+def test_summary_lines():
+    alias = {"raw_effect": -3.18, "effect_without_interactions": -2.5, "p": 0.0123, "interactions": []}
+    r = {"rms_log_ratio_table4": 0.1234, "rms_log_ratio_tables6_8": 0.2, "ours_vs_edem": {"slope": 1.234,
+                                                                                            "intercept_N": -0.5},
+         "x5_interaction_alias": {"edem": alias, "ours": None, "flat": {**alias, "p": None}}}
+    assert er.summary_lines(r) == [
+        "RMS log ratio ours/EDEM: Table 4 0.123, Tables 6+8 (held out) 0.200; ours = 1.23 x EDEM + -0.50 N",
+        "X5 (edem): -3.18 N on Table 4, -2.50 N without the interactions among X1, X9, X11 (p = 0.0123)"]
+    del r["x5_interaction_alias"]
+    assert len(er.summary_lines(r)) == 1

@@ -69,6 +69,15 @@ MODULES = {
     "calibration": (["src/potcal/calibration.py"], ["tests/test_calibration.py"]),
     # run records, stale runs, what is hashed
     "provenance": (["src/potcal/provenance.py"], ["tests/test_provenance.py"]),
+    # issue 38: the reproduction of EDEM's tables (points, design, ratios, alias, monotone fit, floors)
+    "edem_reproduction": (["src/potcal/edem_reproduction.py"], ["tests/test_edem_reproduction.py"]),
+    # the virtual Tekscan mat on hand-made records; test_sensor.py's stored drop (a DEM run) is left out
+    "sensor": (["src/potcal/model/sensor.py"],
+               ["tests/test_sensor_model.py", "tests/dem/test_sensor.py::test_tekscan_grid",
+                "tests/dem/test_sensor.py::test_uniform_load_reads_p_times_a",
+                "tests/dem/test_sensor.py::test_saturation_clips_and_threshold_cuts",
+                "tests/dem/test_sensor.py::test_short_pulse_missed_or_under_read_by_phase",
+                "tests/dem/test_sensor.py::test_sensor_cli_reads_a_stored_run"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
