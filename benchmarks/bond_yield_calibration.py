@@ -44,7 +44,7 @@ from potcal.properties import derive_all
 from potcal.sheets import read_raw_dir
 
 ROOT = Path(__file__).resolve().parents[1]
-EDEM_LIKE = ["--bond-formation-distance-mm", "5.12", "--no-contact-while-bonded"]
+EDEM_LIKE = ["--model", "edem_like", "--bond-formation-distance-mm", "5.12"]   # the distance of its study
 HEIGHT_MM = 350
 
 

@@ -31,7 +31,7 @@ from potcal.model.drop import PAPER_OPTIMUM, stored_peak_over_phases
 
 ROOT = Path(__file__).resolve().parents[1]
 HEIGHTS_MM = (50, 150, 250, 350)
-CONVENTIONS = {"edem-like": ["--bond-formation-distance-mm", "5.12", "--no-contact-while-bonded"], "ours": []}
+CONVENTIONS = {"edem-like": ["--model", "edem_like", "--bond-formation-distance-mm", "5.12"], "ours": ["--model", "touching_spheres"]}
 
 
 def main():

@@ -120,8 +120,8 @@ def _cmd_bonds(args):
     radii = _bond_radii(args)
     _refuse_writing_over_the_pot(args)
     x, radius, _ = read_pot(args.pot)
-    # coarse pots: the paper's bond radii scaled by sphere radius / 1.3 mm (as drop does by default)
-    rows = bond_count_table(x, radius, radii, scale=1.0 if args.no_scale else radius / PAPER_RADIUS)
+    # coarse pots: the paper's bond radii scaled by sphere radius / 1.3 mm (as drop --scale-bond-radius does)
+    rows = bond_count_table(x, radius, radii, scale=radius / PAPER_RADIUS if args.scale_bond_radius else 1.0)
     write_bond_table(args.output, rows, plot=args.plot)
     for r in rows:
         print(f"{r['bond_radius_mm']:.3f} mm: {r['n_bonds']} bonds")
@@ -142,6 +142,8 @@ def _cmd_drop(args):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .model.presets import PRESETS
+
     fmt = HelpWithDefaults
     parser = argparse.ArgumentParser(prog="potcal", description="The plug-seedling pot on the DEM engine: "
                                      "packing, bonds, drop test, virtual sensor, planted-effect sheets",
@@ -164,8 +166,10 @@ def build_parser() -> argparse.ArgumentParser:
     pot.add_argument("--bottom-side-mm", type=float, default=20.0, help="side of the pot's square bottom, mm")
     pot.add_argument("--height-mm", type=float, default=45.0, help="height of the pot, mm")
     pot.add_argument("--mass-g", type=float, default=15.0, help="measured pot mass in g")
-    pot.add_argument("--bulk-density", action="store_true",
-                     help="use the bulk density (mass / pot volume) as particle density")
+    pot.add_argument("--bulk-density", action=argparse.BooleanOptionalAction,
+                     default=PRESETS["study"]["use_bulk_density"],
+                     help="use the bulk density (mass / pot volume) as particle density, as the study does; "
+                          "--no-bulk-density: the pot's mass over the spheres' volume (the touching-sphere pot's)")
     pot.add_argument("--threads", type=int, default=1, help="threads of the packing run")
 
     bonds = sub.add_parser("bonds", help="bond count against bond radius for a packed pot", formatter_class=fmt,
@@ -176,8 +180,10 @@ def build_parser() -> argparse.ArgumentParser:
     bonds.add_argument("--min-mm", type=float, default=1.56, help="smallest bond radius, mm (Table 3's low level)")
     bonds.add_argument("--max-mm", type=float, default=2.60, help="largest bond radius, mm (Table 3's high level)")
     bonds.add_argument("--step-mm", type=float, default=0.13, help="bond radius step, mm")
-    bonds.add_argument("--no-scale", "--no-scale-bond-radius", dest="no_scale", action="store_true",
-                       help="use the bond radii as given also for a coarse pot (default: scaled by R / 1.3 mm)")
+    bonds.add_argument("--scale-bond-radius", action=argparse.BooleanOptionalAction,
+                       default=PRESETS["study"]["scale_bond_radius"],
+                       help="scale the bond radii by the pot's sphere radius / 1.3 mm, for a coarse pot, as "
+                            "`potcal drop --scale-bond-radius` does (default: off, as the study)")
 
     from .model.drop import add_drop_arguments
     drop = sub.add_parser("drop", help="drop a packed pot onto the steel plate", formatter_class=fmt,

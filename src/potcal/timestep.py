@@ -196,14 +196,9 @@ def read_study(path) -> dict:
     return study
 
 
-def resolve(settings: dict, factors, study_path) -> tuple[float, str]:
-    """(fraction of the Rayleigh step, where it comes from) for config ``dem`` ``settings`` and the
-    config's ``factors``: ``settings["rayleigh_fraction"]`` where it is a number, else the study's choice,
-    once the configuration is checked to be what the study measured."""
-    given = settings.get("rayleigh_fraction")
-    if given is not None:
-        return float(given), "dem.rayleigh_fraction"
-    study = read_study(study_path)
+def check_model(settings: dict, study: dict, study_path) -> None:
+    """Refuse, naming the config key, a model (config ``dem``'s ``settings``) other than the one the study
+    ``study`` (:func:`read_study`) was measured on."""
     model = study["model"]
     for key in SAME_VALUE:
         if key in model and settings.get(key) != model[key]:
@@ -216,7 +211,23 @@ def resolve(settings: dict, factors, study_path) -> tuple[float, str]:
             raise InputError("config", f"dem.{key} {state}, as in the model the time-step study {study_path} was "
                              "measured on, or a dem.rayleigh_fraction of its own (0.01 is the paper's)",
                              key=f"dem.{key}", got=settings.get(key))
-    ranges = {f["symbol"]: (float(f["low"]), float(f["high"])) for f in study["factors"]}
+
+
+def study_ranges(study: dict) -> dict:
+    """{factor symbol: (low, high)} of the design region the study covered."""
+    return {f["symbol"]: (float(f["low"]), float(f["high"])) for f in study["factors"]}
+
+
+def resolve(settings: dict, factors, study_path) -> tuple[float, str]:
+    """(fraction of the Rayleigh step, where it comes from) for config ``dem`` ``settings`` and the
+    config's ``factors``: ``settings["rayleigh_fraction"]`` where it is a number, else the study's choice,
+    once the configuration is checked to be what the study measured."""
+    given = settings.get("rayleigh_fraction")
+    if given is not None:
+        return float(given), "dem.rayleigh_fraction"
+    study = read_study(study_path)
+    check_model(settings, study, study_path)
+    ranges = study_ranges(study)
     for f in factors:
         lo, hi = ranges.get(f["symbol"], (math.nan, math.nan))
         if not (float(f["low"]) >= lo - 1e-12 * abs(lo) and float(f["high"]) <= hi + 1e-12 * abs(hi)):
@@ -224,4 +235,25 @@ def resolve(settings: dict, factors, study_path) -> tuple[float, str]:
                              f"({lo:g} to {hi:g}), or a dem.rayleigh_fraction of its own (0.01 is the paper's; "
                              "or rerun benchmarks/dem/timestep_convergence.py with this configuration)",
                              key=f"factors.{f['symbol']}", got=f"{f['low']:g} to {f['high']:g}")
+    return float(study["default_rayleigh_fraction"]), str(study_path)
+
+
+def resolve_for_point(settings: dict, paper_params: dict, study_path) -> tuple[float, str]:
+    """:func:`resolve` for one drop (``potcal drop``): the study's step where the model is the study's and the
+    point ``paper_params`` (the drop's parameter file, paper names and units) lies in the study's region."""
+    given = settings.get("rayleigh_fraction")
+    if given is not None:
+        return float(given), "--rayleigh-fraction"
+    study = read_study(study_path)
+    check_model(settings, study, study_path)
+    ranges = study_ranges(study)
+    from .model.params import UNIT_SUFFIX
+    for f in study["factors"]:
+        key = f["name"] + UNIT_SUFFIX[f["unit"]]
+        lo, hi = ranges[f["symbol"]]
+        value = paper_params.get(key)
+        if value is None or not (lo - 1e-12 * abs(lo) <= float(value) <= hi + 1e-12 * abs(hi)):
+            raise InputError(None, f"{key} inside the range the time-step study {study_path} covered "
+                             f"({lo:g} to {hi:g}), or --rayleigh-fraction (0.01 is the paper's)",
+                             key=key, got=value)
     return float(study["default_rayleigh_fraction"]), str(study_path)

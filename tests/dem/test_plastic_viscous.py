@@ -370,7 +370,7 @@ def heavy_drop(tmp_path_factory):
     pfile.write_text(json.dumps(p))
     out = pfile.parent / "out"
     assert main(["drop", "--pot", d, "--params", str(pfile), "--drop-height-mm", "50", "-o", str(out),
-                 "--scale-bond-radius", "--rayleigh-fraction", "0.05", "--start-gap-mm", "3",
+                 "--model", "touching_spheres", "--scale-bond-radius", "--rayleigh-fraction", "0.05", "--start-gap-mm", "3",
                  "--after-contact-ms", "15", "--added-mass-g", "5"]) == 0
     import pandas as pd
     return json.loads((out / "summary.json").read_text()), pd.read_csv(out / "force_history.csv"), pot, p

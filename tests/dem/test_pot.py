@@ -107,10 +107,14 @@ def test_bonds_cli_table_and_plot(tmp_path_factory, tmp_path):
     from potcal.cli import main
     d, (x, r, info) = small_pot(tmp_path_factory)
     out, png = tmp_path / "b.csv", tmp_path / "b.png"
-    assert main(["bonds", "--pot", d, "-o", str(out), "--plot", str(png)]) == 0
+    # pot.json's table is that of the bond radii scaled to the coarse pot's spheres
+    assert main(["bonds", "--pot", d, "-o", str(out), "--plot", str(png), "--scale-bond-radius"]) == 0
     rows = out.read_text().splitlines()[1:]
     assert [int(row.split(",")[2]) for row in rows] == [row["n_bonds"] for row in info["bond_counts"]]
     assert png.stat().st_size > 1000
+    # by default, as the study's drops, the radii as given: on spheres of 3.2 mm, 1.56-2.6 mm discs bond no pair
+    assert main(["bonds", "--pot", d, "-o", str(out)]) == 0
+    assert [int(row.split(",")[2]) for row in out.read_text().splitlines()[1:]] == [0] * len(rows)
 
 
 @pytest.mark.slow

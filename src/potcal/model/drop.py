@@ -32,6 +32,7 @@ from dem.scenario import Scenario
 from dem.vtk import frame_of, write_series
 
 from . import params as params_table
+from .presets import PRESETS, TIME_STEP_STUDY
 
 GRAVITY = 9.81
 STEEL = {"density": 7850.0, "shear_modulus": 7.0e10, "poisson": 0.3}   # plate, 5 mm, modelled as a plane
@@ -716,8 +717,24 @@ def add_drop_arguments(p):
     p.add_argument("--params", required=True, help="parameter file (YAML/JSON, the paper's names and units)")
     p.add_argument("--drop-height-mm", type=float, required=True, help="fall height of the pot's bottom, mm")
     p.add_argument("-o", "--outdir", required=True, help="output folder")
-    p.add_argument("--rayleigh-fraction", type=float, default=DEFAULT_RAYLEIGH_FRACTION,
-                   help="time step as a fraction of the Rayleigh step")
+    p.add_argument("--model", choices=tuple(PRESETS), default="study",
+                   help="the model: study (config/config.yaml's: bonds alone carry their pair, the formation "
+                        "distance fitted to --bond-count on this pot, hysteretic bonds with the fitted u, the "
+                        "plate contact limited at the pot's ultimate stress, the converged step), edem_like "
+                        "(EDEM's documented elastic bonds, config/edem_like.yaml) or touching_spheres (the first "
+                        "pot, config/touching_spheres.yaml); the options below override its settings "
+                        "(potcal/model/presets.py)")
+    p.add_argument("--fits", default=None,
+                   help="the workflow's fit records (results/dem/fits: bond_formation.json, unloading_ratio.json), "
+                        "whose formation distance and u the drop takes (default: none)")
+    p.add_argument("--bond-unloading-ratio", type=float, default=None,
+                   help="the hysteretic bonds' unloading stiffness ratio u (>= 1; default: the model's: for study, "
+                        "from --fits or the parameter file's bond_unloading_stiffness_ratio)")
+    p.add_argument("--rayleigh-fraction", type=float, default=None,
+                   help="time step as a fraction of the Rayleigh step (default: the model's: for study the "
+                        "convergence study's choice, read from --time-step-study; 0.01, the paper's, for the others)")
+    p.add_argument("--time-step-study", default=str(TIME_STEP_STUDY),
+                   help="the time-step convergence study the study model's step is read from")
     p.add_argument("--start-gap-mm", type=float, default=DEFAULT_START_GAP * 1e3,
                    help="start this far above the plate with the analytic fall velocity, mm")
     p.add_argument("--after-contact-ms", type=float, default=30.0, help="longest run after the first contact, ms")
@@ -725,17 +742,22 @@ def add_drop_arguments(p):
                    help="run on this long after the pot has left the plate, ms (longer while a sphere heads "
                         "for the plate, up to %g ms)" % (SEPARATION_LOOKAHEAD * 1e3))
     p.add_argument("--threads", type=int, default=1, help="threads of the run")
-    p.add_argument("--scale-bond-radius", action=argparse.BooleanOptionalAction, default=True,
-                   help="scale bond_radius_mm by the pot's particle radius / 1.3 mm, as `potcal bonds` does "
-                        "(default: on; no effect on the paper's 1.3 mm pot)")
+    p.add_argument("--scale-bond-radius", action=argparse.BooleanOptionalAction, default=None,
+                   help="scale bond_radius_mm by the pot's particle radius / 1.3 mm, as `potcal bonds` does, for a "
+                        "coarse pot (default: the model's, off; no effect on the paper's 1.3 mm pot)")
+    p.add_argument("--bond-count", type=int, default=None,
+                   help="fit the formation distance on this pot to hold this many bonds (default: the model's: "
+                        "the paper's 42027 for study and edem_like)")
     p.add_argument("--bond-formation-distance-mm", type=float, default=None,
-                   help="bond the spheres closer than this centre distance (default: 2 x the bond radius)")
-    p.add_argument("--contact-while-bonded", action=argparse.BooleanOptionalAction, default=True,
-                   help="spheres joined by an intact bond also push through Hertz-Mindlin (default: on)")
-    p.add_argument("--rolling-torque", choices=ROLLING_TORQUES, default="capped",
+                   help="bond the spheres closer than this centre distance (default: the model's: fitted to "
+                        "--bond-count, or 2 x the bond radius for touching_spheres)")
+    p.add_argument("--contact-while-bonded", action=argparse.BooleanOptionalAction, default=None,
+                   help="spheres joined by an intact bond also push through Hertz-Mindlin (default: the model's: "
+                        "off, on for touching_spheres)")
+    p.add_argument("--rolling-torque", choices=ROLLING_TORQUES, default=None,
                    help="how EDEM's constant rolling-friction torque is applied: capped per contact at I |w| / dt, "
                         "uncapped (EDEM's torque as documented) or implicit (per sphere in its half kicks: stops a "
-                        "spin without reversing it) (default: capped)")
+                        "spin without reversing it) (default: the model's: implicit for study, capped for the others)")
     p.add_argument("--vtk-ms", type=float, default=None,
                    help="write a binary VTK frame every this many ms: OUTDIR/vtk/series.pvd (particles, "
                         "bonds, the plate; physical time) for ParaView (default: none)")
@@ -749,6 +771,39 @@ def _require_positive(option, value):
         raise ScenarioError(f"{option}: must be positive, got {value:g}")
 
 
+def cli_model(args):
+    """(config ``dem``'s model settings, the drop's parameters in paper units, the time step's fraction of the
+    Rayleigh step) of ``potcal drop``'s options: the preset ``--model`` with the options given over it
+    (:func:`potcal.model.presets.cli_settings`), the parameters the model adds to the file's
+    (:func:`potcal.dem_stage.model_extras`, as the workflow adds them), and the model's step."""
+    from ..dem_stage import EXTRA_PARAMETERS, model_extras
+    from ..errors import InputError
+    from ..timestep import resolve_for_point
+    from .presets import cli_settings, pot_settings
+
+    paper, _ = load_params(args.params)
+    overrides = {"bond_count": getattr(args, "bond_count", None),
+                 "bond_formation_distance_mm": getattr(args, "bond_formation_distance_mm", None),
+                 "contact_while_bonded": getattr(args, "contact_while_bonded", None),
+                 "rolling_friction_torque": getattr(args, "rolling_torque", None),
+                 "bond_unloading_stiffness_ratio": getattr(args, "bond_unloading_ratio", None),
+                 "rayleigh_fraction": getattr(args, "rayleigh_fraction", None),
+                 "scale_bond_radius": getattr(args, "scale_bond_radius", None)}
+    settings = cli_settings(getattr(args, "model", "study"), overrides, paper, pot_dir=args.pot,
+                            fits_dir=getattr(args, "fits", None))
+    try:
+        # the model as dropped: the pot's packing, and the extras the parameter file sets itself
+        dropped = {**settings, **pot_settings(args.pot, args.start_gap_mm),
+                   **{k: paper[k] for k in EXTRA_PARAMETERS if k in paper}}
+        fraction, _ = resolve_for_point(dropped, paper,
+                                        getattr(args, "time_step_study", TIME_STEP_STUDY))
+    except InputError as exc:
+        raise ScenarioError(
+            f"the time step of --model {getattr(args, 'model', 'study')}: its convergence study holds for "
+            f"{exc.expected}; here {exc.key} is {exc.got!r}: pass --rayleigh-fraction (0.01 is the paper's)") from None
+    return settings, {**paper, **model_extras(settings)}, fraction
+
+
 def run_drop_cli(args):
     if Path(args.outdir).exists() and not Path(args.outdir).is_dir():
         raise ScenarioError(f"-o/--outdir: {args.outdir} is a file; expected a folder (new or existing)")
@@ -758,7 +813,7 @@ def run_drop_cli(args):
         added_g = getattr(args, "added_mass_g", 0.0)
         if not (math.isfinite(added_g) and added_g >= 0):
             raise ScenarioError(f"--added-mass-g: must be >= 0, got {added_g:g}")
-        if not 0 < args.rayleigh_fraction <= 1:
+        if args.rayleigh_fraction is not None and not 0 < args.rayleigh_fraction <= 1:
             raise ScenarioError(f"--rayleigh-fraction: must be in (0, 1], got {args.rayleigh_fraction:g}")
         if not (math.isfinite(args.start_gap_mm) and args.start_gap_mm >= 0):
             raise ScenarioError(f"--start-gap-mm: must be >= 0, got {args.start_gap_mm:g}")
@@ -768,21 +823,29 @@ def run_drop_cli(args):
         fd = getattr(args, "bond_formation_distance_mm", None)
         if fd is not None:
             _require_positive("--bond-formation-distance-mm", fd)
-        res = run_drop(args.pot, args.params, args.drop_height_mm * 1e-3,
-                       start_gap=args.start_gap_mm * 1e-3, rayleigh_fraction=args.rayleigh_fraction,
+        count = getattr(args, "bond_count", None)
+        if count is not None and count < 1:
+            raise ScenarioError(f"--bond-count: must be at least 1, got {count}")
+        u = getattr(args, "bond_unloading_ratio", None)
+        if u is not None and not (math.isfinite(u) and u >= 1):
+            raise ScenarioError(f"--bond-unloading-ratio: must be >= 1 (1: elastic bonds), got {u:g}")
+        settings, drop_parameters, fraction = cli_model(args)
+        from ..dem_stage import PEAK_FORCE_KEYS, model_conventions
+        res = run_drop(args.pot, drop_parameters, args.drop_height_mm * 1e-3,
+                       start_gap=args.start_gap_mm * 1e-3, rayleigh_fraction=fraction,
                        after_contact=args.after_contact_ms * 1e-3, separation_hold=hold_ms * 1e-3,
-                       threads=args.threads,
-                       scale_bond_radius=args.scale_bond_radius,
+                       threads=args.threads, scale_bond_radius=bool(settings["scale_bond_radius"]),
                        vtk_interval=None if args.vtk_ms is None else args.vtk_ms * 1e-3,
-                       added_mass=added_g * 1e-3,
-                       bond_formation_distance=None if fd is None else fd * 1e-3,
-                       contact_while_bonded=getattr(args, "contact_while_bonded", True),
-                       rolling_torque=getattr(args, "rolling_torque", "capped"))
+                       added_mass=added_g * 1e-3, **model_conventions(settings))
     except (ScenarioError, BlowUpError) as exc:
         write_drop_failure(args.outdir, exc)
         raise
-    write_drop(res, args.outdir)
     s = res.summary
-    print(json.dumps({k: s[k] for k in ("peak_force_N", "peak_force_stored_N", "contact_duration_s",
+    # what was dropped: the model's name and settings (config dem's keys), its reading of the impact force
+    s["model"] = {"preset": getattr(args, "model", "study"), **settings, "rayleigh_fraction": fraction}
+    s["impact_force_N"] = float(s[PEAK_FORCE_KEYS[settings["peak_force"]]])
+    s["impact_force_definition"] = PEAK_FORCE_KEYS[settings["peak_force"]]
+    write_drop(res, args.outdir)
+    print(json.dumps({k: s[k] for k in ("impact_force_N", "peak_force_N", "peak_force_stored_N", "contact_duration_s",
                                         "rebound_height_mm", "restitution", "bonds_formed", "bonds_broken",
                                         "time_step_s", "steps", "wall_seconds")}))
