@@ -28,6 +28,7 @@ import pandas as pd
 from dem import __version__
 from dem.atomic import publish, write_text
 from dem.errors import BlowUpError, ScenarioError
+from dem.runner import Probe
 from dem.scenario import Scenario
 from dem.vtk import frame_of, write_series
 
@@ -375,167 +376,222 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     ``plate_material``: see :func:`drop_scenario`;
     with ``scale_bond_radius`` the formation distance scales with the bond radius (unless
     ``scale_formation_distance`` is False: a distance fitted on this very packing).  ``label`` names the
-    run in its progress bar and log lines (:class:`dem.progress.RunProgress`)."""
-    from dem.progress import RunProgress
-    from dem.runner import (Probe, bond_elastic_energy, build_simulation, contact_elastic_energy, run_loop,
-                            set_threads)
-    from .pot import PAPER_RADIUS, read_pot
+    run in its progress bar and log lines (:class:`dem.progress.RunProgress`).
 
+    The steps: the parameters and the pot read (:func:`load_params`, :func:`_read_pot`), the bond radius
+    scaled to a coarse pot (:func:`scaled_bonds`), the drop's scenario (:func:`drop_scenario`) and its
+    simulation with the added mass (:func:`_start`), the time loop with the drop's probe
+    (:class:`DropRecorder`), then what the run measured (:func:`_outcome`) and its summary
+    (:func:`_summary`)."""
     t_start = time.perf_counter()
     paper, si = load_params(params)
-    if isinstance(pot, (str, os.PathLike)):
-        x, radius, info = read_pot(pot)
-    else:
-        x, radius, info = pot
-    density = float(info["particle_density_kg_m3"])
+    x, radius, info = _read_pot(pot)
     drop_height = float(drop_height)
+    si, bond_formation_distance = scaled_bonds(si, radius, scale_bond_radius, bond_formation_distance,
+                                               scale_formation_distance)
+    fall_time = math.sqrt(2.0 * max(drop_height - min(start_gap, drop_height), 0.0) / GRAVITY)
+    est = (math.sqrt(2 * min(start_gap, drop_height) / GRAVITY) if drop_height > 0 else 0) + after_contact + 0.01
+    sc, v0, gap = drop_scenario(x, radius, float(info["particle_density_kg_m3"]), si, drop_height, start_gap,
+                                rayleigh_fraction, duration=est, threads=threads, time_step=time_step,
+                                bond_formation_distance=bond_formation_distance,
+                                contact_while_bonded=contact_while_bonded,
+                                rolling_torque=rolling_torque, plate_material=plate_material)
+    sim, threads_used, pot_mass, top = _start(sc, threads, added_mass)
+    setup_seconds = time.perf_counter() - t_start
+
+    hard_end = max_time if max_time is not None else (
+        math.sqrt(2 * gap / GRAVITY) + 5.0 * gap / max(v0, 1e-3) + after_contact + 0.05)
+    recorder = DropRecorder(sim, fall_time, history_interval, vtk_interval, separation_hold, after_contact,
+                            hard_end)
+    check_declared_runtime(gap / max(v0, 1e-3) + SHORTEST_CONTACT, sim.dt, sim.n)
+    t_loop = time.perf_counter()
+    recorder.run(sc, label or f"{drop_height * 1e3:g} mm")
+    loop_seconds = time.perf_counter() - t_loop
+
+    hist = recorder.history()
+    outcome = _outcome(recorder, hist, gap, v0, drop_height)
+    summary = _summary(paper, si, sc, sim, recorder, outcome, info, radius, drop_height, gap,
+                       scale_bond_radius=scale_bond_radius, contact_while_bonded=contact_while_bonded,
+                       rolling_torque=rolling_torque, added_mass=added_mass, top=top, pot_mass=pot_mass,
+                       separation_hold=separation_hold, threads_used=threads_used)
+    summary.update({"setup_seconds": setup_seconds, "loop_seconds": loop_seconds,
+                    "wall_seconds": time.perf_counter() - t_start,
+                    "particle_steps_per_second": sim.n * sim.step / loop_seconds if loop_seconds > 0 else None,
+                    "neighbour_rebuilds": int(sim.n_rebuilds), "peak_rss_mb": _peak_rss_mb()})
+    return DropResult(history=hist, summary=summary, plate_contacts=recorder.plate_contacts(),
+                      final_particles=_final_particles(sim), frames=recorder.frames)
+
+
+def _read_pot(pot):
+    """(positions, radius, info) of a pot folder, or the triple itself."""
+    from .pot import read_pot
+    if isinstance(pot, (str, os.PathLike)):
+        return read_pot(pot)
+    return pot
+
+
+def scaled_bonds(si, radius, scale_bond_radius, bond_formation_distance, scale_formation_distance=True):
+    """(SI parameters, formation distance) with the bond radius, and the formation distance where it is not
+    one fitted on this packing, scaled by the pot's sphere radius / 1.3 mm where ``scale_bond_radius``."""
+    from .pot import PAPER_RADIUS
     if scale_bond_radius:
         si = dict(si, bond_radius=si["bond_radius"] * radius / PAPER_RADIUS)
         if bond_formation_distance is not None and scale_formation_distance:
             bond_formation_distance = bond_formation_distance * radius / PAPER_RADIUS
-    fall_time = math.sqrt(2.0 * max(drop_height - min(start_gap, drop_height), 0.0) / GRAVITY)
-    est = (math.sqrt(2 * min(start_gap, drop_height) / GRAVITY) if drop_height > 0 else 0) + after_contact + 0.01
-    sc, v0, gap = drop_scenario(x, radius, density, si, drop_height, start_gap, rayleigh_fraction,
-                                duration=est, threads=threads, time_step=time_step,
-                                bond_formation_distance=bond_formation_distance,
-                                contact_while_bonded=contact_while_bonded,
-                                rolling_torque=rolling_torque, plate_material=plate_material)
+    return si, bond_formation_distance
+
+
+def _start(sc, threads, added_mass):
+    """(simulation with its forces at the start, threads used, pot mass, the spheres carrying the added
+    mass) of the drop's scenario; the plate's peak is counted from here."""
+    from dem.runner import build_simulation, set_threads
     threads_used = set_threads(threads)
     pot_mass = float(np.sum(sc.mass))
     sc.mass, sc.inertia, top = add_top_mass(sc.position, sc.radius, sc.mass, sc.inertia, added_mass)
     sim = build_simulation(sc)
     sim.compute_initial_forces()
     sim.wall_peak[:] = 0.0
-    dt = sim.dt
-    setup_seconds = time.perf_counter() - t_start
+    return sim, threads_used, pot_mass, top
 
-    mass = sim.mass
-    m_tot = float(np.sum(mass))
 
-    def mass_mean(values):
+HISTORY_COLUMNS = ["t", "t_fall", "plate_force", "stored", "n_plate_contacts", "n_contacts", "n_bonds",
+                   "kinetic_energy", "rotational_energy", "com_z", "com_vz"]
+
+
+class DropRecorder(Probe):
+    """The drop's probe: a history row every ``history_interval`` and at the steps nearest the paper's 1e-4 s
+    storage grid (from the release, ``fall_time`` before the run's t = 0), VTK frames every
+    ``vtk_interval``, the plate contacts at each row; at every step the plate contacts' start and end
+    (:class:`PlateContactTimes`); stop rules: ``separation_hold`` after the pot has left the plate (longer,
+    up to SEPARATION_LOOKAHEAD, while a sphere heads for it), ``after_contact`` after the first contact;
+    a pot that has not reached the plate by ``hard_end`` is refused.  Its energies and centre of mass at
+    the start are kept for the summary."""
+
+    def __init__(self, sim, fall_time, history_interval, vtk_interval, separation_hold, after_contact, hard_end):
+        self.sim = sim
+        self.t_off = fall_time
+        self.m_tot = float(np.sum(sim.mass))
+        self.every = max(1, int(math.floor(history_interval / sim.dt + 1e-9)))
+        self.separation_hold, self.after_contact, self.hard_end = separation_hold, after_contact, hard_end
+        self.longest_hold = max(separation_hold, SEPARATION_LOOKAHEAD)
+        self.rows, self.recs, self.sample_times, self.frames = [], [], [], []
+        self.energies_start = self.energies()
+        self.elastic_start = self.elastic()
+        self.com_start = self.mass_mean(sim.x[:, 2])
+        self.sample(False)
+        self.frames_every = vtk_frame_steps(vtk_interval, sim.dt, hard_end, sim.n)
+        if self.frames_every:
+            self.frames.append(frame_of(sim))
+        self.next_hist = self.every
+        self.next_st = storage_step_after(0, sim.dt, self.t_off)
+        self.next_vtk = self.frames_every
+        self.times = PlateContactTimes(sim.x[:, 2], sim.radius, sim.time)
+        self.separated_at = None
+        self.held = None
+        self.next_step = sim.step + 1   # every step: the contact's start and end are tracked at each
+
+    # what is measured of the state
+    def mass_mean(self, values):
         # np.sum of the products, not mass @ values: the BLAS dot's rounding depends on the CPU
-        return float(np.sum(mass * values)) / m_tot
+        return float(np.sum(self.sim.mass * values)) / self.m_tot
 
-    every = max(1, int(math.floor(history_interval / dt + 1e-9)))
-    # steps nearest the paper's storage grid (multiples of 1e-4 s from the release)
-    t_off = fall_time
+    def elastic(self):
+        from dem.runner import bond_elastic_energy, contact_elastic_energy
+        return contact_elastic_energy(self.sim) + bond_elastic_energy(self.sim)
 
-    def store_step_after(step):
-        return storage_step_after(step, dt, t_off)
-
-    rows = []
-    recs = []          # (sample index, particles, points, fn, a, overlap)
-    sample_times = []
-    frames = []
-
-    def elastic():
-        return contact_elastic_energy(sim) + bond_elastic_energy(sim)
-
-    def energies():
-        ke, re = sim.kinetic_energies()
-        pe = float(np.sum(mass * GRAVITY * sim.x[:, 2]))
+    def energies(self):
+        ke, re = self.sim.kinetic_energies()
+        pe = float(np.sum(self.sim.mass * GRAVITY * self.sim.x[:, 2]))
         return ke, re, pe
 
-    def sample(stored):
+    def sample(self, stored):
+        sim = self.sim
         on = np.nonzero(sim.wall_overlap[0] > 0)[0]
         load = float(-sim.wall_total[0, 2])
-        com_z = mass_mean(sim.x[:, 2])
-        com_vz = mass_mean(sim.v[:, 2])
-        ke, re, pe = energies()
-        rows.append((sim.time, sim.time + t_off, load, int(stored), on.size, sim.n_contacts(),
-                     sim.n_intact_bonds(), ke, re, com_z, com_vz))
+        com_z = self.mass_mean(sim.x[:, 2])
+        com_vz = self.mass_mean(sim.v[:, 2])
+        ke, re, pe = self.energies()
+        self.rows.append((sim.time, sim.time + self.t_off, load, int(stored), on.size, sim.n_contacts(),
+                          sim.n_intact_bonds(), ke, re, com_z, com_vz))
         if on.size:
             ov = sim.wall_overlap[0][on]
             pt = sim.x[on].copy()
             pt[:, 2] = 0.0
-            recs.append((len(sample_times), on, pt, sim.wall_fn[0][on].copy(), np.sqrt(sim.radius[on] * ov), ov))
-        sample_times.append(sim.time)
+            self.recs.append((len(self.sample_times), on, pt, sim.wall_fn[0][on].copy(),
+                              np.sqrt(sim.radius[on] * ov), ov))
+        self.sample_times.append(sim.time)
         return on.size
 
-    ke0, re0, pe0 = energies()
-    el0 = elastic()
-    com0 = mass_mean(sim.x[:, 2])
-    sample(False)
-    hard_end = max_time if max_time is not None else (
-        math.sqrt(2 * gap / GRAVITY) + 5.0 * gap / max(v0, 1e-3) + after_contact + 0.05)
-    frames_every = vtk_frame_steps(vtk_interval, dt, hard_end, sim.n)
-    check_declared_runtime(gap / max(v0, 1e-3) + SHORTEST_CONTACT, dt, sim.n)
-    if frames_every:
-        frames.append(frame_of(sim))
+    @property
+    def first_contact(self):
+        return self.times.first_contact
 
-    longest_hold = max(separation_hold, SEPARATION_LOOKAHEAD)   # while a sphere heads for the plate
+    @property
+    def last_contact(self):
+        return self.times.last_release
 
-    class Recorder(Probe):
-        """The drop's probe: a history row every ``every`` steps and at the steps nearest the paper's
-        1e-4 s storage grid, VTK frames, the plate contacts; at every step the plate contacts' start and
-        end (:class:`PlateContactTimes`); stop rules: ``separation_hold`` after the pot has left the plate,
-        ``after_contact`` after the first contact."""
+    def observe(self, sim):
+        self.next_step = sim.step + 1
+        in_contact = self.times.observe(sim.x[:, 2], sim.wall_overlap[0], sim.time)
+        stored = sim.step == self.next_st
+        if stored or sim.step >= self.next_hist:
+            self.sample(stored)
+            if stored:
+                self.next_st = storage_step_after(sim.step, sim.dt, self.t_off)
+            if sim.step >= self.next_hist:
+                self.next_hist += self.every
+        if self.next_vtk and sim.step >= self.next_vtk:
+            self.frames.append(frame_of(sim))
+            self.next_vtk += self.frames_every
+        return self._stop(sim, in_contact)
 
-        def __init__(self):
-            self.next_hist = every
-            self.next_st = store_step_after(0)
-            self.next_vtk = frames_every
-            self.times = PlateContactTimes(sim.x[:, 2], sim.radius, sim.time)
+    def _stop(self, sim, in_contact):
+        if in_contact:
             self.separated_at = None
-            self.held = None
-            self.next_step = sim.step + 1   # every step: the contact's start and end are tracked at each
+        elif self.first_contact is not None and self.separated_at is None:
+            self.separated_at = sim.time
+        held = None if self.separated_at is None else sim.time - self.separated_at
+        if held is not None and held >= self.separation_hold and (held >= self.longest_hold or not heading_for_plate(
+                sim.x[:, 2], sim.v[:, 2], sim.radius, SEPARATION_LOOKAHEAD)):
+            self.held = held
+            return True
+        if self.first_contact is not None and sim.time - self.first_contact >= self.after_contact:
+            return True
+        if self.first_contact is None and sim.time > self.hard_end:
+            raise ScenarioError(f"drop: the pot did not reach the plate within {self.hard_end:.3g} s")
+        if not np.all(np.isfinite(sim.x)):
+            raise BlowUpError(f"drop: non-finite state at t = {sim.time:.4g} s")
+        return False
 
-        @property
-        def first_contact(self):
-            return self.times.first_contact
+    def run(self, sc, label):
+        """The time loop with this probe, a progress bar named ``label``."""
+        from dem.progress import RunProgress
+        from dem.runner import run_loop
+        progress = RunProgress(f"drop {label}", total_steps=None)
+        try:
+            run_loop(self.sim, [self], sc, progress)
+        finally:
+            progress.close(f"peak force {float(self.sim.wall_peak[0]):.4g} N")
 
-        @property
-        def last_contact(self):
-            return self.times.last_release
+    # what the run recorded
+    def history(self):
+        return pd.DataFrame(self.rows, columns=HISTORY_COLUMNS)
 
-        def observe(self, sim):
-            self.next_step = sim.step + 1
-            in_contact = self.times.observe(sim.x[:, 2], sim.wall_overlap[0], sim.time)
-            stored = sim.step == self.next_st
-            if stored or sim.step >= self.next_hist:
-                sample(stored)
-                if stored:
-                    self.next_st = store_step_after(sim.step)
-                if sim.step >= self.next_hist:
-                    self.next_hist += every
-            if self.next_vtk and sim.step >= self.next_vtk:
-                frames.append(frame_of(sim))
-                self.next_vtk += frames_every
-            if in_contact:
-                self.separated_at = None
-            elif self.first_contact is not None and self.separated_at is None:
-                self.separated_at = sim.time
-            held = None if self.separated_at is None else sim.time - self.separated_at
-            if held is not None and held >= separation_hold and (held >= longest_hold or not heading_for_plate(
-                    sim.x[:, 2], sim.v[:, 2], sim.radius, SEPARATION_LOOKAHEAD)):
-                self.held = held
-                return True
-            if self.first_contact is not None and sim.time - self.first_contact >= after_contact:
-                return True
-            if self.first_contact is None and sim.time > hard_end:
-                raise ScenarioError(f"drop: the pot did not reach the plate within {hard_end:.3g} s")
-            if not np.all(np.isfinite(sim.x)):
-                raise BlowUpError(f"drop: non-finite state at t = {sim.time:.4g} s")
-            return False
+    def plate_contacts(self):
+        return _pack_plate_contacts(self.recs, np.array(self.sample_times), self.t_off)
 
-    recorder = Recorder()
-    t_loop = time.perf_counter()
-    progress = RunProgress(f"drop {label or f'{drop_height * 1e3:g} mm'}", total_steps=None)
-    try:
-        run_loop(sim, [recorder], sc, progress)
-    finally:
-        progress.close(f"peak force {float(sim.wall_peak[0]):.4g} N")
+
+def _outcome(recorder, hist, gap, v0, drop_height):
+    """What the drop measured: the rebound from the centre of mass's ballistic apex after the separation,
+    the impact and rebound speeds, the peaks (every step, on the save grid, over its phases), the contact's
+    duration and pulse width, and the energies at the start and at the end."""
+    sim = recorder.sim
     first_contact, last_contact, separated_at = recorder.first_contact, recorder.last_contact, recorder.separated_at
-    loop_seconds = time.perf_counter() - t_loop
-
-    cols = ["t", "t_fall", "plate_force", "stored", "n_plate_contacts", "n_contacts", "n_bonds",
-            "kinetic_energy", "rotational_energy", "com_z", "com_vz"]
-    hist = pd.DataFrame(rows, columns=cols)
-    ke1, re1, pe1 = energies()
-    el1 = elastic()
-    com_z = mass_mean(sim.x[:, 2])
-    com_vz = mass_mean(sim.v[:, 2])
-    com_touch = com0 - gap                      # centre-of-mass height when the bottom touches
+    ke1, re1, pe1 = recorder.energies()
+    el1 = recorder.elastic()
+    com_z = recorder.mass_mean(sim.x[:, 2])
+    com_vz = recorder.mass_mean(sim.v[:, 2])
+    com_touch = recorder.com_start - gap          # centre-of-mass height when the bottom touches
     separated = separated_at is not None
     if separated and com_vz > 0:
         apex = com_z + com_vz ** 2 / (2 * GRAVITY)
@@ -554,10 +610,48 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     duration = (last_contact - first_contact) if (first_contact is not None and separated) else None
     f = hist["plate_force"].to_numpy()
     above = hist["t"].to_numpy()[f > 0.1 * max(peak_inst, 1e-300)]
-    n_bonds = int(sim.bond_i.shape[0])
+    ke0, re0, pe0 = recorder.energies_start
+    el0 = recorder.elastic_start
     e_start = ke0 + re0 + pe0 + el0
     e_end = ke1 + re1 + pe1 + el1
-    summary = {
+    m_tot = recorder.m_tot
+    return {
+        "peak_force_N": peak_inst,
+        "peak_force_stored_N": peak_stored,
+        "peak_force_stored_phase_mean_N": phase_mean,
+        "peak_force_stored_phase_min_N": phase_min,
+        "peak_force_stored_phase_max_N": phase_max,
+        "storage_interval_s": STORAGE_INTERVAL,
+        "storage_phases": STORAGE_PHASES,
+        "peak_time_s": float(sim.wall_peak_step[0] * sim.dt),
+        "peak_time_fall_s": float(sim.wall_peak_step[0] * sim.dt + recorder.t_off),
+        "peak_force_sampled_N": float(f[i_peak]),
+        "first_contact_s": first_contact,
+        "contact_duration_s": duration,
+        "pulse_width_10pct_s": float(above[-1] - above[0]) if above.size else None,
+        "separated": separated,
+        "held_after_separation_s": recorder.held,
+        "rebound_height_mm": rebound * 1e3,
+        "restitution": math.sqrt(rebound / drop_height) if drop_height > 0 else None,
+        "restitution_velocity": v_up / v_impact if v_impact > 0 else None,
+        "impact_velocity_m_s": v_impact,
+        "energy": {"start_J": e_start, "end_J": e_end,
+                   "kinetic_start_J": ke0 + re0, "kinetic_end_J": ke1 + re1,
+                   "potential_start_J": pe0, "potential_end_J": pe1,
+                   "elastic_start_J": el0, "elastic_end_J": el1,
+                   "impact_kinetic_J": 0.5 * m_tot * v_impact ** 2,
+                   "dissipated_J": e_start - e_end,
+                   "dissipated_fraction_of_impact": (e_start - e_end) / (0.5 * m_tot * v_impact ** 2)},
+    }
+
+
+def _summary(paper, si, sc, sim, recorder, outcome, info, radius, drop_height, gap, *, scale_bond_radius,
+             contact_while_bonded, rolling_torque, added_mass, top, pot_mass, separation_hold, threads_used):
+    """The drop's summary.json (less its timings): the model dropped, the pot, what the run measured
+    (``outcome``) and the numerics."""
+    n_bonds = int(sim.bond_i.shape[0])
+    o = outcome
+    return {
         "engine_version": __version__,
         "parameters": {k: paper[k] for k in list(PARAMS) + list(OPTIONAL_PARAMS) if k in paper},
         "yield_pressure_pot_steel_MPa": (si["yield_pressure_ps"] * 1e-6
@@ -576,60 +670,37 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
         "rolling_torque": rolling_torque,
         "drop_height_mm": drop_height * 1e3,
         "start_gap_mm": gap * 1e3,
-        "impact_velocity_m_s": v_impact,
+        "impact_velocity_m_s": o["impact_velocity_m_s"],
         "seed": info.get("seed"),
         "n_particles": int(sim.n),
         "particle_radius_mm": radius * 1e3,
         "pot_mass_kg": pot_mass,
-        "total_mass_kg": m_tot,
-        "peak_force_N": peak_inst,
-        "peak_force_stored_N": peak_stored,
-        "peak_force_stored_phase_mean_N": phase_mean,
-        "peak_force_stored_phase_min_N": phase_min,
-        "peak_force_stored_phase_max_N": phase_max,
-        "storage_interval_s": STORAGE_INTERVAL,
-        "storage_phases": STORAGE_PHASES,
-        "peak_time_s": float(sim.wall_peak_step[0] * dt),
-        "peak_time_fall_s": float(sim.wall_peak_step[0] * dt + t_off),
-        "peak_force_sampled_N": float(f[i_peak]),
-        "first_contact_s": first_contact,
-        "contact_duration_s": duration,
-        "pulse_width_10pct_s": float(above[-1] - above[0]) if above.size else None,
-        "separated": separated,
+        "total_mass_kg": recorder.m_tot,
+        **{k: o[k] for k in ("peak_force_N", "peak_force_stored_N", "peak_force_stored_phase_mean_N",
+                             "peak_force_stored_phase_min_N", "peak_force_stored_phase_max_N",
+                             "storage_interval_s", "storage_phases", "peak_time_s", "peak_time_fall_s",
+                             "peak_force_sampled_N", "first_contact_s", "contact_duration_s",
+                             "pulse_width_10pct_s", "separated")},
         "separation_hold_s": float(separation_hold),
-        "held_after_separation_s": recorder.held,
-        "rebound_height_mm": rebound * 1e3,
-        "restitution": math.sqrt(rebound / drop_height) if drop_height > 0 else None,
-        "restitution_velocity": v_up / v_impact if v_impact > 0 else None,
+        **{k: o[k] for k in ("held_after_separation_s", "rebound_height_mm", "restitution",
+                             "restitution_velocity")},
         "bonds_formed": n_bonds,
         "bonds_broken": int(n_bonds - sim.n_intact_bonds()),
-        "energy": {"start_J": e_start, "end_J": e_end,
-                   "kinetic_start_J": ke0 + re0, "kinetic_end_J": ke1 + re1,
-                   "potential_start_J": pe0, "potential_end_J": pe1,
-                   "elastic_start_J": el0, "elastic_end_J": el1,
-                   "impact_kinetic_J": 0.5 * m_tot * v_impact ** 2,
-                   "dissipated_J": e_start - e_end,
-                   "dissipated_fraction_of_impact": (e_start - e_end) / (0.5 * m_tot * v_impact ** 2)},
-        "time_step_s": dt,
+        "energy": o["energy"],
+        "time_step_s": sim.dt,
         "rayleigh_time_step_s": sc.rayleigh_time_step,
-        "rayleigh_fraction": dt / sc.rayleigh_time_step,
+        "rayleigh_fraction": sim.dt / sc.rayleigh_time_step,
         "stability_limit_s": sim.stability_limit,
         "steps": int(sim.step),
         "simulated_s": sim.time,
-        "history_interval_s": every * dt,
+        "history_interval_s": recorder.every * sim.dt,
         "threads": threads_used,
-        "setup_seconds": setup_seconds,
-        "loop_seconds": loop_seconds,
-        "wall_seconds": time.perf_counter() - t_start,
-        "particle_steps_per_second": sim.n * sim.step / loop_seconds if loop_seconds > 0 else None,
-        "neighbour_rebuilds": int(sim.n_rebuilds),
-        "peak_rss_mb": _peak_rss_mb(),
     }
-    pc = _pack_plate_contacts(recs, np.array(sample_times), t_off)
-    final = pd.DataFrame({"x": sim.x[:, 0], "y": sim.x[:, 1], "z": sim.x[:, 2],
-                          "vx": sim.v[:, 0], "vy": sim.v[:, 1], "vz": sim.v[:, 2],
-                          "radius": sim.radius})
-    return DropResult(history=hist, summary=summary, plate_contacts=pc, final_particles=final, frames=frames)
+
+
+def _final_particles(sim):
+    return pd.DataFrame({"x": sim.x[:, 0], "y": sim.x[:, 1], "z": sim.x[:, 2],
+                         "vx": sim.v[:, 0], "vy": sim.v[:, 1], "vz": sim.v[:, 2], "radius": sim.radius})
 
 
 def _peak_rss_mb():
