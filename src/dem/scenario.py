@@ -229,7 +229,12 @@ def load_scenario(spec, base_dir=None) -> Scenario:
 
 def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Scenario:
     """Validate a scenario mapping (the YAML's keys) into a :class:`Scenario`.  ``particles``: the
-    particles as arrays instead of the mapping's ``particles`` key (:meth:`Scenario.from_arrays`)."""
+    particles as arrays instead of the mapping's ``particles`` key (:meth:`Scenario.from_arrays`).
+
+    The steps, each refusing what it reads with the key's path: the top-level settings
+    (:func:`_settings`), the materials (:func:`_materials`), the particles, the walls (:func:`_walls`),
+    the interactions and their per-pair tables (:func:`_interactions`, :func:`_check_pairs_covered`,
+    :func:`_interaction_tables`), the bonds (:func:`_bonds`) and the time step (:func:`_time_step`)."""
     ctx = _Ctx(source)
     if not isinstance(data, dict):
         ctx.fail("(top level)", "a scenario is a mapping of keys such as time_step, duration, materials")
@@ -241,6 +246,45 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
     else:
         _check_keys(ctx, data, "", TOP_REQUIRED + TOP_OPTIONAL, TOP_REQUIRED)
 
+    duration, output_interval, gravity, threads, tangential_limit, record = _settings(ctx, data)
+    mats = _materials(ctx, data)
+    if particles is not None:
+        particles = _particle_arrays(ctx, particles, mats.index_of)
+    else:
+        particles = _read_particles(ctx, data, base_dir, mats.index_of)
+    position, velocity, omega, radius, material, fixed, origin = particles
+    n = len(radius)
+    density = np.array(mats.density)
+    mass = sphere_mass(radius, density[material]) if n else np.zeros(0)
+    inertia = sphere_inertia(mass, radius) if n else np.zeros(0)
+    w_names, w_point, w_normal, w_vel, w_mat = _walls(ctx, data, mats.index_of)
+    given = _interactions(ctx, data, mats)
+    _check_pairs_covered(ctx, data, mats.names, material, w_mat, given)
+    tables = _interaction_tables(mats, given)
+    bonds = _bonds(ctx, data, mats.index_of)
+    skin = None
+    if "neighbour_skin" in data:
+        skin = _number(ctx, data, "neighbour_skin", "", lo=0.0, lo_open=True, plausible="radius")
+    shear = np.array(mats.shear_modulus)
+    poisson = np.array(mats.poisson)
+    dt, t_rayleigh = _time_step(ctx, data, radius, material, density, shear, poisson, output_interval)
+
+    sc = Scenario(
+        source=source, time_step=dt, time_step_spec=data["time_step"], duration=duration, gravity=gravity,
+        output_interval=output_interval, threads=threads, material_names=mats.names,
+        density=density, youngs_modulus=np.array(mats.youngs_modulus), shear_modulus=shear, poisson=poisson,
+        tables=tables, position=position, velocity=velocity, angular_velocity=omega, radius=radius,
+        material=material, fixed=fixed, mass=mass, inertia=inertia, particle_origin=origin,
+        wall_names=w_names, wall_point=np.array(w_point).reshape(-1, 3),
+        wall_normal=np.array(w_normal).reshape(-1, 3), wall_velocity=np.array(w_vel).reshape(-1, 3),
+        wall_material=np.array(w_mat, dtype=np.int64), bonds=bonds, record_wall_contacts=record,
+        neighbour_skin=skin, rayleigh_time_step=t_rayleigh, tangential_limit=tangential_limit)
+    check_initial_overlaps(sc)
+    return sc
+
+
+def _settings(ctx, data):
+    """(duration, output interval, gravity, threads, tangential limit, record_wall_contacts) of the top level."""
     duration = _number(ctx, data, "duration", "", lo=0.0, lo_open=True, unit="s")
     output_interval = _number(ctx, data, "output_interval", "", lo=0.0, lo_open=True, unit="s")
     gravity = _vector(ctx, data, "gravity", "")
@@ -256,8 +300,31 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
     record = data.get("record_wall_contacts", False)
     if not isinstance(record, bool):
         ctx.fail("record_wall_contacts", f"expected true or false, got {shown(record)}", data, "record_wall_contacts")
+    return duration, output_interval, gravity, threads, tangential_limit, record
 
-    # materials
+
+@dataclass
+class _Materials:
+    """The scenario's materials, in the order given: their names and properties (SI), and the lookup of a
+    material by name that every other key uses (:meth:`index_of`)."""
+    ctx: _Ctx
+    names: list
+    density: list
+    youngs_modulus: list
+    shear_modulus: list
+    poisson: list
+
+    def index_of(self, value, path, node, key):
+        if not isinstance(value, str) or value not in self.names:
+            hint = difflib.get_close_matches(str(value), [str(m) for m in self.names], n=1)
+            extra = f" (did you mean '{hint[0]}'?)" if hint else f" (defined: {', '.join(self.names)})"
+            self.ctx.fail(path, f"unknown material {shown(value)}{extra}", node, key)
+        return self.names.index(value)
+
+
+def _materials(ctx, data) -> _Materials:
+    """The ``materials`` mapping: each with its density, Poisson ratio and one of Young's and the shear
+    modulus (the other derived)."""
     mats = data["materials"]
     if not isinstance(mats, dict) or not mats:
         ctx.fail("materials", "expected a non-empty mapping of material name to properties", data, "materials")
@@ -281,27 +348,11 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         ym.append(e)
         sm.append(g)
         nu.append(p)
-    index = {n: k for k, n in enumerate(names)}
+    return _Materials(ctx, names, dens, ym, sm, nu)
 
-    def material_index(value, path, node, key):
-        if not isinstance(value, str) or value not in index:
-            hint = difflib.get_close_matches(str(value), [str(m) for m in names], n=1)
-            extra = f" (did you mean '{hint[0]}'?)" if hint else f" (defined: {', '.join(names)})"
-            ctx.fail(path, f"unknown material {shown(value)}{extra}", node, key)
-        return index[value]
 
-    # particles
-    if particles is not None:
-        particles = _particle_arrays(ctx, particles, material_index)
-    else:
-        particles = _read_particles(ctx, data, base_dir, material_index)
-    position, velocity, omega, radius, material, fixed, origin = particles
-    n = len(radius)
-    density = np.array(dens)
-    mass = sphere_mass(radius, density[material]) if n else np.zeros(0)
-    inertia = sphere_inertia(mass, radius) if n else np.zeros(0)
-
-    # walls
+def _walls(ctx, data, material_index):
+    """(names, points, unit normals, velocities, material indices) of the ``walls`` list."""
     walls = data.get("walls", []) or []
     if not isinstance(walls, list):
         ctx.fail("walls", "expected a list of walls", data, "walls")
@@ -320,12 +371,15 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         w_normal.append(unit_vector(nrm))
         w_vel.append(_vector(ctx, wall, "velocity", path) if "velocity" in wall else np.zeros(3))
         w_mat.append(material_index(wall["material"], f"{path}.material", wall, "material"))
+    return w_names, w_point, w_normal, w_vel, w_mat
 
-    # interactions
+
+def _interactions(ctx, data, mats: _Materials) -> dict:
+    """{(material a, material b), a <= b: (restitution, static friction, rolling friction, yield pressure,
+    damping time, rolling-torque scheme)} of the ``interactions`` list, each pair given once."""
     inter = data["interactions"]
     if not isinstance(inter, list):
         ctx.fail("interactions", "expected a list of material-pair entries", data, "interactions")
-    nm = len(names)
     given = {}
     for k, entry in enumerate(inter):
         path = f"interactions[{k}]"
@@ -333,11 +387,11 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         pair = entry["materials"]
         if not isinstance(pair, list) or len(pair) != 2:
             ctx.fail(f"{path}.materials", f"expected two material names, got {shown(pair)}", entry, "materials")
-        a = material_index(pair[0], f"{path}.materials", entry, "materials")
-        b = material_index(pair[1], f"{path}.materials", entry, "materials")
+        a = mats.index_of(pair[0], f"{path}.materials", entry, "materials")
+        b = mats.index_of(pair[1], f"{path}.materials", entry, "materials")
         key = (min(a, b), max(a, b))
         if key in given:
-            ctx.fail(f"{path}.materials", f"pair {names[a]}-{names[b]} given twice", entry, "materials")
+            ctx.fail(f"{path}.materials", f"pair {mats.names[a]}-{mats.names[b]} given twice", entry, "materials")
         e = _number(ctx, entry, "restitution", path, lo=0.0, hi=1.0, lo_open=True)
         mu = _number(ctx, entry, "static_friction", path, lo=0.0, hi=5.0)
         mur = _number(ctx, entry, "rolling_friction", path, lo=0.0, hi=1.0)
@@ -347,7 +401,12 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
                 if "damping_time" in entry else 0.0)
         cap = _rolling_torque_scheme(ctx, entry, path)
         given[key] = (e, mu, mur, py, a_kk, cap)
+    return given
 
+
+def _check_pairs_covered(ctx, data, names, material, wall_material, given):
+    """Refuse a scenario in which two materials that can touch (two particles', or a particle's and a
+    wall's) have no interaction."""
     used = sorted(set(material.tolist()))
     needed = set()
     counts = np.bincount(material, minlength=len(names))
@@ -355,12 +414,19 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
         for b in used:
             if a != b or counts[a] > 1:
                 needed.add((min(a, b), max(a, b)))
-        for wm in w_mat:
+        for wm in wall_material:
             needed.add((min(a, wm), max(a, wm)))
     for key in sorted(needed):
         if key not in given:
             ctx.fail("interactions", f"no interaction given for the material pair "
                                      f"[{names[key[0]]}, {names[key[1]]}], which can touch", data, "interactions")
+
+
+def _interaction_tables(mats: _Materials, given) -> dict:
+    """The per-pair tables (materials x materials) the contact laws read: the effective moduli, EDEM's
+    damping ratio of the restitution, friction, the optional laws' parameters (0: off)."""
+    nm = len(mats.names)
+    ym, sm, nu = mats.youngs_modulus, mats.shear_modulus, mats.poisson
     tables = {k: np.zeros((nm, nm)) for k in
               ("youngs_star", "shear_star", "damping_ratio", "static_friction", "rolling_friction",
                "restitution", "yield_pressure", "damping_time", "rolling_torque_cap")}
@@ -376,52 +442,55 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
             tables["damping_ratio"][a, b] = edem_damping_ratio(e)
             tables["static_friction"][a, b] = mu
             tables["rolling_friction"][a, b] = mur
+    return tables
 
-    # bonds
-    bonds = None
-    if data.get("bonds") is not None:
-        bnode = data["bonds"]
-        path = "bonds"
-        _check_keys(ctx, bnode, path, BOND_KEYS,
-                    tuple(k for k in BOND_KEYS
-                          if k not in ("formation_distance", "contact_while_bonded", "compressive_strength",
-                                       "unloading_stiffness_ratio")))
-        pair = bnode["materials"]
-        if not isinstance(pair, list) or len(pair) != 2:
-            ctx.fail("bonds.materials", f"expected two material names, got {shown(pair)}", bnode, "materials")
-        ba = material_index(pair[0], "bonds.materials", bnode, "materials")
-        bb = material_index(pair[1], "bonds.materials", bnode, "materials")
-        br = _number(ctx, bnode, "radius", path, plausible="bond_radius")
-        fd = (_number(ctx, bnode, "formation_distance", path, lo=0.0, lo_open=True, plausible="radius")
-              if "formation_distance" in bnode else 2.0 * br)
-        cwb = bnode.get("contact_while_bonded", True)
-        if not isinstance(cwb, bool):
-            ctx.fail("bonds.contact_while_bonded", f"expected true or false, got {shown(cwb)}", bnode,
-                     "contact_while_bonded")
-        bonds = dict(
-            materials=(ba, bb), radius=br, formation_distance=fd, contact_while_bonded=cwb,
-            normal_stiffness=_number(ctx, bnode, "normal_stiffness", path, plausible="bond_stiffness"),
-            shear_stiffness=_number(ctx, bnode, "shear_stiffness", path, plausible="bond_stiffness"),
-            normal_strength=_number(ctx, bnode, "normal_strength", path, plausible="bond_strength"),
-            shear_strength=_number(ctx, bnode, "shear_strength", path, plausible="bond_strength"),
-            # optional, beyond EDEM's documented model: the compressive stress at which a bond's
-            # normal force stops growing (elastic-perfectly plastic); absent = off
-            compressive_strength=(_number(ctx, bnode, "compressive_strength", path, lo=0.0, lo_open=True,
-                                          plausible="bond_strength")
-                                  if "compressive_strength" in bnode else math.inf),
-            # optional, beyond EDEM's documented model: the hysteretic normal force's unloading
-            # stiffness over its loading one (Walton-Braun in a bond); absent = 1 = off
-            unloading_stiffness_ratio=(_number(ctx, bnode, "unloading_stiffness_ratio", path, lo=1.0, hi=1.0e4)
-                                       if "unloading_stiffness_ratio" in bnode else 1.0),
-        )
 
-    skin = None
-    if "neighbour_skin" in data:
-        skin = _number(ctx, data, "neighbour_skin", "", lo=0.0, lo_open=True, plausible="radius")
+def _bonds(ctx, data, material_index):
+    """The ``bonds`` entry as the engine's bond parameters (SI), or None: its material pair, radius,
+    formation distance (default 2 R_B), whether bonded pairs also touch, stiffnesses, strengths, and the
+    optional laws beyond EDEM's documented model (absent: off)."""
+    if data.get("bonds") is None:
+        return None
+    bnode = data["bonds"]
+    path = "bonds"
+    _check_keys(ctx, bnode, path, BOND_KEYS,
+                tuple(k for k in BOND_KEYS
+                      if k not in ("formation_distance", "contact_while_bonded", "compressive_strength",
+                                   "unloading_stiffness_ratio")))
+    pair = bnode["materials"]
+    if not isinstance(pair, list) or len(pair) != 2:
+        ctx.fail("bonds.materials", f"expected two material names, got {shown(pair)}", bnode, "materials")
+    ba = material_index(pair[0], "bonds.materials", bnode, "materials")
+    bb = material_index(pair[1], "bonds.materials", bnode, "materials")
+    br = _number(ctx, bnode, "radius", path, plausible="bond_radius")
+    fd = (_number(ctx, bnode, "formation_distance", path, lo=0.0, lo_open=True, plausible="radius")
+          if "formation_distance" in bnode else 2.0 * br)
+    cwb = bnode.get("contact_while_bonded", True)
+    if not isinstance(cwb, bool):
+        ctx.fail("bonds.contact_while_bonded", f"expected true or false, got {shown(cwb)}", bnode,
+                 "contact_while_bonded")
+    return dict(
+        materials=(ba, bb), radius=br, formation_distance=fd, contact_while_bonded=cwb,
+        normal_stiffness=_number(ctx, bnode, "normal_stiffness", path, plausible="bond_stiffness"),
+        shear_stiffness=_number(ctx, bnode, "shear_stiffness", path, plausible="bond_stiffness"),
+        normal_strength=_number(ctx, bnode, "normal_strength", path, plausible="bond_strength"),
+        shear_strength=_number(ctx, bnode, "shear_strength", path, plausible="bond_strength"),
+        # optional, beyond EDEM's documented model: the compressive stress at which a bond's
+        # normal force stops growing (elastic-perfectly plastic); absent = off
+        compressive_strength=(_number(ctx, bnode, "compressive_strength", path, lo=0.0, lo_open=True,
+                                      plausible="bond_strength")
+                              if "compressive_strength" in bnode else math.inf),
+        # optional, beyond EDEM's documented model: the hysteretic normal force's unloading
+        # stiffness over its loading one (Walton-Braun in a bond); absent = 1 = off
+        unloading_stiffness_ratio=(_number(ctx, bnode, "unloading_stiffness_ratio", path, lo=1.0, hi=1.0e4)
+                                   if "unloading_stiffness_ratio" in bnode else 1.0),
+    )
 
-    # time step
-    shear = np.array(sm)
-    poisson = np.array(nu)
+
+def _time_step(ctx, data, radius, material, density, shear, poisson, output_interval):
+    """(time step, Rayleigh step) in s: ``time_step`` in s, or ``{rayleigh_fraction: f}`` of the smallest
+    particle's Rayleigh step; the output interval may not be shorter."""
+    n = len(radius)
     if n:
         tr = np.pi * radius * np.sqrt(density[material] / shear[material]) / (0.1631 * poisson[material] + 0.8766)
         t_rayleigh = float(np.min(tr))
@@ -439,19 +508,7 @@ def parse_scenario(data, source="scenario", base_dir=".", particles=None) -> Sce
     if output_interval < dt:
         ctx.fail("output_interval", f"{output_interval:g} s is shorter than the time step {dt:g} s",
                  data, "output_interval")
-
-    sc = Scenario(
-        source=source, time_step=dt, time_step_spec=ts, duration=duration, gravity=gravity,
-        output_interval=output_interval, threads=threads, material_names=names,
-        density=density, youngs_modulus=np.array(ym), shear_modulus=shear, poisson=poisson,
-        tables=tables, position=position, velocity=velocity, angular_velocity=omega, radius=radius,
-        material=material, fixed=fixed, mass=mass, inertia=inertia, particle_origin=origin,
-        wall_names=w_names, wall_point=np.array(w_point).reshape(-1, 3),
-        wall_normal=np.array(w_normal).reshape(-1, 3), wall_velocity=np.array(w_vel).reshape(-1, 3),
-        wall_material=np.array(w_mat, dtype=np.int64), bonds=bonds, record_wall_contacts=record,
-        neighbour_skin=skin, rayleigh_time_step=t_rayleigh, tangential_limit=tangential_limit)
-    check_initial_overlaps(sc)
-    return sc
+    return dt, t_rayleigh
 
 
 def _rolling_torque_scheme(ctx, entry, path):
