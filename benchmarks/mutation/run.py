@@ -34,6 +34,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS = Path(__file__).resolve().parent / "results"
 
+_HOSTILE = "tests/test_hostile_inputs.py::"
+# the config files read by YAML 1.2 and the bounded readers (test_hostile_inputs.py's items 4 and 5, no dry runs)
+_YAML_TESTS = [_HOSTILE + t for t in (
+    "test_config_files_read_numbers_by_yaml_1_2", "test_a_leading_zero_integer_in_a_config_file_is_refused",
+    "test_quoted_leading_zeros_stay_a_string_in_a_file",
+    "test_command_line_values_read_by_yaml_1_2_and_leading_zeros_refused", "test_the_merge_is_snakemakes",
+    "test_an_alias_bomb_is_refused_before_it_is_built",
+    "test_an_absurdly_deep_or_large_document_is_refused_naming_the_limit",
+    "test_a_device_is_read_no_further_than_the_limit", "test_command_line_values_are_bounded")]
+
 # module -> (files mutated, tests meant for them)
 MODULES = {
     "screening": (["src/potcal/screening.py"], ["tests/test_statistics.py"]),
@@ -78,6 +88,39 @@ MODULES = {
                 "tests/dem/test_sensor.py::test_saturation_clips_and_threshold_cuts",
                 "tests/dem/test_sensor.py::test_short_pulse_missed_or_under_read_by_phase",
                 "tests/dem/test_sensor.py::test_sensor_cli_reads_a_stored_run"]),
+    # the paper's printed cells against ours at printed precision
+    "compare": (["src/potcal/compare.py"], ["tests/test_compare.py"]),
+    # issue 39's checks, by the tests of test_hostile_inputs.py that call them (not its workflow dry runs)
+    "safe_paths": (["src/potcal/safe_paths.py"], ["tests/test_input_checks.py"] + [_HOSTILE + t for t in (
+        "test_a_results_folder_over_an_input_or_the_repo_is_refused",
+        "test_a_results_folder_reached_through_a_symlink_is_refused",
+        "test_a_results_folder_clear_of_the_inputs_is_accepted")]),
+    "bounded_yaml": (["src/potcal/bounded_yaml.py"], ["tests/test_bounded_yaml.py"] + _YAML_TESTS),
+    "config_files": (["src/potcal/config_files.py"], ["tests/test_config_files.py"] + _YAML_TESTS),
+    "emulator_file": (["src/potcal/emulator_file.py"], ["tests/test_input_checks.py"] + [_HOSTILE + t for t in (
+        "test_the_reference_emulator_passes", "test_a_malformed_emulator_is_refused_naming_the_key",
+        "test_an_emulator_that_is_no_json_object_is_refused")]),
+    # the likelihoods and fits on closed forms and a stub forward model; the forward model against the
+    # effective contact called directly
+    "likelihood": (["src/potcal/discrepancy/likelihood.py"], ["tests/test_likelihood.py"]),
+    "forward": (["src/potcal/discrepancy/forward.py"], ["tests/test_forward.py"]),
+    # the sheets as evidence (provenance, means, notes) and the catalogue's table, on hand-made sheets
+    "observations": (["src/potcal/discrepancy/observations.py"], ["tests/test_observations.py"]),
+    "catalogue": (["src/potcal/discrepancy/catalogue.py"], ["tests/test_observations.py::test_catalogue_table"]),
+    # the planted data sets and the command's refusals (test_discrepancy.py's planted analyses left out: minutes)
+    "synthesize": (["src/potcal/synthesize.py"], [
+        "tests/test_discrepancy.py::test_synthesize_cli_keeps_the_truth_out_of_the_data",
+        "tests/test_discrepancy.py::test_synthetic_scatter_is_the_requested_noise_cv",
+        "tests/test_discrepancy.py::test_water_content_effect_is_the_stiffness_change_through_the_contact",
+        "tests/test_discrepancy.py::test_every_catalogue_entry_has_magnitudes",
+        _HOSTILE + "test_synthesize_never_writes_over_sheets_or_a_truth_it_did_not_write",
+        _HOSTILE + "test_synthesize_refuses_what_numpy_or_memory_cannot_take"]),
+    # the CSV, JSON and figure writers
+    "io": (["src/potcal/io.py"], ["tests/test_io.py"]),
+    # run ids and the results tree
+    "layout": (["src/potcal/layout.py"], ["tests/test_layout_paths.py"]),
+    # the watchdog of a rule's runtime and memory
+    "limits": (["src/potcal/limits.py"], ["tests/test_limits.py"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
