@@ -154,6 +154,11 @@ def load_yaml12(text: str, source, key=None):
         return plain(load_yaml(text, str(source)))
     except ScenarioError as exc:
         raise InputError(source, "valid YAML", key=key, got=str(exc)) from None
+    except RecursionError:
+        # nested deeper than libyaml's event parser goes (1000 levels: check_yaml_text then sees a syntax
+        # error and leaves it to this reader, which is recursive)
+        raise InputError(source, f"nesting at most {MAX_DEPTH} deep", key=key,
+                         got="more levels than the reader can follow") from None
 
 
 def read_yaml12(path, what="YAML file"):
