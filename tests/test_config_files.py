@@ -17,7 +17,7 @@ def test_read_config_file_json_yaml_and_refusals(tmp_path):
     assert str(err.value) == f"{tmp_path / 'l.yaml'}: expected a mapping of config keys at the top level, got 'list'"
     # too deep for the JSON reader and for libyaml's parser (1000 levels): refused, not a RecursionError
     (tmp_path / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
-    with pytest.raises(InputError, match=r"deep.json: expected nesting at most 64 deep, got 'more levels than"):
+    with pytest.raises(InputError, match=r"deep.json: expected nesting at most 64 deep, got 'more levels than the YAML parser takes'"):
         cf.read_config_file(tmp_path / "deep.json")
     (tmp_path / "deep.yaml").write_text("a: " + "[" * 2000 + "]" * 2000 + "\n")
     with pytest.raises(InputError, match="expected nesting at most 64 deep"):

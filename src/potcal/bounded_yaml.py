@@ -124,7 +124,12 @@ def check_yaml_text(text: str, source, key=None) -> None:
                 if stack:
                     stack[-1].nodes += frame.nodes
                     stack[-1].child_done(None)
-    except yaml.YAMLError:
+    except yaml.YAMLError as exc:
+        # libyaml refuses flow collections nested past its own limit (1000) while scanning, before their first
+        # event; the recursive reader that follows would crash on them (RecursionError)
+        if getattr(exc, "problem", None) == "exceeded maximum nesting depth":
+            raise InputError(source, f"nesting at most {MAX_DEPTH} deep", key=_key_path(stack, key),
+                             got="more levels than the YAML parser takes") from None
         return            # the reader names the line of a syntax error
 
 
@@ -154,11 +159,6 @@ def load_yaml12(text: str, source, key=None):
         return plain(load_yaml(text, str(source)))
     except ScenarioError as exc:
         raise InputError(source, "valid YAML", key=key, got=str(exc)) from None
-    except RecursionError:
-        # nested deeper than libyaml's event parser goes (1000 levels: check_yaml_text then sees a syntax
-        # error and leaves it to this reader, which is recursive)
-        raise InputError(source, f"nesting at most {MAX_DEPTH} deep", key=key,
-                         got="more levels than the reader can follow") from None
 
 
 def read_yaml12(path, what="YAML file"):
