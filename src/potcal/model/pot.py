@@ -41,6 +41,7 @@ import numpy as np
 
 from dem.atomic import atomic_path, write_text
 from dem.errors import ScenarioError
+from dem.runner import Probe
 
 PAPER_N_PARTICLES = 2587
 PAPER_RADIUS = 1.3e-3
@@ -168,14 +169,38 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
              verbose=False):
     """Gravity deposition of n spheres into the frustum, levelled and pressed by a lid descending
     to the rim (as a nursery tray is filled, scraped level and pressed), then settled with the lid
-    removed.  Returns (positions (N,3), info dict)."""
-    from dem.errors import BlowUpError
-    from dem.progress import RunProgress
-    from dem.runner import Probe, build_simulation, run_loop, set_threads
+    removed.  Returns (positions (N,3), info dict).
+
+    The steps: the count checked against the frustum (:func:`_solid_volume`), the spheres placed on a
+    jittered lattice and the deposition's simulation built, the press protocol run as the time loop's
+    probe (:class:`PressProtocol`, :func:`_press`), the deposit checked (:func:`_checked`) and described
+    (:func:`_packing_info`)."""
+    from dem.runner import build_simulation, set_threads
     from dem.scenario import Scenario
 
     frustum = frustum or Frustum()
     n_particles = int(n_particles)
+    solid = _solid_volume(n_particles, radius, frustum)
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    x0 = initial_lattice(n_particles, radius, frustum, rng)
+    lid0 = float(np.max(x0[:, 2])) + 1.5 * radius
+    set_threads(threads)
+    sc = Scenario.from_arrays(_deposit_scenario(frustum, dt_fraction, lid0), position=x0, radius=radius,
+                              material="pack", source="pot packing")
+    sim = build_simulation(sc)
+    sim.compute_initial_forces()
+    press = PressProtocol(sim, radius, frustum, lid0, lid_speed, settle_rms_speed, lock_friction, min_cycles,
+                          max_cycles, verbose)
+    _press(sim, sc, press, seed, n_particles, radius)
+    x = sim.x.copy()
+    rep = _checked(x, radius, frustum, n_particles, validate)
+    return x, _packing_info(x, rep, sim, press, n_particles, radius, seed, frustum, solid, lid_speed, lock_friction,
+                            settle_rms_speed, min_cycles, max_cycles, time.perf_counter() - t0)
+
+
+def _solid_volume(n_particles, radius, frustum):
+    """The spheres' volume (m^3), once the count and radius are checked to fit the frustum."""
     if n_particles < 1:
         raise ScenarioError(f"pot: --n-particles must be at least 1, got {n_particles}")
     if not (1e-5 <= radius <= 0.25 * frustum.bottom_side):
@@ -188,93 +213,98 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
             f"would need a solid fraction of {solid / frustum.volume:.3f} of its "
             f"{frustum.volume * 1e6:.4g} cm^3 (a poured and pressed random packing in a pot this "
             f"small reaches about 0.58)")
-    t0 = time.perf_counter()
-    rng = np.random.default_rng(seed)
-    x0 = initial_lattice(n_particles, radius, frustum, rng)
-    lid0 = float(np.max(x0[:, 2])) + 1.5 * radius
-    set_threads(threads)
-    sc = Scenario.from_arrays(_deposit_scenario(frustum, dt_fraction, lid0), position=x0, radius=radius,
-                              material="pack", source="pot packing")
-    sim = build_simulation(sc)
-    sim.compute_initial_forces()
-    lid = sim.wall_point.shape[0] - 1
-    chunk = max(1, int(round(0.005 / sim.dt)))
-    lid_end = frustum.height
-    sim.wall_velocity[lid, 2] = -lid_speed
+    return solid
 
-    class Press(Probe):
-        """The packing protocol as the time loop's probe: it looks at the deposit every 5 ms (and when
-        the lid reaches the rim) and moves it through press, hold, lock, release; it ends the run when
-        the deposit rests below the rim (or after the confined press)."""
 
-        def __init__(self):
-            self.phase = "press"
-            self.cycles = 1
-            self.confined = self.cycles > max_cycles   # the last press: the lid stays at the rim
-            self.settled = False
-            self.t_press_end = self.t_lock = self.t_release = None
-            self.max_time = (lid0 - frustum.height) / lid_speed + 0.3
-            self.plan(sim)
+class PressProtocol(Probe):
+    """The packing protocol as the time loop's probe: it looks at the deposit every 5 ms (and when
+    the lid reaches the rim) and moves it through press, hold, lock, release; it ends the run when
+    the deposit rests below the rim (or after the confined press).  The lid (the scenario's last wall)
+    starts at ``lid0`` descending at ``lid_speed``."""
 
-        def plan(self, sim):
-            """The next step to look at: the lid's arrival at the rim, or 5 ms on."""
-            self.lid_arrives = (self.phase == "press"
-                                and sim.wall_point[lid, 2] - lid_speed * sim.dt * chunk <= lid_end)
-            if self.lid_arrives:
-                self.next_step = sim.step + max(0, int((sim.wall_point[lid, 2] - lid_end) / (lid_speed * sim.dt)))
-            else:
-                self.next_step = sim.step + chunk
+    def __init__(self, sim, radius, frustum, lid0, lid_speed, settle_rms_speed, lock_friction, min_cycles,
+                 max_cycles, verbose=False):
+        self.radius, self.frustum, self.lid_speed = radius, frustum, lid_speed
+        self.settle_rms_speed, self.lock_friction = settle_rms_speed, lock_friction
+        self.min_cycles, self.max_cycles, self.verbose = min_cycles, max_cycles, verbose
+        self.lid = sim.wall_point.shape[0] - 1
+        self.chunk = max(1, int(round(0.005 / sim.dt)))
+        self.lid_end = frustum.height
+        sim.wall_velocity[self.lid, 2] = -lid_speed
+        self.phase = "press"
+        self.cycles = 1
+        self.confined = self.cycles > max_cycles   # the last press: the lid stays at the rim
+        self.settled = False
+        self.t_press_end = self.t_lock = self.t_release = None
+        self.max_time = (lid0 - frustum.height) / lid_speed + 0.3
+        self.plan(sim)
 
-        def press_again(self, sim):
-            # frictionless, from just above the deposit's top, down to the rim
-            sim.tables["static_friction"][:, :] = 0.0
-            sim.wall_point[lid, 2] = float(np.max(sim.x[:, 2])) + 1.2 * radius
-            sim.wall_velocity[lid, 2] = -lid_speed
-            self.phase = "press"
-            self.max_time = sim.time + (sim.wall_point[lid, 2] - frustum.height) / lid_speed + 0.3
+    def plan(self, sim):
+        """The next step to look at: the lid's arrival at the rim, or 5 ms on."""
+        lid, lid_speed = self.lid, self.lid_speed
+        self.lid_arrives = (self.phase == "press"
+                            and sim.wall_point[lid, 2] - lid_speed * sim.dt * self.chunk <= self.lid_end)
+        if self.lid_arrives:
+            self.next_step = sim.step + max(0, int((sim.wall_point[lid, 2] - self.lid_end) / (lid_speed * sim.dt)))
+        else:
+            self.next_step = sim.step + self.chunk
 
-        def observe(self, sim):
-            if self.lid_arrives:
-                sim.wall_velocity[lid, 2] = 0.0
-                sim.wall_point[lid, 2] = lid_end
-                self.phase, self.t_press_end = "hold", sim.time
-            rms = float(np.sqrt(np.mean(np.einsum("ij,ij->i", sim.v, sim.v))))
-            if verbose:
-                print(f"t={sim.time:.3f} {self.phase} rms={rms:.4f} lid={sim.wall_point[lid, 2] * 1e3:.2f}mm "
-                      f"ztop={(np.max(sim.x[:, 2]) + radius) * 1e3:.2f}mm", flush=True)
-            if self.phase == "hold" and sim.time > self.t_press_end + 0.01:
-                # lock the pressed structure: friction on (the rattlers of a frictionless packing never rest)
-                sim.tables["static_friction"][:, :] = lock_friction
-                self.phase, self.t_lock = "lock", sim.time
-            elif (self.phase == "lock" and sim.time > self.t_lock + 0.01
-                  and (rms < settle_rms_speed or sim.time > self.t_lock + 0.05)):
-                if self.confined:
-                    self.settled = rms < settle_rms_speed
-                    return True  # the lid stays: the locked deposit rests below the rim
-                sim.wall_point[lid, 2] = 1.0e3  # remove the lid
-                self.phase, self.t_release = "release", sim.time
-            elif self.phase == "release" and sim.time > self.t_release + 0.01 and rms < settle_rms_speed:
-                if self.cycles >= min_cycles and check_packing(sim.x, radius, frustum)[0]:
-                    self.settled = True
-                    return True
-                # press again (frictionless), like tapping: every pot gets at least min_cycles presses,
-                # so that replicate seeds share one protocol; a deposit that springs back above the rim
-                # gets more, and after max_cycles the confined press
-                self.cycles += 1
-                self.confined = self.cycles > max_cycles
-                self.press_again(sim)
-            if sim.time >= self.max_time:
-                # a phase ran out of time (the deposit never came to rest): accept a fitting deposit,
-                # else end with the confined press
-                if self.confined or check_packing(sim.x, radius, frustum)[0]:
-                    return True
-                self.cycles += 1
-                self.confined = True
-                self.press_again(sim)
-            self.plan(sim)
-            return False
+    def press_again(self, sim):
+        # frictionless, from just above the deposit's top, down to the rim
+        sim.tables["static_friction"][:, :] = 0.0
+        sim.wall_point[self.lid, 2] = float(np.max(sim.x[:, 2])) + 1.2 * self.radius
+        sim.wall_velocity[self.lid, 2] = -self.lid_speed
+        self.phase = "press"
+        self.max_time = sim.time + (sim.wall_point[self.lid, 2] - self.frustum.height) / self.lid_speed + 0.3
 
-    press = Press()
+    def observe(self, sim):
+        lid, radius, frustum = self.lid, self.radius, self.frustum
+        if self.lid_arrives:
+            sim.wall_velocity[lid, 2] = 0.0
+            sim.wall_point[lid, 2] = self.lid_end
+            self.phase, self.t_press_end = "hold", sim.time
+        rms = float(np.sqrt(np.mean(np.einsum("ij,ij->i", sim.v, sim.v))))
+        if self.verbose:
+            print(f"t={sim.time:.3f} {self.phase} rms={rms:.4f} lid={sim.wall_point[lid, 2] * 1e3:.2f}mm "
+                  f"ztop={(np.max(sim.x[:, 2]) + radius) * 1e3:.2f}mm", flush=True)
+        if self.phase == "hold" and sim.time > self.t_press_end + 0.01:
+            # lock the pressed structure: friction on (the rattlers of a frictionless packing never rest)
+            sim.tables["static_friction"][:, :] = self.lock_friction
+            self.phase, self.t_lock = "lock", sim.time
+        elif (self.phase == "lock" and sim.time > self.t_lock + 0.01
+              and (rms < self.settle_rms_speed or sim.time > self.t_lock + 0.05)):
+            if self.confined:
+                self.settled = rms < self.settle_rms_speed
+                return True  # the lid stays: the locked deposit rests below the rim
+            sim.wall_point[lid, 2] = 1.0e3  # remove the lid
+            self.phase, self.t_release = "release", sim.time
+        elif self.phase == "release" and sim.time > self.t_release + 0.01 and rms < self.settle_rms_speed:
+            if self.cycles >= self.min_cycles and check_packing(sim.x, radius, frustum)[0]:
+                self.settled = True
+                return True
+            # press again (frictionless), like tapping: every pot gets at least min_cycles presses,
+            # so that replicate seeds share one protocol; a deposit that springs back above the rim
+            # gets more, and after max_cycles the confined press
+            self.cycles += 1
+            self.confined = self.cycles > self.max_cycles
+            self.press_again(sim)
+        if sim.time >= self.max_time:
+            # a phase ran out of time (the deposit never came to rest): accept a fitting deposit,
+            # else end with the confined press
+            if self.confined or check_packing(sim.x, radius, frustum)[0]:
+                return True
+            self.cycles += 1
+            self.confined = True
+            self.press_again(sim)
+        self.plan(sim)
+        return False
+
+
+def _press(sim, sc, press, seed, n_particles, radius):
+    """Run the press protocol; a deposit that blows up while pressed is refused as too full."""
+    from dem.errors import BlowUpError
+    from dem.progress import RunProgress
+    from dem.runner import run_loop
     progress = RunProgress(f"packing seed {seed}", total_steps=None)
     try:
         run_loop(sim, [press], sc, progress)
@@ -287,8 +317,11 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
         raise RuntimeError(f"pot packing became unstable: {exc}") from None
     finally:
         progress.close(f"phase {press.phase}, {press.cycles} press(es)")
-    settled, cycles, confined = press.settled, press.cycles, press.confined
-    x = sim.x.copy()
+
+
+def _checked(x, radius, frustum, n_particles, validate):
+    """The packing's check report (:func:`check_packing`); with ``validate``, a deposit that fails it is
+    refused."""
     ok, rep = check_packing(x, radius, frustum)
     if not ok and validate:
         # the confined press holds every sphere below the rim, so only a pot too full to be pressed
@@ -300,8 +333,16 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
                 f"with overlaps of {100 * rep['max_pair_overlap_rel']:.3g} % of the radius (at most "
                 f"{100 * MAX_OVERLAP:g} %; use fewer or smaller spheres)")
         raise RuntimeError(f"pot packing failed its checks: {rep}")
+    return rep
+
+
+def _packing_info(x, rep, sim, press, n_particles, radius, seed, frustum, solid, lid_speed, lock_friction,
+                  settle_rms_speed, min_cycles, max_cycles, seconds):
+    """pot.json's description of the packing: the fill, its solid fractions, the frustum, how it was
+    packed, and the check report."""
+    settled, cycles, confined = press.settled, press.cycles, press.confined
     fill = float(np.max(x[:, 2]) + radius)
-    info = {
+    return {
         "n_particles": n_particles, "radius_mm": radius * 1e3, "seed": int(seed),
         "fill_height_mm": fill * 1e3,
         "packing_fraction": solid / frustum.volume_below(min(fill, frustum.height)),
@@ -310,7 +351,7 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
         "frustum": {"top_side_mm": frustum.top_side * 1e3, "bottom_side_mm": frustum.bottom_side * 1e3,
                     "height_mm": frustum.height * 1e3, "volume_cm3": frustum.volume * 1e6},
         "settled": settled, "press_cycles": cycles, "lid_kept": confined, "settle_time_s": sim.time, "deposition_steps": int(sim.step),
-        "deposition_time_step_s": sim.dt, "packing_seconds": time.perf_counter() - t0,
+        "deposition_time_step_s": sim.dt, "packing_seconds": seconds,
         "method": ("gravity deposition into plane walls (frictionless, e = 0.1, G = 11.2 MPa), pressed "
                    f"level by a lid descending at {lid_speed:g} m/s to the rim, friction {lock_friction:g} "
                    "switched on, lid removed, settled until rms speed < "
@@ -318,7 +359,6 @@ def pack_pot(n_particles=PAPER_N_PARTICLES, radius=PAPER_RADIUS, seed=0, frustum
                    + (f"; the last (after {max_cycles}) with the lid kept at the rim" if confined else "")),
         **rep,
     }
-    return x, info
 
 
 def particle_density(n_particles, radius, mass=POT_MASS, frustum=None, use_bulk_density=False):
