@@ -86,7 +86,7 @@ def main():
     a = ap.parse_args()
     numba.set_num_threads(1)
     sim = default_pot_into_the_drop(a.pot, a.params)
-    bp = sim.bond_params
+    bp = sim.bond_law._asdict()
     kn, kt, ktw, kb, ia, eb, et = bond_constants(bp["normal_stiffness"], bp["shear_stiffness"], bp["radius"], sim.dt)
     out = np.zeros((sim.n, 12))
     nb = sim.bond_i.size

@@ -201,7 +201,7 @@ def main():
     a = ap.parse_args()
     numba.set_num_threads(1)
     sim = default_pot_into_the_drop(a.pot, a.params)
-    bp = sim.bond_params
+    bp = sim.bond_law._asdict()
     kn, kt, ktw, kb, ia, eb, et = bonds.bond_constants(bp["normal_stiffness"], bp["shear_stiffness"], bp["radius"],
                                                        sim.dt)
     yf = bonds.bond_yield_force(float(bp["compressive_strength"]), ia)

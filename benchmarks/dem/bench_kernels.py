@@ -51,7 +51,7 @@ def state(variant):
 
 
 def bond_figures(sim, repeats):
-    bp = sim.bond_params
+    bp = sim.bond_law._asdict()
     out = {}
     for name, kernel in (("block", bond_forces), ("bond_by_bond", bond_forces_reference)):
         s = copy.deepcopy(sim)
@@ -97,7 +97,7 @@ def step_forces_figures(sim, repeats):
     sums as they are done, engine.pair_and_bond_forces)."""
     s = copy.deepcopy(sim)
     s._split()
-    bp = s.bond_params
+    bp = s.bond_law._asdict()
     consts = bond_constants(float(bp["normal_stiffness"]), float(bp["shear_stiffness"]),
                             float(bp["radius"]), s.dt)
     args = (s.x, s.v, s.w, s.vp, s.wp, False, s.radius, s.mass, s.inv_mass, s.inertia, s.material,

@@ -32,11 +32,32 @@ The bond breaks, for good, when
     tau   =  |Ft|/A +  |Mn| R_B / J > shear_strength.
 """
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
 from .contacts import gather_earlier_chunks, scatter_i, scatter_item, scatter_j, store_item
+
+
+class BondLaw(NamedTuple):
+    """The bonds' law (SI), the one parameter set from the scenario to the kernels (numba takes it as one
+    argument): normal and shear stiffness per unit area (Pa/m), the disc radius R_B (m), normal and shear
+    strength (Pa); beyond EDEM's documented model, the compressive strength at which the normal force stops
+    growing (Pa; inf: off) and the hysteretic normal force's unloading stiffness over its loading one
+    (u >= 1; 1: off)."""
+    normal_stiffness: float
+    shear_stiffness: float
+    radius: float
+    normal_strength: float = math.inf
+    shear_strength: float = math.inf
+    compressive_strength: float = math.inf
+    unloading_stiffness_ratio: float = 1.0
+
+    @classmethod
+    def of(cls, **values):
+        """A law from keyword values, each made a float (one compiled kernel for every law)."""
+        return cls(**{k: float(v) for k, v in values.items()})
 
 
 @njit(cache=True)

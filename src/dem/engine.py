@@ -8,12 +8,14 @@ tangential history over and records samples.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numba
 import numpy as np
 from numba import njit, prange
 
-from .bonds import bond_chunk, bond_constants, bond_run, bond_state_array, bond_yield_force, unpack_bond_state
+from .bonds import (BondLaw, bond_chunk, bond_constants, bond_run, bond_state_array, bond_yield_force,
+                    unpack_bond_state)
 from .contact_model import HISTORY_WIDTH, LAW_TABLE, LAW_TABLE_DEFAULTS
 from .contacts import ROLLING_COLUMN, pair_chunk
 from .integrator import (kick_drift_particle, kick_drift_predict, predict_velocities, reset_forces,
@@ -27,17 +29,31 @@ STATUS_REBUILD = 1
 STATUS_NOT_FINITE = 2
 STATUS_TOO_FAST = 3
 
+# The state the kernels take, grouped (numba passes a namedtuple of arrays as one argument; the kernels
+# unpack it into local names once, so the compiled loops are those of the flat arguments).
+#: the particles (N rows): positions, velocities and spins, the damping's predicted velocities, force and
+#: torque, the implicit rolling resistance, and their constants
+ParticleArrays = namedtuple("ParticleArrays", "x v w vp wp force torque rolling_resistance radius mass inv_mass "
+                                              "inertia inv_inertia material")
+#: the Verlet list's rebuild check: the positions at the last build, the common shift (3,) and the particle
+#: it follows, (skin / 2)^2
+VerletCheck = namedtuple("VerletCheck", "x_ref shift shift_particle half_skin_sq")
+#: the candidate pairs (M rows): their particles, bond (-1: none), incident lists, chunks, the tangential
+#: history and per-item outputs
+PairArrays = namedtuple("PairArrays", "i j bond start index chunks cross todo history f ti tj rolling overlap "
+                                      "normal")
+#: the bonds (B rows): their particles, incident lists, chunks, intact flags, state, breaking step and
+#: per-item outputs (their law: bonds.BondLaw)
+BondArrays = namedtuple("BondArrays", "i j start index chunks cross intact state broken_at f ti tj")
+#: the plane walls (W rows) and their contacts with every particle (W, N): history, force, overlap, normal
+#: force; per wall the total force, its peak and the peak's step
+WallArrays = namedtuple("WallArrays", "point normal velocity material history force overlap fn total peak "
+                                      "peak_step")
+
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, inertia, material,
-                         pair_i, pair_j, pair_bond, pair_start, pair_index, pair_chunks, pair_cross,
-                         pair_todo, history, laws, spring_limit, dt, pair_f, pair_ti, pair_tj,
-                         pair_rolling, pair_overlap, pair_normal,
-                         bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact,
-                         bond_state, kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
-                         normal_strength, shear_strength, yield_force, unloading_ratio, step, broken_at,
-                         bond_f, bond_ti,
-                         bond_tj, sums):
+def pair_and_bond_forces(particles, predicted, pairs, laws, spring_limit, dt, bonds, bond_increments, bond_law,
+                         yield_force, step, sums):
     """Every candidate pair and every bond by one step, their forces and torques summed per
     particle into sums (n, 13), zero on entry: pairs in columns 0-5, bonds in 6-11, the pairs'
     implicit rolling resistance in 12 (contacts.ROLLING_COLUMN).
@@ -56,7 +72,21 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
 
     error_model="numpy": no zero-division checks, which would stop the bond block vectorising
     (a pair at zero distance is caught before; a bond at zero distance turns non-finite, which
-    the step's blow-up check reports).  predicted: damping velocities vp, wp differ from v, w."""
+    the step's blow-up check reports).  predicted: damping velocities vp, wp differ from v, w.
+    ``bond_increments``: :func:`bonds.bond_constants` at this step's dt; ``bond_law``: a :class:`bonds.BondLaw`."""
+    x, v, w, vp, wp = particles.x, particles.v, particles.w, particles.vp, particles.wp
+    radius, mass, inv_mass, inertia, material = (particles.radius, particles.mass, particles.inv_mass,
+                                                 particles.inertia, particles.material)
+    pair_i, pair_j, pair_bond, pair_start, pair_index = pairs.i, pairs.j, pairs.bond, pairs.start, pairs.index
+    pair_chunks, pair_cross, pair_todo, history = pairs.chunks, pairs.cross, pairs.todo, pairs.history
+    pair_f, pair_ti, pair_tj, pair_rolling = pairs.f, pairs.ti, pairs.tj, pairs.rolling
+    pair_overlap, pair_normal = pairs.overlap, pairs.normal
+    bond_i, bond_j, bond_start, bond_index, bond_chunks = bonds.i, bonds.j, bonds.start, bonds.index, bonds.chunks
+    bond_cross, intact, bond_state, broken_at = bonds.cross, bonds.intact, bonds.state, bonds.broken_at
+    bond_f, bond_ti, bond_tj = bonds.f, bonds.ti, bonds.tj
+    kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_increments
+    normal_strength, shear_strength = bond_law.normal_strength, bond_law.shear_strength
+    unloading_ratio = bond_law.unloading_stiffness_ratio
     n_chunks = pair_chunks.shape[1] - 1
     n_pair_cross = pair_cross.shape[0]
     n_bond_cross = bond_cross.shape[0]
@@ -101,16 +131,21 @@ def pair_and_bond_forces(x, v, w, vp, wp, predicted, radius, mass, inv_mass, ine
 
 
 @njit(cache=True, parallel=True)
-def finish_and_start(kick, start_next, dt, gravity, x, v, w, vp, wp, force, torque, rolling_resistance, radius,
-                     mass, inv_mass, inertia, inv_inertia, material, x_ref, shift, half_skin_sq, sums,
-                     wall_point, wall_normal, wall_velocity, wall_material, wall_history, laws,
-                     spring_limit, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction):
+def finish_and_start(kick, start_next, dt, gravity, particles, verlet, sums, walls, laws, spring_limit, dt_inc,
+                     damping_prediction):
     """One parallel region per particle: its pair and bond sums (:func:`pair_and_bond_forces`)
     added to its force and torque and zeroed, its wall contacts, the closing half kick and the
     blow-up checks; with start_next also the next step's half kick, drift, velocity prediction
     and force reset, and the Verlet-list displacement check: a particle is beyond half the skin
     when its displacement since the last build, less the common shift (3,), is.
     Returns (particles that failed the checks, particles beyond half the skin)."""
+    x, v, w, vp, wp = particles.x, particles.v, particles.w, particles.vp, particles.wp
+    force, torque, rolling_resistance = particles.force, particles.torque, particles.rolling_resistance
+    radius, mass, inv_mass, inertia = particles.radius, particles.mass, particles.inv_mass, particles.inertia
+    inv_inertia, material = particles.inv_inertia, particles.material
+    x_ref, shift, half_skin_sq = verlet.x_ref, verlet.shift, verlet.half_skin_sq
+    wall_point, wall_normal, wall_velocity, wall_material = walls.point, walls.normal, walls.velocity, walls.material
+    wall_history, wall_force, wall_overlap, wall_fn = walls.history, walls.force, walls.overlap, walls.fn
     n = x.shape[0]
     n_walls = wall_point.shape[0]
     half_dt = 0.5 * dt
@@ -190,19 +225,8 @@ def _first_bad(x, v, w, radius, dt):
 
 
 @njit(cache=True)
-def advance(n_steps, resume, forces_only, step0, dt, gravity,
-            x, v, w, vp, wp, force, torque, rolling_resistance, radius, mass, inv_mass, inertia, inv_inertia, material,
-            x_ref, shift, shift_particle, half_skin_sq,
-            pair_i, pair_j, pair_bond, pair_start, pair_index, pair_chunks, pair_cross, pair_todo,
-            history, pair_f, pair_ti, pair_tj, pair_rolling, pair_overlap, pair_normal,
-            laws, spring_limit,
-            bond_i, bond_j, bond_start, bond_index, bond_chunks, bond_cross, intact, bond_state,
-            bond_normal_stiffness, bond_shear_stiffness, bond_radius, bond_normal_strength,
-            bond_shear_strength, bond_compressive_strength, bond_unloading_stiffness_ratio, broken_at,
-            bond_f, bond_ti, bond_tj,
-            wall_point, wall_normal, wall_velocity, wall_material, wall_history, wall_force,
-            wall_overlap, wall_fn, wall_total, wall_peak, wall_peak_step, work, damping_prediction,
-            sums):
+def advance(n_steps, resume, forces_only, step0, dt, gravity, particles, verlet, pairs, laws, spring_limit, bonds,
+            bond_law, walls, work, damping_prediction, sums):
     """Run up to n_steps steps.  Returns (steps_done, status, particle).
 
     Three parallel regions per step (two when there are no cross items, as on one thread): all
@@ -212,12 +236,20 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     resume: the first step's half kick and drift were already done (after a rebuild).
     forces_only: evaluate the forces at the current state without moving (history increments 0).
     work[0] accumulates the work done by moving walls on the particles.
+    The state comes grouped (:data:`ParticleArrays`, :data:`VerletCheck`, :data:`PairArrays`,
+    :data:`BondArrays`, :data:`WallArrays`), the bonds' law as a :class:`bonds.BondLaw`.
     """
+    x, v, w, vp, wp = particles.x, particles.v, particles.w, particles.vp, particles.wp
+    force, torque, rolling_resistance = particles.force, particles.torque, particles.rolling_resistance
+    radius, mass, inv_mass, inv_inertia = particles.radius, particles.mass, particles.inv_mass, particles.inv_inertia
+    x_ref, shift, shift_particle, half_skin_sq = verlet.x_ref, verlet.shift, verlet.shift_particle, verlet.half_skin_sq
+    wall_point, wall_normal, wall_velocity = walls.point, walls.normal, walls.velocity
+    wall_force, wall_overlap, wall_total = walls.force, walls.overlap, walls.total
+    wall_peak, wall_peak_step = walls.peak, walls.peak_step
     n_walls = wall_point.shape[0]
     dt_inc = 0.0 if forces_only else dt
-    kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist = bond_constants(
-        bond_normal_stiffness, bond_shear_stiffness, bond_radius, dt_inc)
-    yield_force = bond_yield_force(bond_compressive_strength, inv_area)
+    bond_increments = bond_constants(bond_law.normal_stiffness, bond_law.shear_stiffness, bond_law.radius, dt_inc)
+    yield_force = bond_yield_force(bond_law.compressive_strength, bond_increments[4])
     if forces_only:
         predict_velocities(v, w, vp, wp, force, torque, inv_mass, inv_inertia, 0.0)
         reset_forces(force, torque, rolling_resistance, mass, inv_mass, gravity)
@@ -234,23 +266,11 @@ def advance(n_steps, resume, forces_only, step0, dt, gravity,
     done = 0
     while forces_only or done < n_steps:
         step = step0 + done + 1
-        pair_and_bond_forces(x, v, w, vp, wp, damping_prediction != 0.0, radius, mass, inv_mass,
-                             inertia, material, pair_i, pair_j, pair_bond, pair_start, pair_index,
-                             pair_chunks, pair_cross, pair_todo, history, laws, spring_limit,
-                             dt_inc, pair_f, pair_ti, pair_tj, pair_rolling, pair_overlap,
-                             pair_normal, bond_i, bond_j, bond_start, bond_index, bond_chunks,
-                             bond_cross, intact, bond_state,
-                             kn, kt, k_twist, k_bend, inv_area, edge_bend, edge_twist,
-                             bond_normal_strength, bond_shear_strength, yield_force,
-                             bond_unloading_stiffness_ratio, step,
-                             broken_at, bond_f, bond_ti, bond_tj, sums)
+        pair_and_bond_forces(particles, damping_prediction != 0.0, pairs, laws, spring_limit, dt_inc, bonds,
+                             bond_increments, bond_law, yield_force, step, sums)
         start_next = (not forces_only) and done + 1 < n_steps
-        n_bad, n_far = finish_and_start(
-            not forces_only, start_next, dt, gravity, x, v, w, vp, wp, force, torque, rolling_resistance, radius,
-            mass,
-            inv_mass, inertia, inv_inertia, material, x_ref, shift, half_skin_sq, sums,
-            wall_point, wall_normal, wall_velocity, wall_material, wall_history, laws,
-            spring_limit, dt_inc, wall_force, wall_overlap, wall_fn, damping_prediction)
+        n_bad, n_far = finish_and_start(not forces_only, start_next, dt, gravity, particles, verlet, sums, walls,
+                                        laws, spring_limit, dt_inc, damping_prediction)
         if n_walls > 0:
             sum_wall_forces(wall_force, wall_overlap, wall_total)
             for q in range(n_walls):
@@ -305,15 +325,13 @@ class Simulation:
     (Thornton's limiting contact pressure, Pa) and damping_time (Kuwabara-Kono A, s), and
     rolling_torque_cap (1, default: capped at I |w| / dt per contact; 0: uncapped); kept
     stacked in ``laws`` (contact_model.LAW_TABLE), ``tables`` names its rows.  Walls: wall_point, wall_normal, wall_velocity (W,3); wall_material (W,).
-    Bonds: bond_i, bond_j and ``bond_params`` dict(normal_stiffness, shear_stiffness, radius,
-    normal_strength, shear_strength, and optionally compressive_strength: the compressive stress at
-    which the bond's normal force stops growing, elastic-perfectly plastic; inf, the default: off;
-    and unloading_stiffness_ratio: u >= 1, the hysteretic normal force's unloading stiffness over its
-    loading one, 1, the default: off).
+    Bonds: bond_i, bond_j and their law ``bond_law`` (:class:`bonds.BondLaw`: stiffnesses, radius,
+    strengths, and the compressive strength and unloading stiffness ratio beyond EDEM's model, off by
+    default).
     """
 
     def __init__(self, position, velocity, angular_velocity, radius, mass, inertia, material, fixed,
-                 tables, dt, gravity=(0.0, 0.0, 0.0), walls=None, bonds=None, bond_params=None,
+                 tables, dt, gravity=(0.0, 0.0, 0.0), walls=None, bonds=None, bond_law=None,
                  skin=None, contact_while_bonded=True):
         f64 = np.float64
         self.x = np.ascontiguousarray(position, dtype=f64).reshape(-1, 3).copy()
@@ -363,12 +381,8 @@ class Simulation:
         self.bond_i = np.asarray(bonds[0], np.int64).copy()
         self.bond_j = np.asarray(bonds[1], np.int64).copy()
         nb = self.bond_i.shape[0]
-        bp = dict(normal_stiffness=0.0, shear_stiffness=0.0, radius=1.0,
-                  normal_strength=np.inf, shear_strength=np.inf, compressive_strength=np.inf,
-                  unloading_stiffness_ratio=1.0)
-        if bond_params:
-            bp.update(bond_params)
-        self.bond_params = bp
+        # the bonds' law (bonds.BondLaw), built once; no bonds: a law that no bond uses
+        self.bond_law = bond_law if bond_law is not None else BondLaw(0.0, 0.0, 1.0)
         self.bond_start, self.bond_index = incident_lists(n, self.bond_i, self.bond_j)
         # False: a sphere pair joined by an intact bond has no Hertz-Mindlin contact (the bond alone
         # carries it; EDEM leaves this unstated); True (default): both act
@@ -457,28 +471,30 @@ class Simulation:
 
     def _advance(self, n_steps, resume=False, forces_only=False):
         self._split()
-        bp = self.bond_params
-        return advance(
-            n_steps, resume, forces_only, self.step, self.dt, self.gravity,
-            self.x, self.v, self.w, self.vp, self.wp, self.force, self.torque, self.rolling_resistance, self.radius,
-            self.mass, self.inv_mass,
-            self.inertia, self.inv_inertia, self.material, self.x_ref, self.reference_shift,
-            self.shift_particle, 0.25 * self.skin ** 2,
-            self.pair_i, self.pair_j, self.pair_bond, self.pair_start, self.pair_index, self.pair_chunks,
-            self.pair_cross, self.pair_todo, self.history, self.pair_f, self.pair_ti, self.pair_tj,
-            self.pair_rolling, self.pair_overlap, self.pair_normal,
-            self.laws, self.spring_limit,
-            self.bond_i, self.bond_j, self.bond_start, self.bond_index, self.bond_chunks,
-            self.bond_cross, self.intact, self.bond_state,
-            float(bp["normal_stiffness"]),
-            float(bp["shear_stiffness"]), float(bp["radius"]), float(bp["normal_strength"]),
-            float(bp["shear_strength"]), float(bp["compressive_strength"]),
-            float(bp["unloading_stiffness_ratio"]), self.broken_at,
-            self.bond_f, self.bond_ti, self.bond_tj,
-            self.wall_point, self.wall_normal, self.wall_velocity, self.wall_material,
-            self.wall_history, self.wall_force, self.wall_overlap, self.wall_fn, self.wall_total,
-            self.wall_peak, self.wall_peak_step, self.work, self.damping_prediction,
-            self.particle_sums)
+        return advance(n_steps, resume, forces_only, self.step, self.dt, self.gravity, self.particle_arrays(),
+                       VerletCheck(self.x_ref, self.reference_shift, self.shift_particle, 0.25 * self.skin ** 2),
+                       self.pair_arrays(), self.laws, self.spring_limit, self.bond_arrays(), self.bond_law,
+                       self.wall_arrays(), self.work, self.damping_prediction, self.particle_sums)
+
+    def particle_arrays(self):
+        return ParticleArrays(self.x, self.v, self.w, self.vp, self.wp, self.force, self.torque,
+                              self.rolling_resistance, self.radius, self.mass, self.inv_mass, self.inertia,
+                              self.inv_inertia, self.material)
+
+    def pair_arrays(self):
+        return PairArrays(self.pair_i, self.pair_j, self.pair_bond, self.pair_start, self.pair_index,
+                          self.pair_chunks, self.pair_cross, self.pair_todo, self.history, self.pair_f, self.pair_ti,
+                          self.pair_tj, self.pair_rolling, self.pair_overlap, self.pair_normal)
+
+    def bond_arrays(self):
+        return BondArrays(self.bond_i, self.bond_j, self.bond_start, self.bond_index, self.bond_chunks,
+                          self.bond_cross, self.intact, self.bond_state, self.broken_at, self.bond_f, self.bond_ti,
+                          self.bond_tj)
+
+    def wall_arrays(self):
+        return WallArrays(self.wall_point, self.wall_normal, self.wall_velocity, self.wall_material,
+                          self.wall_history, self.wall_force, self.wall_overlap, self.wall_fn, self.wall_total,
+                          self.wall_peak, self.wall_peak_step)
 
     def compute_initial_forces(self):
         self._advance(0, forces_only=True)

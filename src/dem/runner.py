@@ -51,19 +51,17 @@ class RunResult:
 def build_simulation(sc: Scenario, check_time_step=True):
     """Form bonds, check the time step and create the Simulation for a validated scenario."""
     bonds = None
-    bond_params = None
+    bond_law = None
     if sc.bonds is not None:
         b = sc.bonds
         ci, cj, _ = build_pair_list(sc.position, sc.radius, 0.0, b["formation_distance"])
         bi, bj = form_bonds(sc.position, sc.material, ci, cj, b["materials"], b["formation_distance"])
         bonds = (bi, bj)
-        bond_params = {k: b[k] for k in ("normal_stiffness", "shear_stiffness", "normal_strength",
-                                         "shear_strength", "compressive_strength", "unloading_stiffness_ratio")}
-        bond_params["radius"] = b["radius"]
+        bond_law = b["law"]
     limit_c, what_c = contact_time_step_limit(sc)
     limit_b, kb = (math.inf, -1)
     if bonds is not None:
-        limit_b, kb = bond_time_step_limit(sc.radius, sc.mass, sc.inertia, bonds[0], bonds[1], bond_params)
+        limit_b, kb = bond_time_step_limit(sc.radius, sc.mass, sc.inertia, bonds[0], bonds[1], bond_law)
     limit = min(limit_c, limit_b)
     if check_time_step and sc.time_step > limit:
         if limit_b < limit_c:
@@ -78,7 +76,7 @@ def build_simulation(sc: Scenario, check_time_step=True):
                  material=sc.wall_material)
     sim = Simulation(sc.position, sc.velocity, sc.angular_velocity, sc.radius, sc.mass, sc.inertia,
                      sc.material, sc.fixed, sc.tables, sc.time_step, sc.gravity, walls=walls,
-                     bonds=bonds, bond_params=bond_params, skin=sc.neighbour_skin,
+                     bonds=bonds, bond_law=bond_law, skin=sc.neighbour_skin,
                      contact_while_bonded=sc.bonds is None or sc.bonds.get("contact_while_bonded", True))
     sim.stability_limit = limit
     sim.spring_limit = 1 if sc.tangential_limit == "spring" else 0
@@ -120,14 +118,14 @@ def bond_elastic_energy(sim):
     """Elastic energy of the intact bonds: F_n^2/(2 u S_n A) + |F_t|^2/(2 S_t A) + M_t^2/(2 S_t J) + |M_b|^2/(S_n J)
     (u: the hysteretic normal force's unloading stiffness ratio, 1 without; its force comes back along
     the unloading line)."""
-    bp = sim.bond_params
-    if sim.bond_i.shape[0] == 0 or bp["normal_stiffness"] <= 0:
+    law = sim.bond_law
+    if sim.bond_i.shape[0] == 0 or law.normal_stiffness <= 0:
         return 0.0
-    a, j = bond_section(bp["radius"])
+    a, j = bond_section(law.radius)
     on = sim.intact > 0
-    sn, st = bp["normal_stiffness"], bp["shear_stiffness"]
+    sn, st = law.normal_stiffness, law.shear_stiffness
     fn, ft, mn, mt = (load[on] for load in sim.bond_loads())
-    u = bp.get("unloading_stiffness_ratio", 1.0)
+    u = law.unloading_stiffness_ratio
     e = (fn ** 2 / (2 * sn * u * a) + np.sum(ft ** 2, axis=1) / (2 * st * a)
          + mn ** 2 / (2 * st * j) + np.sum(mt ** 2, axis=1) / (sn * j))
     return float(np.sum(e))

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .bonds import BondLaw
 from .errors import ScenarioError
 from .contact_model import ROLLING_CAPPED, ROLLING_IMPLICIT, ROLLING_UNCAPPED
 from .materials import (effective_shear_modulus, effective_youngs_modulus, edem_damping_ratio,
@@ -469,10 +470,10 @@ def _bonds(ctx, data, material_index):
     if not isinstance(cwb, bool):
         ctx.fail("bonds.contact_while_bonded", f"expected true or false, got {shown(cwb)}", bnode,
                  "contact_while_bonded")
-    return dict(
-        materials=(ba, bb), radius=br, formation_distance=fd, contact_while_bonded=cwb,
+    law = BondLaw.of(
         normal_stiffness=_number(ctx, bnode, "normal_stiffness", path, plausible="bond_stiffness"),
         shear_stiffness=_number(ctx, bnode, "shear_stiffness", path, plausible="bond_stiffness"),
+        radius=br,
         normal_strength=_number(ctx, bnode, "normal_strength", path, plausible="bond_strength"),
         shear_strength=_number(ctx, bnode, "shear_strength", path, plausible="bond_strength"),
         # optional, beyond EDEM's documented model: the compressive stress at which a bond's
@@ -483,8 +484,9 @@ def _bonds(ctx, data, material_index):
         # optional, beyond EDEM's documented model: the hysteretic normal force's unloading
         # stiffness over its loading one (Walton-Braun in a bond); absent = 1 = off
         unloading_stiffness_ratio=(_number(ctx, bnode, "unloading_stiffness_ratio", path, lo=1.0, hi=1.0e4)
-                                   if "unloading_stiffness_ratio" in bnode else 1.0),
-    )
+                                   if "unloading_stiffness_ratio" in bnode else 1.0))
+    # how bonds form (which pairs, below what distance), whether bonded pairs also touch, and their law
+    return dict(materials=(ba, bb), formation_distance=fd, contact_while_bonded=cwb, law=law)
 
 
 def _time_step(ctx, data, radius, material, density, shear, poisson, output_interval):

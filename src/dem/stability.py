@@ -88,19 +88,20 @@ def contact_time_step_limit(sc):
     return best
 
 
-def bond_time_step_limit(radius, mass, inertia, bond_i, bond_j, bond_params):
-    """(limit_seconds, index of the stiffest bond) for the bonded pairs; (inf, -1) without bonds."""
+def bond_time_step_limit(radius, mass, inertia, bond_i, bond_j, law):
+    """(limit_seconds, index of the stiffest bond) for the bonded pairs of the law ``law``
+    (:class:`dem.bonds.BondLaw`); (inf, -1) without bonds."""
     if len(bond_i) == 0:
         return math.inf, -1
-    area, polar = bond_section(bond_params["radius"])
-    sn, st = bond_params["normal_stiffness"], bond_params["shear_stiffness"]
+    area, polar = bond_section(law.radius)
+    sn, st = law.normal_stiffness, law.shear_stiffness
     mi, mj = mass[bond_i], mass[bond_j]
     ii, ij = inertia[bond_i], inertia[bond_j]
     m_red_inv = 1.0 / mi + 1.0 / mj
     i_inv = 1.0 / ii + 1.0 / ij
     li = radius[bond_i]
     lj = radius[bond_j]
-    axial = sn * bond_params.get("unloading_stiffness_ratio", 1.0) * area * m_red_inv   # its stiffest line
+    axial = sn * law.unloading_stiffness_ratio * area * m_red_inv   # its stiffest line
     shear = st * area * (m_red_inv + li ** 2 / ii + lj ** 2 / ij) + sn * 0.5 * polar * i_inv
     twist = st * polar * i_inv
     omega2 = np.maximum(np.maximum(axial, shear), twist)
