@@ -87,3 +87,31 @@ def test_check_tree_limits():
     assert str(err.value).startswith(f"--config, config key 'v{'[0]' * (by.MAX_DEPTH + 1)}': expected nesting at "
                                      f"most {by.MAX_DEPTH} deep, got 'more than {by.MAX_DEPTH} levels'")
     by.check_tree(deep[0], "--config", key="v")
+
+
+def test_an_alias_counts_the_nodes_of_what_it_repeats():
+    anchored = "a: &x [" + ", ".join(["1"] * 99) + "]\n"      # the list and its 99 items: 100 nodes
+    # so far: the mapping, key a, the list, 99 items, key b, the list of aliases = 104; each alias 100 more
+    by.check_yaml_text(anchored + "b: [" + ", ".join(["*x"] * 998) + "]\n", "c")
+    with pytest.raises(InputError, match=f"at most {by.MAX_NODES} nodes"):
+        by.check_yaml_text(anchored + "b: [" + ", ".join(["*x"] * 999) + "]\n", "c")
+    nested = "a: &x {k: [1, 2, {m: 3}]}\n"                  # mapping, key, list, 2 items, mapping, key, item: 8
+    by.check_yaml_text(nested + "b: [" + ", ".join(["*x"] * ((by.MAX_NODES - 11) // 8)) + "]\n", "c")
+    with pytest.raises(InputError, match=f"at most {by.MAX_NODES} nodes"):
+        by.check_yaml_text(nested + "b: [" + ", ".join(["*x"] * ((by.MAX_NODES - 11) // 8 + 1)) + "]\n", "c")
+
+
+def test_the_depth_message_and_the_readers_keys(tmp_path):
+    with pytest.raises(InputError) as err:
+        by.check_yaml_text("[" * (by.MAX_DEPTH + 1) + "]" * (by.MAX_DEPTH + 1), "c")
+    assert str(err.value).endswith(f"expected nesting at most {by.MAX_DEPTH} deep, got 'more than {by.MAX_DEPTH} "
+                                   "levels'")
+    with pytest.raises(InputError) as err:
+        by.load_yaml12("a: 010\n", "p.yaml", key="dem.params")
+    assert err.value.key == "dem.params.a"
+    (tmp_path / "p.yaml").write_text("a: 1e-2\n")
+    assert by.read_yaml12(tmp_path / "p.yaml") == {"a": 0.01}
+    with pytest.raises(InputError, match=r"none.yaml: expected a readable YAML file, got"):
+        by.read_yaml12(tmp_path / "none.yaml")
+    with pytest.raises(InputError, match=r"none.yaml: expected a readable parameter file, got"):
+        by.read_yaml12(tmp_path / "none.yaml", "parameter file")
