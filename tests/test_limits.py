@@ -79,3 +79,52 @@ def test_the_script_wrapper_applies_the_rules_resources(capfd):
     with pytest.raises(SystemExit):
         run(slow, sm)
     assert "rule simulate_point (run_id=edem03-abcd1234-s1): ran longer than the 0.005 min" in capfd.readouterr().err
+
+
+# --- issue 38: the mutation run's survivors ------------------------------------------------------------------
+
+def _status_kb(field):
+    with open("/proc/self/status") as fh:
+        return next(int(line.split()[1]) for line in fh if line.startswith(field + ":"))
+
+
+def test_resident_mb_is_the_resident_set_now_not_the_peak():
+    big = np.ones(40 * 2 ** 20)          # 320 MB touched, then freed: the peak stays, the resident set falls
+    del big
+    now_mb, peak_mb = _status_kb("VmRSS") / 1024, _status_kb("VmHWM") / 1024
+    assert peak_mb > now_mb + 250
+    assert resident_mb() == pytest.approx(now_mb, abs=20)
+
+
+def test_resident_mb_without_proc_is_the_peak(monkeypatch):
+    import builtins
+    import resource
+    import sys
+    real_open = builtins.open
+
+    def no_proc(path, *a, **k):
+        if str(path).startswith("/proc/self/statm"):
+            raise FileNotFoundError(path)
+        return real_open(path, *a, **k)
+    monkeypatch.setattr(builtins, "open", no_proc)
+    def between(unit):
+        """resident_mb() against the peak read just before and just after it (the peak never falls)."""
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        got = resident_mb()
+        after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return before / unit <= got <= after / unit
+    assert between(1024)                     # Linux: ru_maxrss in kB
+    monkeypatch.setattr(sys, "platform", "darwin")
+    assert between(2 ** 20)                  # macOS: in bytes
+    monkeypatch.setattr(sys, "platform", "linux")
+    assert between(1024)
+
+
+def test_declared_runtime_inside_and_outside_a_block():
+    from potcal.limits import declared_runtime
+    assert declared_runtime() == (None, None)
+    with declared_limits("rule y", runtime_min=2.5, poll=0.05):
+        assert declared_runtime() == ("rule y", 2.5)
+    assert declared_runtime() == (None, None)
+    with declared_limits("rule z", mem_mb=10 ** 6, poll=0.05):
+        assert declared_runtime() == ("rule z", None)
