@@ -58,3 +58,26 @@ def test_replay_mode_does_not_need_the_models_names():
     cfg = _config_with(10, name="my_own_factor")
     cfg["responses"] = "paper"
     check_config(cfg)
+
+
+def test_the_typed_parameter_set_is_the_table():
+    """PotModel has one field per row of the table, in its order, and holds what to_si gives."""
+    import math
+    from dataclasses import fields
+    from potcal.model.params import PotModel, pot_model
+    assert [f.name for f in fields(PotModel)] == [p.si_key for p in TABLE]
+    extras = dict(PAPER_OPTIMUM, bond_unloading_stiffness_ratio=30.0, bond_compressive_strength_MPa=0.002,
+                  yield_pressure_pot_steel_MPa=0.11)
+    m = pot_model(extras)
+    assert m.as_si_dict() == to_si(extras)
+    assert pot_model(dict(PAPER_OPTIMUM)).bond_unloading_stiffness_ratio is None    # absent: off
+    with pytest.raises(ScenarioError, match="bond_radius_mm: expected a finite number"):
+        pot_model(dict(PAPER_OPTIMUM, bond_radius_mm="2"))
+    law = m.bond_law()
+    assert (law.normal_stiffness, law.shear_stiffness) == (0.53e6, 0.53e6)            # X9 both
+    assert (law.normal_strength, law.shear_strength) == (0.11e6, 0.11e6)              # X10 both
+    assert law.radius == 1.97e-3 and law.unloading_stiffness_ratio == 30.0
+    assert law.compressive_strength == pytest.approx(2000.0)
+    off = pot_model(dict(PAPER_OPTIMUM)).bond_law()
+    assert off.compressive_strength == math.inf and off.unloading_stiffness_ratio == 1.0
+    assert m.with_bond_radius(3e-3).bond_radius == 3e-3 and m.bond_radius == 1.97e-3

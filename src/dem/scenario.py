@@ -44,6 +44,8 @@ WALL_KEYS = ("name", "point", "normal", "material", "velocity")
 BOND_KEYS = ("materials", "radius", "formation_distance", "normal_stiffness", "shear_stiffness",
              "normal_strength", "shear_strength", "contact_while_bonded", "compressive_strength",
              "unloading_stiffness_ratio")
+# the bonds entry with its law given whole (a dem.bonds.BondLaw under "law") in place of the law's keys
+BOND_GIVEN_LAW_KEYS = ("materials", "law", "formation_distance", "contact_while_bonded")
 PARTICLE_COLUMNS = ("x", "y", "z", "radius", "material", "vx", "vy", "vz", "wx", "wy", "wz")
 
 # plausible magnitudes for SI input (a value outside is almost surely in the wrong unit)
@@ -454,6 +456,17 @@ def _bonds(ctx, data, material_index):
         return None
     bnode = data["bonds"]
     path = "bonds"
+    if isinstance(bnode, dict) and "law" in bnode:
+        # a law built by the caller (Scenario.from_arrays; potcal's drop): its numbers are checked as the
+        # keys would be, under bonds.law
+        law = bnode["law"]
+        if not isinstance(law, BondLaw):
+            ctx.fail("bonds.law", f"expected a dem.bonds.BondLaw, got {type(law).__name__}", bnode, "law")
+        _check_keys(ctx, bnode, path, BOND_GIVEN_LAW_KEYS, ("materials", "law"))
+        bnode = {**{k: v for k, v in bnode.items() if k != "law"}, **law._asdict()}
+        if bnode["compressive_strength"] == math.inf:
+            del bnode["compressive_strength"]
+        path = "bonds.law"
     _check_keys(ctx, bnode, path, BOND_KEYS,
                 tuple(k for k in BOND_KEYS
                       if k not in ("formation_distance", "contact_while_bonded", "compressive_strength",

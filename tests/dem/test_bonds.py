@@ -485,3 +485,30 @@ def test_bond_stresses_at_the_disc_edge_by_hand():
     sigma, tau = bond_stresses(-3.0, 2.0, 5e-4, 7e-4, rb)
     assert sigma == pytest.approx(3.0 / area + 7e-4 * rb / inertia, rel=1e-14)
     assert tau == pytest.approx(2.0 / area + 5e-4 * rb / (2.0 * inertia), rel=1e-14)
+
+
+def test_a_bond_law_given_whole_is_the_law_of_its_keys():
+    """bonds: {law: BondLaw} (how the drop hands the engine its law) parses to the scenario of the law's keys,
+    its numbers checked as the keys are (named under bonds.law); a law with its keys as well, or another
+    object, is refused."""
+    from dem.bonds import BondLaw
+    from dem.errors import ScenarioError
+    from dem.scenario import parse_scenario
+    keys = pair_scenario()
+    law = BondLaw.of(normal_stiffness=SN, shear_stiffness=ST, radius=BOND_RADIUS, normal_strength=1e12,
+                     shear_strength=1e12, unloading_stiffness_ratio=3)
+    given = pair_scenario()
+    given["bonds"] = {"materials": ["m", "m"], "law": law, "formation_distance": 2.5e-3}
+    keys["bonds"]["unloading_stiffness_ratio"] = 3.0
+    a, b = parse_scenario(keys), parse_scenario(given)
+    assert a.bonds == b.bonds and b.bonds["law"] == law and isinstance(b.bonds["law"].unloading_stiffness_ratio, float)
+    bad = pair_scenario()
+    bad["bonds"] = {"materials": ["m", "m"], "law": law._replace(radius=-1.0)}
+    with pytest.raises(ScenarioError, match="bonds.law"):
+        parse_scenario(bad)
+    bad["bonds"] = {"materials": ["m", "m"], "law": law, "radius": BOND_RADIUS}
+    with pytest.raises(ScenarioError, match="radius"):
+        parse_scenario(bad)
+    bad["bonds"] = {"materials": ["m", "m"], "law": law._asdict()}
+    with pytest.raises(ScenarioError, match="bonds.law: expected a dem.bonds.BondLaw, got dict"):
+        parse_scenario(bad)

@@ -32,7 +32,8 @@ def test_params_file_yaml_and_json(tmp_path):
     y.write_text("".join(f"{k}: {v}\n" for k, v in PAPER_OPTIMUM.items()))
     j = tmp_path / "p.json"
     j.write_text(json.dumps(PAPER_OPTIMUM))
-    assert load_params(y)[1] == load_params(j)[1] == validate_params(PAPER_OPTIMUM)
+    assert load_params(y)[1] == load_params(j)[1]
+    assert load_params(j)[1].as_si_dict() == validate_params(PAPER_OPTIMUM)
 
 
 @pytest.mark.parametrize("change, match", [

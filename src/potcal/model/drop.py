@@ -70,8 +70,9 @@ def validate_params(paper: dict, source="parameters") -> dict:
     return params_table.to_si(paper, source)
 
 
-def load_params(spec) -> tuple[dict, dict]:
-    """(paper-unit dict, SI dict) from a YAML/JSON file path or a dict."""
+def load_params(spec) -> tuple[dict, "params_table.PotModel"]:
+    """(paper-unit dict, the checked SI parameter set :class:`~potcal.model.params.PotModel`) from a YAML/JSON
+    file path or a dict."""
     if isinstance(spec, dict):
         paper = dict(spec)
         source = "parameters"
@@ -91,16 +92,18 @@ def load_params(spec) -> tuple[dict, dict]:
             paper = load_yaml(text, str(path))
         paper = dict(paper) if isinstance(paper, dict) else paper
         source = str(path)
-    return paper, validate_params(paper, source)
+    return paper, params_table.pot_model(paper, source)
 
 
 # ----------------------------------------------------------------------------- scenario
-def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_GAP,
+def drop_scenario(x, radius, density, model, drop_height, start_gap=DEFAULT_START_GAP,
                   rayleigh_fraction=DEFAULT_RAYLEIGH_FRACTION, duration=0.05, threads=1,
                   time_step=None, bond_formation_distance=None, contact_while_bonded=True,
                   rolling_torque="capped", plate_material=None):
     """The drop's :class:`~dem.scenario.Scenario` (SI): the pot x (bottom at z = 0) placed start_gap above
-    the plate at z = 0, falling at the analytic velocity; returns (scenario, v0, gap).
+    the plate at z = 0, falling at the analytic velocity, of the parameter set ``model``
+    (:class:`~potcal.model.params.PotModel`, whose bond law goes to the engine whole); returns
+    (scenario, v0, gap).
 
     Two conventions EDEM leaves unstated (issue 13): ``bond_formation_distance`` (m), the centre
     distance below which two spheres bond (None: 2 R_B, the bond disc's diameter, our default; EDEM
@@ -116,8 +119,8 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
     gap = min(float(start_gap), float(drop_height))
     if gap < 0:
         raise ScenarioError(f"start gap must be >= 0, got {start_gap * 1e3:g} mm")
-    if si["bond_radius"] < radius * (1 - 1e-12):
-        raise ScenarioError(f"bond_radius_mm: {si['bond_radius'] * 1e3:g} mm is smaller than the particle "
+    if model.bond_radius < radius * (1 - 1e-12):
+        raise ScenarioError(f"bond_radius_mm: {model.bond_radius * 1e3:g} mm is smaller than the particle "
                             f"radius {radius * 1e3:g} mm")
     v0 = math.sqrt(2.0 * GRAVITY * (drop_height - gap))
     z0 = float(np.min(x[:, 2] - radius))
@@ -129,24 +132,18 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
         "gravity": [0.0, 0.0, -GRAVITY],
         "output_interval": 1.0,
         "threads": threads,
-        "materials": {"pot": {"density": density, "shear_modulus": si["shear_modulus"], "poisson": si["poisson"]},
+        "materials": {"pot": {"density": density, "shear_modulus": model.shear_modulus, "poisson": model.poisson},
                       "steel": dict(STEEL if plate_material is None else plate_material)},
         "interactions": [
-            {"materials": ["pot", "pot"], "restitution": si["restitution_pp"],
-             "static_friction": si["static_friction_pp"], "rolling_friction": si["rolling_friction_pp"]},
-            dict({"materials": ["pot", "steel"], "restitution": si["restitution_ps"],
-                  "static_friction": si["static_friction_ps"], "rolling_friction": si["rolling_friction_ps"]},
-                 **_plate_contact_extras(si))],
+            {"materials": ["pot", "pot"], "restitution": model.restitution_pp,
+             "static_friction": model.static_friction_pp, "rolling_friction": model.rolling_friction_pp},
+            dict({"materials": ["pot", "steel"], "restitution": model.restitution_ps,
+                  "static_friction": model.static_friction_ps, "rolling_friction": model.rolling_friction_ps},
+                 **_plate_contact_extras(model))],
         "walls": [{"name": "plate", "point": [0, 0, 0], "normal": [0, 0, 1], "material": "steel"}],
-        "bonds": {"materials": ["pot", "pot"], "radius": si["bond_radius"],
-                  "normal_stiffness": si["bond_stiffness"], "shear_stiffness": si["bond_stiffness"],
-                  "normal_strength": si["ultimate_stress"], "shear_strength": si["ultimate_stress"],
+        "bonds": {"materials": ["pot", "pot"], "law": model.bond_law(),
                   "contact_while_bonded": bool(contact_while_bonded)},
     }
-    if si.get("bond_compressive_strength") is not None:   # optional: bonds yield in compression
-        settings["bonds"]["compressive_strength"] = si["bond_compressive_strength"]
-    if si.get("bond_unloading_stiffness_ratio") is not None:   # optional: hysteretic bonds
-        settings["bonds"]["unloading_stiffness_ratio"] = si["bond_unloading_stiffness_ratio"]
     if rolling_torque not in ROLLING_TORQUES:
         raise ScenarioError(f"rolling torque: expected one of {', '.join(ROLLING_TORQUES)}, got {rolling_torque!r}")
     if rolling_torque != "capped":   # (capped: the scenario as it always was)
@@ -161,13 +158,13 @@ def drop_scenario(x, radius, density, si, drop_height, start_gap=DEFAULT_START_G
     return sc, v0, gap
 
 
-def _plate_contact_extras(si):
+def _plate_contact_extras(model):
     """Scenario interaction keys of the optional pot-plate mechanisms (only those switched on)."""
     out = {}
-    if si.get("yield_pressure_ps", 0.0) > 0.0:
-        out["yield_pressure"] = si["yield_pressure_ps"]
-    if si.get("damping_time_ps", 0.0) > 0.0:
-        out["damping_time"] = si["damping_time_ps"]
+    if (model.yield_pressure_ps or 0.0) > 0.0:
+        out["yield_pressure"] = model.yield_pressure_ps
+    if (model.damping_time_ps or 0.0) > 0.0:
+        out["damping_time"] = model.damping_time_ps
     return out
 
 
@@ -384,14 +381,14 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
     (:class:`DropRecorder`), then what the run measured (:func:`_outcome`) and its summary
     (:func:`_summary`)."""
     t_start = time.perf_counter()
-    paper, si = load_params(params)
+    paper, model = load_params(params)
     x, radius, info = _read_pot(pot)
     drop_height = float(drop_height)
-    si, bond_formation_distance = scaled_bonds(si, radius, scale_bond_radius, bond_formation_distance,
-                                               scale_formation_distance)
+    model, bond_formation_distance = scaled_bonds(model, radius, scale_bond_radius, bond_formation_distance,
+                                                  scale_formation_distance)
     fall_time = math.sqrt(2.0 * max(drop_height - min(start_gap, drop_height), 0.0) / GRAVITY)
     est = (math.sqrt(2 * min(start_gap, drop_height) / GRAVITY) if drop_height > 0 else 0) + after_contact + 0.01
-    sc, v0, gap = drop_scenario(x, radius, float(info["particle_density_kg_m3"]), si, drop_height, start_gap,
+    sc, v0, gap = drop_scenario(x, radius, float(info["particle_density_kg_m3"]), model, drop_height, start_gap,
                                 rayleigh_fraction, duration=est, threads=threads, time_step=time_step,
                                 bond_formation_distance=bond_formation_distance,
                                 contact_while_bonded=contact_while_bonded,
@@ -410,7 +407,7 @@ def run_drop(pot, params, drop_height, *, start_gap=DEFAULT_START_GAP,
 
     hist = recorder.history()
     outcome = _outcome(recorder, hist, gap, v0, drop_height)
-    summary = _summary(paper, si, sc, sim, recorder, outcome, info, radius, drop_height, gap,
+    summary = _summary(paper, model, sc, sim, recorder, outcome, info, radius, drop_height, gap,
                        scale_bond_radius=scale_bond_radius, contact_while_bonded=contact_while_bonded,
                        rolling_torque=rolling_torque, added_mass=added_mass, top=top, pot_mass=pot_mass,
                        separation_hold=separation_hold, threads_used=threads_used)
@@ -430,15 +427,15 @@ def _read_pot(pot):
     return pot
 
 
-def scaled_bonds(si, radius, scale_bond_radius, bond_formation_distance, scale_formation_distance=True):
-    """(SI parameters, formation distance) with the bond radius, and the formation distance where it is not
+def scaled_bonds(model, radius, scale_bond_radius, bond_formation_distance, scale_formation_distance=True):
+    """(parameter set, formation distance) with the bond radius, and the formation distance where it is not
     one fitted on this packing, scaled by the pot's sphere radius / 1.3 mm where ``scale_bond_radius``."""
     from .pot import PAPER_RADIUS
     if scale_bond_radius:
-        si = dict(si, bond_radius=si["bond_radius"] * radius / PAPER_RADIUS)
+        model = model.with_bond_radius(model.bond_radius * radius / PAPER_RADIUS)
         if bond_formation_distance is not None and scale_formation_distance:
             bond_formation_distance = bond_formation_distance * radius / PAPER_RADIUS
-    return si, bond_formation_distance
+    return model, bond_formation_distance
 
 
 def _start(sc, threads, added_mass):
@@ -645,7 +642,7 @@ def _outcome(recorder, hist, gap, v0, drop_height):
     }
 
 
-def _summary(paper, si, sc, sim, recorder, outcome, info, radius, drop_height, gap, *, scale_bond_radius,
+def _summary(paper, model, sc, sim, recorder, outcome, info, radius, drop_height, gap, *, scale_bond_radius,
              contact_while_bonded, rolling_torque, added_mass, top, pot_mass, separation_hold, threads_used):
     """The drop's summary.json (less its timings): the model dropped, the pot, what the run measured
     (``outcome``) and the numerics."""
@@ -654,15 +651,16 @@ def _summary(paper, si, sc, sim, recorder, outcome, info, radius, drop_height, g
     return {
         "engine_version": __version__,
         "parameters": {k: paper[k] for k in list(PARAMS) + list(OPTIONAL_PARAMS) if k in paper},
-        "yield_pressure_pot_steel_MPa": (si["yield_pressure_ps"] * 1e-6
-                                         if si.get("yield_pressure_ps", 0.0) > 0 else None),
-        "damping_time_pot_steel_s": si.get("damping_time_ps", 0.0),
-        "bond_compressive_strength_MPa": (si["bond_compressive_strength"] * 1e-6
-                                          if "bond_compressive_strength" in si else None),
-        "bond_unloading_stiffness_ratio": si.get("bond_unloading_stiffness_ratio", 1.0),
+        "yield_pressure_pot_steel_MPa": (model.yield_pressure_ps * 1e-6
+                                         if (model.yield_pressure_ps or 0.0) > 0 else None),
+        "damping_time_pot_steel_s": model.damping_time_ps or 0.0,
+        "bond_compressive_strength_MPa": (model.bond_compressive_strength * 1e-6
+                                          if model.bond_compressive_strength is not None else None),
+        "bond_unloading_stiffness_ratio": (1.0 if model.bond_unloading_stiffness_ratio is None
+                                           else model.bond_unloading_stiffness_ratio),
         "added_mass_kg": float(added_mass),
         "added_mass_particles": int(top.size),
-        "bond_radius_used_mm": si["bond_radius"] * 1e3,
+        "bond_radius_used_mm": model.bond_radius * 1e3,
         "bond_radius_scaled": bool(scale_bond_radius),
         "bond_formation_distance_mm": (sc.bonds["formation_distance"] * 1e3),
         "contact_while_bonded": bool(contact_while_bonded),

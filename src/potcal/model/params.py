@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 from dem.errors import ScenarioError
 
@@ -135,3 +135,51 @@ def to_si(paper: dict, source="parameters") -> dict:
             raise ScenarioError(f"{source}: {p.key}: {v:g} {unit} " + p.implausible.format(low=low, high=high, unit=unit))
         si[p.si_key] = v * p.to_si
     return si
+
+
+@dataclass(frozen=True)
+class PotModel:
+    """The pot model's parameters in SI, checked: built once from a parameter set in the paper's names and
+    units (:func:`pot_model`) and passed whole to the drop, which hands the engine its bond law
+    (:meth:`bond_law`).  One field per row of :data:`TABLE` (its ``si_key``; tests/test_params.py keeps the
+    two in step); the extras beyond the paper are None when off."""
+    poisson: float                    # X1, Poisson's ratio of the pot
+    shear_modulus: float              # X2, Pa
+    restitution_pp: float             # X3, pot on pot
+    static_friction_pp: float         # X4
+    rolling_friction_pp: float        # X5
+    restitution_ps: float             # X6, pot on steel
+    static_friction_ps: float         # X7
+    rolling_friction_ps: float        # X8
+    bond_stiffness: float             # X9, normal = shear, Pa/m
+    ultimate_stress: float            # X10, normal = shear strength, Pa
+    bond_radius: float                # X11, m
+    yield_pressure_ps: float | None = None             # Thornton's limit on the pot-plate contact, Pa
+    damping_time_ps: float | None = None               # Kuwabara-Kono A of the pot-plate contact, s
+    bond_compressive_strength: float | None = None     # Pa
+    bond_unloading_stiffness_ratio: float | None = None
+
+    def bond_law(self):
+        """The engine's bond law (:class:`dem.bonds.BondLaw`): X9 the normal and shear stiffness, X10 the
+        normal and shear strength, X11 the radius, and the extras where on."""
+        from dem.bonds import BondLaw
+        return BondLaw.of(normal_stiffness=self.bond_stiffness, shear_stiffness=self.bond_stiffness,
+                          radius=self.bond_radius, normal_strength=self.ultimate_stress,
+                          shear_strength=self.ultimate_stress,
+                          compressive_strength=(math.inf if self.bond_compressive_strength is None
+                                                else self.bond_compressive_strength),
+                          unloading_stiffness_ratio=(1.0 if self.bond_unloading_stiffness_ratio is None
+                                                     else self.bond_unloading_stiffness_ratio))
+
+    def with_bond_radius(self, radius: float) -> "PotModel":
+        return replace(self, bond_radius=float(radius))
+
+    def as_si_dict(self) -> dict:
+        """{si_key: value} of the parameters given (the extras that are off left out), as :func:`to_si`."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+
+
+def pot_model(paper: dict, source="parameters") -> PotModel:
+    """The checked SI parameter set of ``paper`` (the paper's names and units; :func:`to_si` checks it and
+    names the parameter in every error)."""
+    return PotModel(**to_si(paper, source))
