@@ -10,7 +10,9 @@ and the score killed / (tested - equivalent).  Not counted as tested: the mutant
 (kernels.py's "invalid": not programs), and the "no tests" mutants of functions that another results file
 of the same source file scores by name (its ``functions``, e.g. selection.py's analyse()).  Every other
 mutant that is not killed (survived, no tests, timeout, suspicious) counts against the score.  Where the
-mutants were a random draw from a larger population the score comes with its 95 % (Wilson) interval.
+mutants were a random draw from a larger population the score comes with its 95 % (Wilson) interval.  A row
+is marked where its result may be out of date (git): the results file is not committed, or the module changed
+after it (a later commit, or uncommitted changes).
 """
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ import fnmatch
 import importlib.util
 import json
 import re
+import subprocess
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -117,6 +120,32 @@ def score_result(name: str, r: dict, triage: dict, judged_elsewhere=frozenset())
             "other": {k: v for k, v in other.items() if v}}
 
 
+def _git(root: Path, *args) -> str | None:
+    try:
+        res = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return res.stdout.strip() if res.returncode == 0 else None
+
+
+def staleness(root: Path, module: str, result: Path) -> str:
+    """Whether a results file may be out of date: it is not committed, or the module changed (a commit after
+    the result's last one, or uncommitted changes).  Empty where neither (or outside a git checkout)."""
+    if _git(root, "rev-parse", "--is-inside-work-tree") != "true":
+        return ""
+    rel = result.resolve().relative_to(root.resolve()).as_posix() if result.resolve().is_relative_to(
+        root.resolve()) else None
+    result_time = _git(root, "log", "-1", "--format=%ct", "--", rel) if rel else None
+    if not result_time:
+        return "result not committed"
+    if _git(root, "status", "--porcelain", "--", module):
+        return "module has uncommitted changes since"
+    module_time = _git(root, "log", "-1", "--format=%ct", "--", module)
+    if module_time and int(module_time) > int(result_time):
+        return "module changed in a commit after this result"
+    return ""
+
+
 def _covers(mutated, path: str) -> bool:
     return any(fnmatch.fnmatch(path, pattern) for pattern in ([mutated] if isinstance(mutated, str) else mutated))
 
@@ -134,7 +163,9 @@ def build(root: Path = ROOT, results: Path = HERE / "results", equivalent: Path 
             # functions another results file of this path scores by name: their "no tests" mutants are its
             elsewhere = frozenset(f for m, o in scoring.items() if m != n and o.get("functions")
                                   and not r.get("functions") for f in o["functions"])
-            rows.append(score_result(n, r, triage, elsewhere))
+            row = score_result(n, r, triage, elsewhere)
+            row["stale"] = staleness(root, path, results / f"{n}.json")
+            rows.append(row)
         table.append({"module": path, "rows": rows})
     return table
 
@@ -171,6 +202,8 @@ def render(table, command="benchmarks/mutation/table.py") -> str:
                 notes.append(f"{r['excluded']} not counted ({r['excluded_why']})")
             if r["other"]:
                 notes.append(", ".join(f"{v} {k}" for k, v in r["other"].items()))
+            if r.get("stale"):
+                notes.append(f"**{r['stale']}**")
             ci = "" if r["ci95"] is None else f"{100 * r['ci95'][0]:.0f}–{100 * r['ci95'][1]:.0f} %"
             out.append(f"| `{t['module']}` | {r['result']}.json | {r['tested']} | {r['killed']} | {r['equivalent']} "
                        f"| {_pct(r['score'])} | {ci} | {'; '.join(notes)} |")
