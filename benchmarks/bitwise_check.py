@@ -39,12 +39,8 @@ def _untimed(obj):
 def paper_drop():
     import numpy as np
 
-    try:
-        from potcal.model.drop import PAPER_OPTIMUM, run_drop
-        from potcal.model.pot import build_pot, count_bonds, read_pot
-    except ImportError:   # the layout before issue 15 (to record the reference there)
-        from dem.drop import PAPER_OPTIMUM, run_drop
-        from dem.pot import build_pot, count_bonds, read_pot
+    from potcal.model.drop import PAPER_OPTIMUM, run_drop
+    from potcal.model.pot import build_pot, count_bonds, read_pot
     with tempfile.TemporaryDirectory() as tmp:
         build_pot(tmp, seed=0, bond_table=False)
         x, r, _ = read_pot(tmp)

@@ -29,10 +29,7 @@ def main():
         return out
 
     engine.Simulation.run_steps = timed
-    try:
-        from potcal.model.drop import PAPER_OPTIMUM, run_drop
-    except ImportError:        # the layout before issue 15
-        from dem.drop import PAPER_OPTIMUM, run_drop
+    from potcal.model.drop import PAPER_OPTIMUM, run_drop
     run_drop(args.pot, dict(PAPER_OPTIMUM), 0.35)   # load the numba cache
     for _ in range(args.repeat):
         spent[:] = [0.0, 0]

@@ -5,7 +5,9 @@ whose peak force (instantaneous, and the 1e-4 s stored one) is within 1 % of the
     .venv/bin/python benchmarks/dem/bench_timestep.py [--pot DIR] [--seed 0] [--n-particles 2587]
         [--fractions 0.01,0.05,0.1,0.2,0.4] [--out benchmarks/dem/results/timestep.json]
 
-Writes the JSON atomically (the workflow reads `default_rayleigh_fraction`) and prints each row.
+Writes the JSON atomically and prints each row.  This is the touching-sphere pot's study (the paper's 1 %
+kept for that model); the default model's step comes from benchmarks/dem/timestep_convergence.py, whose
+benchmarks/results/timestep_convergence.json the workflow reads (docs/timestep.md).
 """
 import argparse
 import json

@@ -245,8 +245,3 @@ def brute_force_pairs(x, radius, radius_factor, extra):
     return out
 
 
-def default_skin(radius):
-    """Default Verlet skin: 20 % of the mean radius."""
-    return 0.2 * float(np.mean(radius)) if len(radius) else 0.0
-
-

@@ -11,7 +11,6 @@ Hertz-Mindlin with EDEM damping, and, per material pair, Thornton's (1997) elast
 law (``yield_pressure`` > 0) and Kuwabara-Kono rate-dependent damping (``damping_time`` A > 0).
 For a wall R* is the sphere's radius and m* its mass.
 """
-import math
 
 from numba import njit
 
@@ -123,8 +122,3 @@ def move_walls(wall_point, wall_velocity, dt):
     for q in range(wall_point.shape[0]):
         for c in range(3):
             wall_point[q, c] += wall_velocity[q, c] * dt
-
-
-def wall_contact_radius(radius, overlap):
-    """Hertz contact radius a = sqrt(R* overlap) for a sphere on a plane (R* = R)."""
-    return math.sqrt(radius * overlap) if overlap > 0 else 0.0
