@@ -177,3 +177,43 @@ def test_planted_effect_reuse():
                            exact_means=False)
     f = imp["mean_pressure_kPa"] * imp["contact_area_mm2"] * 1e-3
     assert np.corrcoef(imp["order"], f)[0, 1] > 0.5
+
+
+# --- issue 38: in-process, so that a mutation run reaches the generator ------------------------------------------
+
+def test_regeneration_in_process_is_byte_identical(tmp_path, capsys):
+    from potcal import reconstruct as rc
+    assert rc.main(["--out", str(tmp_path / "a")]) == 0
+    out = capsys.readouterr().out
+    assert "wrote " in out and "h=350 mm: seedling" in out and "restitution pot-steel" in out
+    # the preset built afresh gives the same sheets
+    rc.write_sheets(rc.generate(rc._paper_preset()), tmp_path / "b")
+    for name in SHEETS:
+        assert filecmp.cmp(tmp_path / "a" / name, RAW / name, shallow=False), name
+        assert filecmp.cmp(tmp_path / "b" / name, RAW / name, shallow=False), name
+    # another seed: other sheets, still the paper's summaries
+    assert rc.main(["--out", str(tmp_path / "c"), "--seed", "5"]) == 0
+    assert not filecmp.cmp(tmp_path / "c" / "impacts.csv", RAW / "impacts.csv", shallow=False)
+
+
+@pytest.mark.parametrize("sheet, column, change", [
+    ("pots.csv", "top_side_mm", lambda v: v + 0.1),
+    ("pots.csv", "wet_mass_g", lambda v: v + 0.05),
+    ("pots.csv", "dry_mass_g", lambda v: v - 0.3),
+    ("bounce.csv", "rebound_height_mm", lambda v: v * 1.05),
+    ("tilt.csv", "angle_deg", lambda v: v + 0.5),
+    ("impacts.csv", "mean_pressure_kPa", lambda v: v * 1.02),
+    ("impacts.csv", "contact_area_mm2", lambda v: v + 1.0),
+    ("impacts.csv", "order", lambda v: v + 1),
+])
+def test_the_checks_refuse_sheets_off_the_papers_summaries(sheets, sheet, column, change):
+    """A column nudged off the data is caught by check_paper_targets (its asserts are the reconstruction's
+    guarantee)."""
+    from potcal import reconstruct as rc
+    tampered = {k: v.copy() for k, v in sheets.items()}
+    df = tampered[sheet]
+    df[column] = df[column].astype(float)
+    df.loc[:, column] = change(df[column])
+    with pytest.raises(AssertionError):
+        rc.check_paper_targets(tampered)
+    assert rc.check_paper_targets({k: v.copy() for k, v in sheets.items()})["dims_mm"] == (40.0, 20.0, 45.0)
