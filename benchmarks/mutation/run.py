@@ -76,7 +76,9 @@ MODULES = {
     "study_table": (["src/potcal/study_table.py"], ["tests/test_study_table.py"]),
     # the time step by convergence (reference, analysis, the rule) and the workflow's fits
     "timestep": (["src/potcal/timestep.py"], ["tests/test_timestep.py"]),
-    "calibration": (["src/potcal/calibration.py"], ["tests/test_calibration.py"]),
+    # the fits of issue 36: geometry, the search for u (step by step, on given functions), the fit's record on
+    # stub drops, and one fit on a coarse pot in the DEM (test_calibration.py); the figures are left out (FUNCTIONS)
+    "calibration": (["src/potcal/calibration.py"], ["tests/test_calibration.py", "tests/test_calibration_search.py"]),
     # run records, stale runs, what is hashed
     "provenance": (["src/potcal/provenance.py"], ["tests/test_provenance.py"]),
     # issue 38: the reproduction of EDEM's tables (points, design, ratios, alias, monotone fit, floors)
@@ -109,12 +111,38 @@ MODULES = {
     "catalogue": (["src/potcal/discrepancy/catalogue.py"], ["tests/test_observations.py::test_catalogue_table"]),
     # the planted data sets and the command's refusals (test_discrepancy.py's planted analyses left out: minutes)
     "synthesize": (["src/potcal/synthesize.py"], [
+        "tests/test_synthesize_planted.py",
         "tests/test_discrepancy.py::test_synthesize_cli_keeps_the_truth_out_of_the_data",
         "tests/test_discrepancy.py::test_synthetic_scatter_is_the_requested_noise_cv",
         "tests/test_discrepancy.py::test_water_content_effect_is_the_stiffness_change_through_the_contact",
         "tests/test_discrepancy.py::test_every_catalogue_entry_has_magnitudes",
         _HOSTILE + "test_synthesize_never_writes_over_sheets_or_a_truth_it_did_not_write",
         _HOSTILE + "test_synthesize_refuses_what_numpy_or_memory_cannot_take"]),
+    # the effective contact fitted to DEM runs, read and written
+    "emulator": (["src/potcal/discrepancy/emulator.py"], ["tests/test_emulator.py"]),
+    # the paper's tables rebuilt from the published data
+    "reconstruct": (["src/potcal/reconstruct.py"], ["tests/test_reconstruct.py"]),
+    # the Snakemake scripts' wrapper: logging, one line on bad input, the rule's resources
+    "scripting": (["src/potcal/scripting.py"], ["tests/test_scripting.py",
+                                                "tests/test_limits.py::test_the_script_wrapper_applies_the_rules_resources"]),
+    # the engine's atomic file output (plain Python, no kernels)
+    "atomic": (["src/dem/atomic.py"], ["tests/test_atomic.py"]),
+    # the engine's YAML 1.2 reader (numbers, booleans, source lines, errors)
+    "yaml12": (["src/dem/yaml12.py"], ["tests/test_yaml12.py", "tests/dem/test_scenario_input.py::test_yaml_12_numbers"]),
+    # the engine's material formulas (plain Python: the kernels take their results as numbers)
+    "materials": (["src/dem/materials.py"], ["tests/test_materials_and_errors.py"]),
+    # the two exception modules: InputError's message, the engine's exit codes
+    "errors": (["src/potcal/errors.py", "src/dem/errors.py"], ["tests/test_materials_and_errors.py"]),
+    # the configuration's cross-key rules and the command line's strings (not test_config.py's Snakemake plan)
+    "config": (["src/potcal/config.py"], ["tests/test_config_rules.py", "tests/test_params.py",
+                                          "tests/test_edem_reproduction.py::test_config_checks"] + [
+        "tests/test_config.py::" + t for t in (
+            "test_nested_values_take_the_schemas_types", "test_strings_the_schema_wants_stay_strings",
+            "test_what_does_not_fit_is_refused_by_the_schema", "test_long_strings_are_not_read")]),
+    # a long run's bar and log lines, on a stub simulation and clock
+    "progress": (["src/dem/progress.py"], ["tests/test_progress.py"]),
+    # ParaView frames from hand-made frames and a stub simulation, read back with meshio
+    "vtk": (["src/dem/vtk.py"], ["tests/test_vtk_frames.py"]),
     # the CSV, JSON and figure writers
     "io": (["src/potcal/io.py"], ["tests/test_io.py"]),
     # run ids and the results tree
@@ -130,6 +158,10 @@ FUNCTIONS = {"analyse": ["analyse"],
                                 "measured_means", "model_scatter", "stage_inputs", "extension_candidate",
                                 "speed_exponent", "heldout_rmse", "heldout_gain", "extension_table",
                                 "extension_account", "emulator_check", "_jsonable"]}
+FUNCTIONS["calibration"] = ["pair_distances", "_between", "fit_formation_distance", "count_curve",
+                             "fit_unloading_ratio", "unloading_ratio_interval", "restitution_target",
+                             "check_fit_settings", "fits_wanted", "resolve_yield_pressure", "with_fits",
+                             "bond_formation_fit", "_drop_restitution", "unloading_ratio_fit"]
 # pytest's marker expression for a module's tests (default: pyproject's, 'not slow')
 MARKERS = {"analyse": "not slow or slow"}
 STATES = ("killed", "survived", "no tests", "timeout", "suspicious", "skipped", "segfault", "not checked")
@@ -189,6 +221,11 @@ def run_module(name, work: Path, max_children: int, rescore: bool = False, sampl
     functions = FUNCTIONS.get(name)
     mutmut = [sys.executable, "-m", "mutmut"]
     env = {k: v for k, v in __import__("os").environ.items() if k != "PYTHONPATH"}
+    # mutmut forks each mutant's test run from a process that has run the tests: with numba's OpenMP layer
+    # there, a child that runs a kernel is terminated ("fork() called from a process already using GNU
+    # OpenMP") with -15, which mutmut counts as "suspicious" (calibration.py's first run: 22 of 40); the
+    # workqueue layer is safe to fork
+    env.setdefault("NUMBA_THREADING_LAYER", "workqueue")
     picked = None
     if not rescore:
         copy_tree(work)
