@@ -144,3 +144,32 @@ def test_fit_power_law_recovers_the_contact():
     assert n_fit == pytest.approx(n, rel=1e-4)
     assert k_fit == pytest.approx(k, rel=1e-3)
     assert np.max(np.abs(rel)) < 1e-6
+
+
+# --- issue 38: the mutation run's survivors -----------------------------------------------------------------------
+
+def test_the_fit_starts_inside_its_bounds_and_takes_two_heights():
+    """Forces whose log slope in the height lies outside what n in [0.5, 4] gives (1/3 to 0.8) are fitted at the
+    bound, not refused by the optimiser for a start outside it; two heights are enough."""
+    h = np.array([0.05, 0.35])
+    for slope, bound in ((0.95, 4.0), (0.25, 0.5)):
+        k, n, rel = fit_power_law(0.015, h, [1.0, 7.0 ** slope], -0.3)
+        assert n == pytest.approx(bound) and k > 0 and rel.shape == (2,)
+    f = [drop_response(0.015, x, 1000.0, 1.2, -0.3)["peak_force"] for x in h]
+    k, n, rel = fit_power_law(0.015, h, f, -0.3)
+    assert n == pytest.approx(1.2, rel=1e-6) and k == pytest.approx(1000.0, rel=1e-5)
+    with pytest.raises(ValueError, match="two or more drop heights"):
+        fit_power_law(0.015, [0.1, 0.1], [1.0, 1.0], -0.3)
+
+
+def test_a_drops_pulse_is_sampled_at_its_time_step():
+    r = drop_response(0.015, 0.35, 1000.0, 1.2, -0.3)
+    assert r["contact_duration"] == pytest.approx(len(r["pulse"]) * r["time_step"], rel=1e-12)
+    assert r["peak_force"] == pytest.approx(r["pulse"].max(), rel=1e-12)
+
+
+def test_saturated_fraction_in_pressure_units():
+    # two sensels of 1e-4 m^2 sharing 10 N as 0.7 / 0.3: 70 and 30 kPa; clipped at 50 kPa the mat reads 8 N
+    assert saturated_fraction(10.0, [0.7, 0.3], 1e-4, 5e4) == pytest.approx(0.8, rel=1e-12)
+    assert saturated_fraction(10.0, [0.7, 0.3], 1e-4, 5e4, threshold_pressure=4e4) == pytest.approx(0.5, rel=1e-12)
+    assert saturated_fraction(0.0, [1.0], 1e-4, 5e4) == 0.0

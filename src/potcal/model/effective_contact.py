@@ -173,7 +173,9 @@ def fit_power_law(mass, drop_heights, peak_forces, damping_ratio, gravity=9.81):
     # start from the elastic relation F = K^(1/(n+1)) ((n+1) m v^2 / 2)^(n/(n+1))
     b, _ = np.polyfit(np.log(h), np.log(f), 1)
     b = float(np.clip(b, 0.2, 0.9))
-    n0 = b / (1.0 - b)
+    # inside the fit's bounds on n (least_squares refuses a start outside them: forces whose log slope is below
+    # 1/3 or above 0.8 stopped the fit with "Initial guess is outside of provided bounds")
+    n0 = float(np.clip(b / (1.0 - b), 0.5, 4.0))
     e_ref = 0.5 * (n0 + 1.0) * mass * 2.0 * gravity * h.mean()
     k0 = (f.mean() / e_ref ** (n0 / (n0 + 1.0))) ** (n0 + 1.0)
 
