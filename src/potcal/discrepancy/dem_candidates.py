@@ -464,13 +464,27 @@ def evaluate_design(model: Model, contacts_by_height: dict, candidates=CANDIDATE
 
 
 def results_from_records(records, heights_mm):
-    """{candidate: CandidateResult} from the design's records (ln F per design point and height)."""
+    """{candidate: CandidateResult} from the design's records (ln F per design point and height).  A physical
+    point whose recalibration did not reach the targets (``recalibrated`` False: the model cannot be put at
+    its best there, e.g. a pot whose bonds all break and which no longer rebounds) is left out, so that a
+    candidate is compared only where it is at its best; a candidate left with no point is left out
+    (:func:`not_recalibrated` lists them)."""
     out = {}
-    for name in sorted({r["candidate"] for r in records}):
-        rs = sorted((r for r in records if r["candidate"] == name), key=lambda r: r["theta"])
+    kept = [r for r in records if r.get("recalibrated") is not False]
+    for name in sorted({r["candidate"] for r in kept}):
+        rs = sorted((r for r in kept if r["candidate"] == name), key=lambda r: r["theta"])
         values = np.log([[max(r["force_N"][f"{h:g}"], 1e-9) for h in heights_mm] for r in rs])
         out[name] = CandidateResult(name, [r["theta"] for r in rs], values, BY_NAME[name].log_scale)
     return out
+
+
+def not_recalibrated(records, calibration_height_mm):
+    """The design points left out of the fit because their recalibration failed: candidate, theta, and the
+    force and restitution the last recalibration drop reached at the calibration height."""
+    key = f"{calibration_height_mm:g}"
+    return [{"candidate": r["candidate"], "theta": r["theta"], "force_N": r["force_N"].get(key),
+             "restitution": (r.get("restitution") or {}).get(key), "X9": r.get("X9"), "u": r.get("u")}
+            for r in records if r.get("recalibrated") is False]
 
 
 # ----------------------------------------------------------------------------- the stage
@@ -570,6 +584,7 @@ def run_stage(val_summaries, packings: dict, settings: dict, raw_dir, restitutio
     results = results_from_records(records, heights)
     rows, base = score(results, baseline, y, s, cal, threshold_nats, gof_alpha)
     verdict = name_cause(rows, base, gof_alpha)
+    verdict["not_recalibrated"] = not_recalibrated(records, heights[cal])
     row, label = extension_candidate(rows, verdict)
     extended = extended_model(model, BY_NAME[row["candidate"]], row["theta"], jac,
                               {k: packings[k] for k in seeds}, contacts, workers=workers)
