@@ -40,7 +40,7 @@ def replay_response(design: pd.DataFrame, run_id: str, stage: str, table_csv) ->
     if missing:
         raise KeyError(f"the paper's table for {stage} has no factor {missing}: replay needs the paper's factors")
     coded = np.rint(design[coded_cols].to_numpy(float)).astype(int)
-    target = tuple(coded[list(design.index).index(i)])
+    target = tuple(int(v) for v in coded[list(design.index).index(i)])   # plain ints: the message prints them
     # occurrence of this coded point among earlier rows of our design (centre points repeat)
     occurrence = sum(1 for k in range(list(design.index).index(i)) if tuple(coded[k]) == target)
     paper_coded = table[symbols].to_numpy(int)
