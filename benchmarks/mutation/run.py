@@ -143,6 +143,14 @@ MODULES = {
     "progress": (["src/dem/progress.py"], ["tests/test_progress.py"]),
     # ParaView frames from hand-made frames and a stub simulation, read back with meshio
     "vtk": (["src/dem/vtk.py"], ["tests/test_vtk_frames.py"]),
+    # the command lines' help formatter and the check that every option has help, on a hand-made parser
+    "cli_help": (["src/dem/cli_help.py"], ["tests/test_cli_help.py"]),
+    # replay mode: each design row's response from the paper's tables, matched by levels or step
+    "replay": (["src/potcal/replay.py"], ["tests/test_replay.py"]),
+    # the effective contact's Python functions (its @njit kernels are kernels.py's): the saturated reading,
+    # one drop, the power-law fit
+    "effective_contact": (["src/potcal/model/effective_contact.py"],
+                          ["tests/dem/test_effective_contact.py", "tests/test_forward.py", "tests/test_emulator.py"]),
     # the CSV, JSON and figure writers
     "io": (["src/potcal/io.py"], ["tests/test_io.py"]),
     # run ids and the results tree
@@ -162,6 +170,7 @@ FUNCTIONS["calibration"] = ["pair_distances", "_between", "fit_formation_distanc
                              "fit_unloading_ratio", "unloading_ratio_interval", "restitution_target",
                              "check_fit_settings", "fits_wanted", "resolve_yield_pressure", "with_fits",
                              "bond_formation_fit", "_drop_restitution", "unloading_ratio_fit"]
+FUNCTIONS["effective_contact"] = ["saturated_fraction", "drop_response", "fit_power_law"]
 # pytest's marker expression for a module's tests (default: pyproject's, 'not slow')
 MARKERS = {"analyse": "not slow or slow"}
 STATES = ("killed", "survived", "no tests", "timeout", "suspicious", "skipped", "segfault", "not checked")
