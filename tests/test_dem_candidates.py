@@ -233,24 +233,17 @@ def test_the_design_s_records_become_each_candidate_s_table():
     assert np.allclose(r.log_force, np.log([[3.0, 6.1], [2.0, 6.0]]))
 
 
-def test_a_point_that_could_not_be_recalibrated_is_left_out_and_listed():
-    """A physical point whose recalibration failed is not that candidate at its best: out of its table, listed
-    with what it reached; measurement points (no recalibration) and recalibrated points stay."""
+def test_the_points_not_recalibrated_are_listed_with_what_they_reached():
     recs = [{"candidate": "bond_damage", "theta": 0.003, "force_N": {"50": 2.6, "350": 6.7},
              "restitution": {"50": 0.0, "350": 0.01}, "recalibrated": False, "X9": 0.46, "u": 6.7},
             {"candidate": "bond_damage", "theta": 0.06, "force_N": {"50": 2.0, "350": 6.8}, "recalibrated": True},
             {"candidate": "bond_crushing", "theta": 0.2, "force_N": {"50": 2.0, "350": 6.0}, "recalibrated": False},
             {"candidate": "sensor_scan_rate", "theta": 10.0, "force_N": {"50": 2.5, "350": 6.9}}]
-    res = dc.results_from_records(recs, [50.0, 350.0])
-    assert sorted(res) == ["bond_damage", "sensor_scan_rate"]
-    assert res["bond_damage"].grid == [0.06] and np.allclose(res["bond_damage"].log_force, np.log([[2.0, 6.8]]))
     assert dc.not_recalibrated(recs, 350.0) == [
         {"candidate": "bond_damage", "theta": 0.003, "force_N": 6.7, "restitution": 0.01, "X9": 0.46, "u": 6.7},
         {"candidate": "bond_crushing", "theta": 0.2, "force_N": 6.0, "restitution": None, "X9": None, "u": None}]
-    # a candidate left with one point is scored as that point (no free parameter left)
-    th, chi2 = dc.fit_theta([0.06], np.log([[2.0, 6.8]]), np.array([2.0, 6.8]), np.array([0.1, 0.1]),
-                            np.array([True, False]), True)
-    assert th == pytest.approx(0.06) and chi2 == pytest.approx(0.0, abs=1e-12)
+    res = dc.results_from_records(recs, [50.0, 350.0])          # every point still in its candidate's table
+    assert res["bond_damage"].grid == [0.003, 0.06] and res["bond_crushing"].grid == [0.2]
 
 
 def test_the_recalibration_moves_u_only_where_the_model_has_it():

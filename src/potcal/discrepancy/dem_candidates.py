@@ -464,23 +464,21 @@ def evaluate_design(model: Model, contacts_by_height: dict, candidates=CANDIDATE
 
 
 def results_from_records(records, heights_mm):
-    """{candidate: CandidateResult} from the design's records (ln F per design point and height).  A physical
-    point whose recalibration did not reach the targets (``recalibrated`` False: the model cannot be put at
-    its best there, e.g. a pot whose bonds all break and which no longer rebounds) is left out, so that a
-    candidate is compared only where it is at its best; a candidate left with no point is left out
-    (:func:`not_recalibrated` lists them)."""
+    """{candidate: CandidateResult} from the design's records (ln F per design point and height).  Every point
+    is used, those whose recalibration stopped short of its tolerances too (:func:`not_recalibrated` lists
+    them: on a coarse pot, whose force hardly follows X9, that is most points)."""
     out = {}
-    kept = [r for r in records if r.get("recalibrated") is not False]
-    for name in sorted({r["candidate"] for r in kept}):
-        rs = sorted((r for r in kept if r["candidate"] == name), key=lambda r: r["theta"])
+    for name in sorted({r["candidate"] for r in records}):
+        rs = sorted((r for r in records if r["candidate"] == name), key=lambda r: r["theta"])
         values = np.log([[max(r["force_N"][f"{h:g}"], 1e-9) for h in heights_mm] for r in rs])
         out[name] = CandidateResult(name, [r["theta"] for r in rs], values, BY_NAME[name].log_scale)
     return out
 
 
 def not_recalibrated(records, calibration_height_mm):
-    """The design points left out of the fit because their recalibration failed: candidate, theta, and the
-    force and restitution the last recalibration drop reached at the calibration height."""
+    """The design points whose recalibration stopped short of its tolerances (0.3 % in force, 1 % in
+    restitution, in 4 drops): candidate, theta, and the force and restitution the last recalibration drop
+    reached at the calibration height, for the reader to judge how far from its best the candidate is there."""
     key = f"{calibration_height_mm:g}"
     return [{"candidate": r["candidate"], "theta": r["theta"], "force_N": r["force_N"].get(key),
              "restitution": (r.get("restitution") or {}).get(key), "X9": r.get("X9"), "u": r.get("u")}
