@@ -151,6 +151,12 @@ MODULES = {
     # one drop, the power-law fit
     "effective_contact": (["src/potcal/model/effective_contact.py"],
                           ["tests/dem/test_effective_contact.py", "tests/test_forward.py", "tests/test_emulator.py"]),
+    # config/README.md written from the schema (the page must be its rendering)
+    "config_doc": (["src/potcal/config_doc.py"], ["tests/test_config_doc.py",
+                                                  "tests/test_config.py::test_config_readme_is_the_schema",
+                                                  "tests/test_config.py::test_config_doc_check_fails_when_out_of_date"]),
+    # the report notebook executed with papermill and written as offline HTML (a tiny notebook)
+    "render_report": (["src/potcal/render_report.py"], ["tests/test_render_report.py"]),
     # the CSV, JSON and figure writers
     "io": (["src/potcal/io.py"], ["tests/test_io.py"]),
     # run ids and the results tree
