@@ -81,3 +81,11 @@ def test_the_typed_parameter_set_is_the_table():
     off = pot_model(dict(PAPER_OPTIMUM)).bond_law()
     assert off.compressive_strength == math.inf and off.unloading_stiffness_ratio == 1.0
     assert m.with_bond_radius(3e-3).bond_radius == 3e-3 and m.bond_radius == 1.97e-3
+
+
+def test_the_refusals_say_what_is_known_and_what_is_plausible():
+    with pytest.raises(ScenarioError, match=r"zzz: unknown parameter \(known: pot_poisson_ratio, pot_shear_modulus_MPa"):
+        to_si(dict(PAPER_OPTIMUM, zzz=1.0))
+    with pytest.raises(ScenarioError, match=r"yield_pressure_pot_steel_MPa: 5e\+06 MPa is an implausible magnitude "
+                                            r"\(expected 0.001 to 100000 MPa\)$"):
+        to_si(dict(PAPER_OPTIMUM, yield_pressure_pot_steel_MPa=5e6))

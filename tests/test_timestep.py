@@ -230,3 +230,33 @@ def test_a_model_refusal_names_the_config(study):
     with pytest.raises(InputError) as err:
         ts.resolve(dict(MODEL, rayleigh_fraction=None, contact_while_bonded=True), FACTORS, study)
     assert str(err.value).startswith("config, config key 'dem.contact_while_bonded'")
+
+
+def test_a_range_refusal_names_the_config_and_how_to_measure_it(study):
+    wider = [dict(FACTORS[0], high=1.6), FACTORS[1]]
+    with pytest.raises(InputError) as err:
+        ts.resolve(dict(MODEL, rayleigh_fraction=None), wider, study)
+    assert str(err.value).startswith("config, config key 'factors.X9'")
+    assert "(0.01 is the paper's; or rerun benchmarks/dem/timestep_convergence.py with this configuration)" in str(err.value)
+    # a factor the study did not cover at all is refused by name (not a KeyError)
+    with pytest.raises(InputError, match=r"config key 'factors.X99'.*nan to nan"):
+        ts.resolve(dict(MODEL, rayleigh_fraction=None), FACTORS + [dict(FACTORS[0], symbol="X99")], study)
+
+
+def test_a_mechanism_the_study_had_off_is_refused_when_on(study):
+    with pytest.raises(InputError, match=r"'dem.bond_compressive_strength_MPa'.*expected dem.bond_compressive_strength_MPa "
+                                         r"off \(null\), as in the model"):
+        ts.resolve(dict(MODEL, rayleigh_fraction=None, bond_compressive_strength_MPa=0.05), FACTORS, study)
+
+
+def test_one_drop_s_point_inside_the_study_s_region_takes_its_step(tmp_path):
+    path = tmp_path / "study.json"
+    factors = [{"symbol": "X9", "name": "bond_stiffness", "unit": "MN/m3", "low": 0.2, "high": 1.2}]
+    path.write_text(json.dumps({"default_rayleigh_fraction": 0.2, "model": MODEL, "factors": factors}))
+    model = dict(MODEL, rayleigh_fraction=None)
+    for x9 in (0.2, 0.7, 1.2):                 # both ends included
+        assert ts.resolve_for_point(model, {"bond_stiffness_MN_per_m3": x9}, path) == (0.2, str(path))
+    for x9 in (0.19, 1.21, None):
+        with pytest.raises(InputError, match="bond_stiffness_MN_per_m3 inside the range"):
+            ts.resolve_for_point(model, {"bond_stiffness_MN_per_m3": x9}, path)
+    assert ts.resolve_for_point(dict(model, rayleigh_fraction=0.03), {}, "nowhere") == (0.03, "--rayleigh-fraction")

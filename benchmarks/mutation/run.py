@@ -163,6 +163,13 @@ MODULES = {
     "layout": (["src/potcal/layout.py"], ["tests/test_layout_paths.py"]),
     # the watchdog of a rule's runtime and memory
     "limits": (["src/potcal/limits.py"], ["tests/test_limits.py"]),
+    # potcal drop's named models and the settings they give a drop (issue 37), against the configuration files
+    "presets": (["src/potcal/model/presets.py"], ["tests/dem/test_presets.py"]),
+    # the parameter table, its conversion to SI and the typed parameter set PotModel (issue 37)
+    # the step for one drop of potcal drop, and the model check it shares with the workflow's (issue 37)
+    "timestep_point": (["src/potcal/timestep.py"], ["tests/test_timestep.py", "tests/dem/test_presets.py"]),
+    "params": (["src/potcal/model/params.py"], ["tests/test_params.py", "tests/dem/test_drop.py",
+                                               "tests/dem/test_plastic_viscous.py::test_drop_optional_parameters_validated"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
@@ -172,6 +179,7 @@ FUNCTIONS = {"analyse": ["analyse"],
                                 "measured_means", "model_scatter", "stage_inputs", "extension_candidate",
                                 "speed_exponent", "heldout_rmse", "heldout_gain", "extension_table",
                                 "extension_account", "emulator_check", "_jsonable"]}
+FUNCTIONS["timestep_point"] = ["check_model", "study_ranges", "resolve", "resolve_for_point"]
 FUNCTIONS["calibration"] = ["pair_distances", "_between", "fit_formation_distance", "count_curve",
                              "fit_unloading_ratio", "unloading_ratio_interval", "restitution_target",
                              "check_fit_settings", "fits_wanted", "resolve_yield_pressure", "with_fits",

@@ -82,7 +82,7 @@ def test_fit_records_are_checked(tmp_path):
     with pytest.raises(ScenarioError, match="holds no fit record"):
         read_fits(tmp_path)
     (tmp_path / "unloading_ratio.json").write_text(json.dumps({"key": "bond_count", "value": 3}))
-    with pytest.raises(ScenarioError, match="unloading_ratio.json: expected the workflow's fit record"):
+    with pytest.raises(ScenarioError, match="unloading_ratio.json: expected the workflow's fit record.*got KeyError"):
         read_fits(tmp_path)
     (tmp_path / "unloading_ratio.json").write_text(json.dumps({"key": "bond_unloading_stiffness_ratio",
                                                                "value": "x"}))
@@ -98,8 +98,14 @@ def test_the_formation_distance_is_fitted_on_the_pot_to_the_count(tmp_path_facto
     s = cli_settings("edem_like", {"bond_count": 200}, PAPER, pot_dir=d)
     dist = pair_distances(x, radius, 201)
     assert dist[199] < s["bond_formation_distance_mm"] * 1e-3 < dist[200]      # exactly 200 pairs below it
-    with pytest.raises(ScenarioError, match="--bond-count 42027: .*--bond-formation-distance-mm"):
+    with pytest.raises(ScenarioError, match="--bond-count 42027: .*--bond-formation-distance-mm, or --fits with "
+                                            "the workflow's fit records$"):
         cli_settings("edem_like", {}, PAPER, pot_dir=d)                       # a coarse pot has no 42027 pairs
+    # a count given over the workflow's fitted distance: the distance is fitted again, on this pot, to the count
+    fits = tmp_path_factory.mktemp("fits")
+    (fits / "bond_formation.json").write_text(json.dumps({"key": "bond_formation_distance_mm", "value": 9.0}))
+    again = cli_settings("edem_like", {"bond_count": 200}, PAPER, pot_dir=d, fits_dir=fits)
+    assert again["bond_formation_distance_mm"] == s["bond_formation_distance_mm"] and again["bond_count"] == 200
 
 
 def test_pot_settings_read_the_packing(tmp_path_factory, tmp_path):
