@@ -47,6 +47,10 @@ KERNELS = {
                                                  "tests/dem/test_rolling_friction.py",
                                                  "tests/dem/test_plastic_viscous.py", "tests/dem/test_chung_ooi.py"]),
     "integrator": ("src/dem/integrator.py", ["tests/dem/test_integrator.py", "tests/dem/test_dynamics.py"]),
+    # the step kernel and its grouped state (issue 37): the chunked sums, the Verlet check, the wall peak, a drop
+    "engine": ("src/dem/engine.py", ["tests/dem/test_chunks.py", "tests/dem/test_neighbour_shift.py",
+                                     "tests/dem/test_dynamics.py", "tests/dem/test_run_loop.py",
+                                     "tests/dem/test_save_grid.py"]),
 }
 
 SWAP_BINOP = {ast.Add: ("+", "-"), ast.Sub: ("-", "+"), ast.Mult: ("*", "/"), ast.Div: ("/", "*")}

@@ -79,3 +79,48 @@ def test_progress_sees_every_observation_and_logs_the_runs_last_line(caplog):
     assert lines[0].startswith("drop test: step 20, simulated 0.002 s")
     assert lines[-1].startswith("drop test: 40 steps, simulated 0.004 s,") and lines[-1].endswith("; peak force 1.5 N")
     assert len(lines) == 3          # two observations (steps 20, 40) and the last line
+
+
+def test_the_first_bad_particle_is_named_with_what_failed():
+    """engine._first_bad, which names the particle of a failed step: the first one not finite, or moving more
+    than its radius in one step (|v| dt > r), in particle order; none found: (not finite, -1)."""
+    import numpy as np
+    from dem.engine import STATUS_NOT_FINITE, STATUS_TOO_FAST, _first_bad
+    n, r, dt = 6, 1e-3, 1e-3
+    x, v, w = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    radius = np.full(n, r)
+    v[2, 1] = 0.5            # |v| dt = 0.5 r: fine, though |v|^2 > r^2
+    v[4, 0] = 2.0            # |v| dt = 2 r: too fast
+    assert _first_bad(x, v, w, radius, dt) == (STATUS_TOO_FAST, 4)
+    x[5, 2] = np.nan
+    assert _first_bad(x, v, w, radius, dt) == (STATUS_TOO_FAST, 4)     # the first in order
+    v[4, 0] = 0.0
+    assert _first_bad(x, v, w, radius, dt) == (STATUS_NOT_FINITE, 5)
+    x[5, 2] = 0.0
+    assert _first_bad(x, v, w, radius, dt) == (STATUS_NOT_FINITE, -1)
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_moving_wall_s_work_is_the_energy_it_gives(axis):
+    """A plane wall moving at u along its normal (each axis in turn) strikes a sphere at rest (no gravity, e = 1):
+    the sphere leaves at 2u, and the work the wall did on it (sim.work, the integral of F . u over the
+    contact) is its kinetic energy, 2 m u^2."""
+    import numpy as np
+    from dem_helpers import base_scenario, simulation
+    u, r = 0.2, 0.01
+    normal = [0.0, 0.0, 0.0]
+    normal[axis] = 1.0
+    velocity = [0.0, 0.0, 0.0]
+    velocity[axis] = u
+    point = [0.0, 0.0, 0.0]
+    point[axis] = -1.0001 * r
+    sc, sim = simulation(base_scenario(walls=[{"name": "w", "point": point, "normal": normal, "velocity": velocity,
+                                               "material": "b"}]))
+    for _ in range(400):
+        sim.run_steps(100)
+        if sim.v[0, axis] > 1.9 * u and sim.wall_overlap[0, 0] == 0.0:
+            break
+    m = float(sim.mass[0])
+    assert sim.v[0, axis] == pytest.approx(2 * u, rel=1e-3)
+    assert float(sim.work[0]) == pytest.approx(0.5 * m * float(np.sum(sim.v[0] ** 2)), rel=1e-3)
+    assert float(sim.work[0]) == pytest.approx(2 * m * u * u, rel=2e-3)
