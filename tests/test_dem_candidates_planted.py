@@ -44,19 +44,7 @@ def _truth(pots, seed, physical=None, measurement=None):
     forces scaled as one (potcal.discrepancy.dem_candidates.scaled_contacts) so that the mat reads at the
     calibration height what the pot's force is there: on this coarse pot, whose force hardly depends on X9, a
     short pulse read at 25-100 Hz loses more of its peak than X9 can recalibrate."""
-    params = dict(PARAMS, **({physical[0].parameter: physical[1]} if physical else {}))
-    model = dc.Model(params, SETTINGS, pots[seed], HEIGHTS, HEIGHTS[CAL], 1.0, 1.0)
-    forces, contacts, e_cal = [], {}, None
-    for h in HEIGHTS:
-        f, e, c, _ = dc._drop(model, params, h)
-        forces.append(f)
-        contacts[h] = c
-        if h == HEIGHTS[CAL]:
-            e_cal = e
-    if measurement:
-        read = dc.measurement_points(measurement[0], [measurement[1]], contacts, HEIGHTS[CAL], forces[CAL])[0]
-        forces = [read["force_N"][f"{h:g}"] for h in HEIGHTS]
-    return np.array(forces), e_cal
+    return dc.planted_truth(PARAMS, SETTINGS, pots[seed], HEIGHTS, CAL, physical, measurement)
 
 
 def _blind_stage(pots, y, e_target, se=SE, n_grid=3):

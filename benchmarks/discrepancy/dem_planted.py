@@ -86,25 +86,11 @@ def largest_effects(results: Path, se_by_height):
 
 def truth(model_params, settings, packing, heights, cal, case):
     """The planted pot's mean force per height (as the mat would read it) and its rebound at the calibration
-    height."""
+    height (:func:`potcal.discrepancy.dem_candidates.planted_truth`)."""
     from potcal.discrepancy import dem_candidates as dc
-    params = dict(model_params)
-    if "physical" in case:
-        name, value = case["physical"]
-        params[dc.BY_NAME[name].parameter] = value
-    model = dc.Model(params, settings, packing, heights, heights[cal], 1.0, 1.0)
-    forces, contacts, e_cal = [], {}, None
-    for h in heights:
-        f, e, c, _ = dc._drop(model, params, h)
-        forces.append(f)
-        contacts[h] = c
-        if h == heights[cal]:
-            e_cal = e
-    if "measurement" in case:
-        name, value = case["measurement"]
-        read = dc.measurement_points(dc.BY_NAME[name], [value], contacts, heights[cal], forces[cal])[0]
-        forces = [read["force_N"][f"{h:g}"] for h in heights]
-    return np.array(forces), float(e_cal)
+    physical = (dc.BY_NAME[case["physical"][0]], case["physical"][1]) if "physical" in case else None
+    measurement = (dc.BY_NAME[case["measurement"][0]], case["measurement"][1]) if "measurement" in case else None
+    return dc.planted_truth(model_params, settings, packing, heights, cal, physical, measurement)
 
 
 def blind_stage(model_params, settings, packing, heights, cal, y, e_target, s, workers, n_grid=3):

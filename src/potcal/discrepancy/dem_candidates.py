@@ -485,6 +485,28 @@ def not_recalibrated(records, calibration_height_mm):
             for r in records if r.get("recalibrated") is False]
 
 
+def planted_truth(params: dict, settings: dict, packing, heights_mm, calibration, physical=None, measurement=None):
+    """The drops of a pot with an effect planted (the "measured" pot of a planted-in-the-DEM check): (force per
+    height as the mat reads it, restitution at the calibration height, an index into ``heights_mm``).
+    ``physical``: (candidate, value) set in the drop; ``measurement``: (candidate, value) read off the pot's
+    stored plate contacts through the virtual sensor, their forces scaled as one so that the mat reads at the
+    calibration height what the pot's force is there (:func:`measurement_points`)."""
+    params = dict(params, **({physical[0].parameter: physical[1]} if physical else {}))
+    cal_h = heights_mm[calibration]
+    model = Model(params, settings, packing, list(heights_mm), cal_h, 1.0, 1.0)
+    forces, contacts, e_cal = [], {}, None
+    for h in heights_mm:
+        f, e, c, _ = _drop(model, params, h)
+        forces.append(f)
+        contacts[h] = c
+        if h == cal_h:
+            e_cal = e
+    if measurement:
+        read = measurement_points(measurement[0], [measurement[1]], contacts, cal_h, forces[calibration])[0]
+        forces = [read["force_N"][f"{h:g}"] for h in heights_mm]
+    return np.array(forces), float(e_cal)
+
+
 # ----------------------------------------------------------------------------- the stage
 def measured_means(raw_dir, specimen="pot", assumed_trial_cv=0.056):
     """Per measured height (mm, increasing) of ``specimen``: the geometric mean force (N) and the standard
