@@ -170,6 +170,16 @@ MODULES = {
     "timestep_point": (["src/potcal/timestep.py"], ["tests/test_timestep.py", "tests/dem/test_presets.py"]),
     "params": (["src/potcal/model/params.py"], ["tests/test_params.py", "tests/dem/test_drop.py",
                                                "tests/dem/test_plastic_viscous.py::test_drop_optional_parameters_validated"]),
+    # the engine's scenario reader (issue 38): SI values, each bad key named with its line, the particle file's
+    # rules, overlaps, the mapping and array forms alike, and arbitrary malformed scenarios (hypothesis)
+    "scenario": (["src/dem/scenario.py"], ["tests/dem/test_scenario_input.py", "tests/dem/test_scenario_messages.py",
+                                           "tests/test_malformed_inputs.py::test_scenario_parses_or_names_the_key",
+                                           "tests/test_malformed_inputs.py::test_scenario_yaml_text_reads_or_names_the_file"]),
+    # the explicit step's stability limits against their formulas worked out by hand (approach speed, the stiffest
+    # contact with and without Kuwabara-Kono damping, each bond mode), and the refusal of a step above them
+    "stability": (["src/dem/stability.py"], ["tests/dem/test_stability.py",
+                                             "tests/dem/test_scenario_input.py::test_time_step_above_stability_limit_refused",
+                                             "tests/dem/test_plastic_viscous.py::test_kk_lowers_the_stability_limit"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
