@@ -55,6 +55,8 @@ discrepancy:                  # beyond the paper: what the calibrated model gets
   seed: 0
   dem_candidates: true        # the candidates run in the DEM itself on one packing (about 80 drops)
   dem_design_points: 3        # design points per candidate over its physical range
+  dem_measurement_design_points: 17   # design points per measurement candidate (no drops)
+  dem_refinement_rounds: 3    # rounds of design points added where the physical candidates' fits land
 
 target:
   specimen: pot

@@ -350,3 +350,161 @@ def test_a_planted_pair_is_fitted_on_log_ranges():
     assert abs(math.log(pair["theta"][1] / planted[1])) < math.log(1.5)
     single = next(r for r in rows if r["candidate"] == "A")
     assert "heldout_log_density" in single and single["dof"] == 2
+
+
+# ----------------------------------------------------------------------------- flat ends and the refined design
+PLATE = dc.BY_NAME["plate_yield_pressure"]
+W = np.array([0.2, 1.0, 1.0, 0.0])            # a plate limit's effect: most at 150-250 mm, none at calibration
+
+
+def _saturating(theta, knee=0.5):
+    """ln F of a limit that stops acting above ``knee`` (as a plate limit above every contact's pressure does):
+    rising with ln theta from the range's bottom up to the knee, flat beyond."""
+    return BASE + 0.3 * min(math.log(theta / PLATE.lower) / math.log(knee / PLATE.lower), 1.0) * W
+
+
+def _result(grid, fun=_saturating):
+    return dc.CandidateResult(PLATE.name, list(grid), np.array([fun(t) for t in grid]), True)
+
+
+def test_a_flat_end_of_the_design_is_found_from_the_points_that_agree():
+    """The flat stretch at an end: the innermost point within 0.1 standard errors of the end's at every height."""
+    res = _result([0.03, 0.1, 0.3, 0.6, 0.8, 1.0])
+    assert dc.plateau(res, S, -1) == 3                      # 0.6, 0.8 and 1.0 agree; 0.3 does not
+    assert dc.plateau(res, S, 0) == 0                       # the lower end rises at once
+    # a difference just over the tolerance at one height ends the stretch
+    v = res.log_force.copy()
+    v[3, 1] += 0.11 * S[1]
+    assert dc.plateau(dc.CandidateResult(PLATE.name, res.grid, v, True), S, -1) == 4
+    v[3, 1] -= 0.02 * S[1]
+    assert dc.plateau(dc.CandidateResult(PLATE.name, res.grid, v, True), S, -1) == 3
+
+
+def test_a_fit_on_a_flat_end_is_a_bound_not_an_implausible_value():
+    """At the upper edge of a design whose last points agree, the fit is the interval of the flat stretch; at an
+    edge where the response still changes, the fit is pressed against the range (implausible); inside, neither."""
+    flat = _result([0.03, 0.17, 0.6, 1.0])
+    assert dc.range_edge(1.0, flat, S) == (False, [0.6, 1.0])
+    rising = _result([0.03, 0.17, 0.41, 1.0], fun=lambda t: _saturating(t, knee=2.0))
+    assert dc.range_edge(1.0, rising, S) == (True, None)
+    assert dc.range_edge(0.03, flat, S) == (True, None)      # the lower end rises
+    assert dc.range_edge(0.3, flat, S) == (False, None)
+    # a decreasing response flat at the bottom: the bound is the lower stretch
+    low_flat = dc.CandidateResult(PLATE.name, [0.03, 0.1, 0.3, 1.0],
+                                  np.array([BASE, BASE, BASE - 0.2 * W, BASE - 0.4 * W]), True)
+    assert dc.range_edge(0.03, low_flat, S) == (False, [0.03, 0.1])
+
+
+def test_the_next_design_point_is_where_the_fit_rests_on_interpolation():
+    res = _result([0.03, 0.17, 1.0])
+    # a fit between distant points: dropped there
+    assert dc.next_point(res, 0.4, S) == pytest.approx(0.4)
+    # on an interior design point (within 2 % of the range in ln theta): nothing new
+    assert dc.next_point(res, 0.17 * math.exp(0.01 * math.log(1 / 0.03)), S) is None
+    # at the upper end, whose neighbour responds differently: halfway (in ln theta) to the neighbour
+    assert dc.next_point(res, 1.0, S) == pytest.approx(math.sqrt(0.17))
+    assert dc.next_point(res, 0.03, S) == pytest.approx(math.sqrt(0.03 * 0.17))
+    # at an end already flat to its neighbour: a bound, nothing new
+    assert dc.next_point(_result([0.03, 0.17, 0.7, 1.0]), 1.0, S) is None
+    # a linear range: halfway in theta
+    lin = dc.CandidateResult(PLATE.name, [0.0, 1.0, 2.0], np.array([BASE, BASE + 0.1 * W, BASE + 0.2 * W]), False)
+    assert dc.next_point(lin, 2.0, S) == pytest.approx(1.5)
+
+
+def test_only_the_physical_candidates_with_evidence_are_refined():
+    res = {PLATE.name: _result([0.03, 0.17, 1.0]), "bond_crushing": _result([0.002, 0.02, 0.2]),
+           "sensor_scan_rate": dc.CandidateResult("sensor_scan_rate", [10.0, 20.0, 40.0], np.array([BASE] * 3), True),
+           "bond_damage": _result([0.003, 0.013, 0.06])}
+    rows = [{"candidate": "sensor_scan_rate+plate_yield_pressure", "theta": [20.0, 0.5], "evidence_nats": 30.0},
+            {"candidate": "plate_yield_pressure", "theta": 0.3, "evidence_nats": 25.0},
+            {"candidate": "sensor_scan_rate", "theta": 14.0, "evidence_nats": 20.0},
+            {"candidate": "bond_crushing", "theta": 0.007, "evidence_nats": 10.0},
+            {"candidate": "bond_damage", "theta": 0.006, "evidence_nats": 9.0}]
+    # the plate at its fit in its best row (the pair's), not the single's; the measurement candidate never; at
+    # most two candidates
+    assert dc.refinement_points(rows, res, S, 4.6) == [(PLATE.name, 0.5), ("bond_crushing", 0.007)]
+    assert dc.refinement_points(rows, res, S, 4.6, max_candidates=1) == [(PLATE.name, 0.5)]
+    # below the threshold: none
+    assert dc.refinement_points(rows, res, S, 40.0) == []
+    assert dc.refinement_points(rows[3:], res, S, 9.5) == [("bond_crushing", 0.007)]
+
+
+def _stub_stage(monkeypatch, truth, se=0.03, rounds=3):
+    """design_and_score with the drops replaced by the saturating response (exact at every design value)."""
+    def point(job):
+        f = np.exp(_saturating(job["theta"]))
+        return {"candidate": job["candidate"], "theta": float(job["theta"]), "X9": 1.0, "u": None,
+                "recalibration_drops": 1, "recalibrated": True,
+                "force_N": {f"{h:g}": float(v) for h, v in zip(HEIGHTS, f)}, "restitution": {}}
+    monkeypatch.setattr(dc, "physical_point", point)
+    monkeypatch.setattr(dc, "baseline_jacobian", lambda model, mapper=map: [[1.0, 0.0], [0.0, 1.0]])
+    model = dc.Model({}, {}, "", HEIGHTS, HEIGHTS[CAL], 1.0, 1.0)
+    s = np.full(4, se)
+    y = np.exp(_saturating(truth))
+    return dc.design_and_score(model, {}, y, s, CAL, BASE, (PLATE,), n_grid=3, refinement_rounds=rounds)
+
+
+def test_the_refined_design_finds_a_limit_that_has_stopped_acting(monkeypatch):
+    """Data made by the limit at 0.8 MPa, above its knee (0.5): on the first design (0.03, 0.17, 1) the fit is at
+    the range's edge, which would not be named; refined towards the edge, the design finds the response flat
+    there and names the limit with its bound."""
+    first = _stub_stage(monkeypatch, 0.8, rounds=0)
+    assert first["rows"][0]["theta_at_range_edge"] and not first["rows"][0]["named_if_best"]
+    d = _stub_stage(monkeypatch, 0.8)
+    verdict = dc.name_cause(d["rows"], d["baseline"])
+    assert verdict["verdict"] == "named" and verdict["cause"] == PLATE.name
+    low, high = verdict["theta_bound"]
+    assert 0.5 <= low < 0.8 and high == 1.0
+    assert d["rounds"] == 2 and sorted({r["design_round"] for r in d["records"]}) == [0, 1, 2]
+
+
+def test_the_refined_design_recovers_a_limit_inside_its_knee(monkeypatch):
+    """Data made at 0.3 MPa, on the rising part: interpolation between 0.17 and 1 misplaces it; the refined
+    design, dropped where the fit lands, recovers it within 5 %."""
+    first = _stub_stage(monkeypatch, 0.3, rounds=0)
+    assert abs(math.log(first["rows"][0]["theta"] / 0.3)) > math.log(1.05)
+    d = _stub_stage(monkeypatch, 0.3)
+    assert abs(math.log(d["rows"][0]["theta"] / 0.3)) < math.log(1.05)
+    assert 1 <= d["rounds"] <= 3
+
+
+def test_nothing_to_refine_where_nothing_is_found(monkeypatch):
+    """Data that are the baseline (the limit below its effect's reach at the range's bottom): no evidence, no
+    refinement drops."""
+    d = _stub_stage(monkeypatch, PLATE.lower)
+    assert d["rounds"] == 0 and len(d["records"]) == 3
+
+
+def _pair_results():
+    grid = (0.001, 0.03, 1.0)
+    fa = lambda t: 0.3 * math.log(t / 0.001) / math.log(1000.0)      # noqa: E731
+    fb = lambda t: -0.2 * math.log(t / 0.001) / math.log(1000.0)     # noqa: E731
+    w_a, w_b = np.array([1.0, 2 / 3, 1 / 3, 0.0]), np.array([0.0, 1.0, 1.0, 0.0])
+    return {"A": dc.CandidateResult("A", list(grid), np.array([BASE + fa(t) * w_a for t in grid]), True),
+            "B": dc.CandidateResult("B", list(grid), np.array([BASE + fb(t) * w_b for t in grid]), True)}
+
+
+def _made_by(res, ta, tb):
+    grid = res["A"].grid
+    return np.exp(dc.interpolate(grid, res["A"].log_force, ta, True)
+                  + dc.interpolate(grid, res["B"].log_force, tb, True) - BASE)
+
+
+def test_a_pair_is_named_only_where_its_second_cause_earns_its_own_evidence():
+    """Data made by A alone, plus a deviation at one height that B can absorb by a little: the pair scores
+    above A but by less than the threshold, so A alone is named. Data made by A and B, each clear: the pair is
+    named, having beaten each half by more than the threshold."""
+    res = _pair_results()
+    y = _made_by(res, 0.01, 0.0012) * np.exp(np.array([0.0, -0.5, -0.3, 0.0]) * S)
+    rows, base = dc.score(res, BASE, y, S, CAL)
+    by = {r["candidate"]: r for r in rows}
+    pair = by["A+B"]
+    assert pair["evidence_nats"] > by["A"]["evidence_nats"]                  # the pair scores higher ...
+    assert 0 < pair["gain_over_best_half_nats"] < math.log(100.0)           # ... but not by the threshold
+    assert not pair["named_if_best"] and by["A"]["named_if_best"]
+    assert dc.name_cause(rows, base)["cause"] == "A"
+    y2 = _made_by(res, 0.01, 0.1)
+    rows2, base2 = dc.score(res, BASE, y2, S, CAL)
+    by2 = {r["candidate"]: r for r in rows2}
+    assert by2["A+B"]["gain_over_best_half_nats"] >= math.log(100.0)
+    assert dc.name_cause(rows2, base2)["cause"] == "A+B"

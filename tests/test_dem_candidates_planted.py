@@ -59,11 +59,9 @@ def _blind_stage(pots, y, e_target, se=SE, n_grid=3):
         f, _, c, _ = dc._drop(model, calibrated, h)
         base.append(f)
         contacts[h] = c
-    records, _ = dc.evaluate_design(model, contacts, CANDS, n_grid=n_grid)
-    results = dc.results_from_records(records, HEIGHTS)
     s = np.full(len(HEIGHTS), se)
-    rows, baseline = dc.score(results, np.log(base), y, s, CAL)
-    return dc.name_cause(rows, baseline), rows
+    d = dc.design_and_score(model, contacts, y, s, CAL, np.log(base), CANDS, n_grid=n_grid, n_grid_measurement=17)
+    return dc.name_cause(d["rows"], d["baseline"]), d["rows"]
 
 
 NOISE = np.array([0.7, -0.5, 0.3, 0.0])     # in standard errors: one fixed draw, within the errors

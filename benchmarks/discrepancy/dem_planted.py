@@ -93,7 +93,8 @@ def truth(model_params, settings, packing, heights, cal, case):
     return dc.planted_truth(model_params, settings, packing, heights, cal, physical, measurement)
 
 
-def blind_stage(model_params, settings, packing, heights, cal, y, e_target, s, workers, n_grid=3):
+def blind_stage(model_params, settings, packing, heights, cal, y, e_target, s, workers, n_grid=3,
+                n_grid_measurement=17, refinement_rounds=3):
     """The stage as the workflow runs it, told only the data set's means and rebound."""
     from potcal.discrepancy import dem_candidates as dc
     model = dc.Model(dict(model_params), settings, packing, heights, heights[cal], float(y[cal]), float(e_target))
@@ -105,9 +106,10 @@ def blind_stage(model_params, settings, packing, heights, cal, y, e_target, s, w
         f, _, c, _ = dc._drop(model, calibrated, h)
         base.append(f)
         contacts[h] = c
-    records, _ = dc.evaluate_design(model, contacts, dc.CANDIDATES, n_grid=n_grid, workers=workers)
-    rows, baseline = dc.score(dc.results_from_records(records, heights), np.log(base), y, s, cal)
-    return dc.name_cause(rows, baseline), rows
+    d = dc.design_and_score(model, contacts, y, s, cal, np.log(base), dc.CANDIDATES, n_grid=n_grid,
+                            n_grid_measurement=n_grid_measurement, refinement_rounds=refinement_rounds,
+                            workers=workers)
+    return dict(dc.name_cause(d["rows"], d["baseline"]), refinement_rounds=d["rounds"]), d["rows"]
 
 
 def expected(case):
@@ -133,7 +135,9 @@ def main(argv=None):
     cal = int(np.argmin([abs(h - cfg["target"]["drop_height_mm"]) for h in heights]))
     effects = largest_effects(results, se)
     n_grid = a.design_points or int(cfg["discrepancy"]["dem_design_points"])
-    report = {"design_points": n_grid, "heights_mm": heights, "log_standard_error": se.tolist(), "detectable_in_se": DETECTABLE_SE,
+    n_meas = int(cfg["discrepancy"]["dem_measurement_design_points"])
+    rounds = int(cfg["discrepancy"]["dem_refinement_rounds"])
+    report = {"design_points": n_grid, "measurement_design_points": n_meas, "refinement_rounds": rounds, "heights_mm": heights, "log_standard_error": se.tolist(), "detectable_in_se": DETECTABLE_SE,
               "largest_effect_in_se": effects,
               "not_plantable": sorted(n for n, v in effects.items() if v < DETECTABLE_SE),
               "cases": {}, "machine": f"{platform.machine()}, {os.cpu_count()} cores"}
@@ -146,13 +150,15 @@ def main(argv=None):
             z = np.random.default_rng(1000 + k).standard_normal(len(heights))
             y = y_true * np.exp(se * z)
             verdict, rows = blind_stage(params, settings, packings[1], heights, cal, y, e_true, se, a.workers,
-                                        n_grid)
+                                        n_grid, n_meas, rounds)
             named = verdict.get("cause") if verdict["verdict"] == "named" else None
             ok = (named is None) if expected(case) is None else (named == expected(case))
             runs.append({"dataset": k, "verdict": verdict["verdict"], "named": named,
-                         "theta": verdict.get("theta"), "evidence_nats": verdict.get("evidence_nats"),
+                         "theta": verdict.get("theta"), "theta_bound": verdict.get("theta_bound"),
+                         "refinement_rounds": verdict["refinement_rounds"],
+                         "evidence_nats": verdict.get("evidence_nats"),
                          "nearest": verdict.get("nearest"), "correct": ok,
-                         "best": [{k: r.get(k) for k in ("candidate", "theta", "theta_at_range_edge", "evidence_nats",
+                         "best": [{k: r.get(k) for k in ("candidate", "theta", "theta_at_range_edge", "theta_bound", "evidence_nats",
                                                           "chi2", "dof", "gof_p", "named_if_best")} for r in rows[:3]]})
             print(f"{name} #{k}: {verdict['verdict']} {named or ''} (nearest {verdict.get('nearest')}); "
                   f"{'correct' if ok else 'WRONG'}; {time.perf_counter() - t0:.0f} s", flush=True)

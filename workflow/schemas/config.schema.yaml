@@ -260,7 +260,7 @@ properties:
   discrepancy:
     type: object
     description: The discrepancy stage (DEM mode) - what the calibrated model gets wrong and which candidate mechanism explains it.
-    default: {emulator: dem, threshold_nats: 4.60517, threshold_misfit_nats: 0.0, ambiguity_nats: 2.302585, gof_alpha: 0.001, assumed_trial_cv: 0.056, bootstrap: 2000, seed: 0, dem_candidates: true, dem_design_points: 3}
+    default: {emulator: dem, threshold_nats: 4.60517, threshold_misfit_nats: 0.0, ambiguity_nats: 2.302585, gof_alpha: 0.001, assumed_trial_cv: 0.056, bootstrap: 2000, seed: 0, dem_candidates: true, dem_design_points: 3, dem_measurement_design_points: 17, dem_refinement_rounds: 3}
     additionalProperties: false
     properties:
       emulator:
@@ -309,7 +309,19 @@ properties:
         type: integer
         minimum: 2
         maximum: 9
-        description: Design points per candidate over its physical range (log-spaced where the range spans decades).
+        description: Design points per physical candidate over its physical range (log-spaced where the range spans decades).
+        default: 3
+      dem_measurement_design_points:
+        type: integer
+        minimum: 2
+        maximum: 65
+        description: Design points per measurement candidate (read off the stored plate contacts, no drops, so a dense grid costs little; the scan rate's reading is not monotonic in the interval).
+        default: 17
+      dem_refinement_rounds:
+        type: integer
+        minimum: 0
+        maximum: 6
+        description: "Rounds of refinement of the physical candidates' designs: after each scoring, the (at most two) physical candidates with evidence are dropped again at their fitted parameter, or halfway to the range edge their fit sits at, and scored again; 0 keeps the first design."
         default: 3
   target:
     type: object

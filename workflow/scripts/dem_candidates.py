@@ -19,7 +19,8 @@ def step(sm):
         settings, sm.params.raw_dir, target,
         float(sm.params.target_drop_height_mm), out, threshold_nats=s["threshold_nats"], gof_alpha=s["gof_alpha"],
         assumed_trial_cv=s["assumed_trial_cv"], n_grid=int(s["dem_design_points"]), workers=sm.threads,
-        emulator=sm.input.emulator)
+        n_grid_measurement=int(s["dem_measurement_design_points"]),
+        refinement_rounds=int(s["dem_refinement_rounds"]), emulator=sm.input.emulator)
     dem_candidates.figure(out["design"], verdict, sm.output.figure)
 
 

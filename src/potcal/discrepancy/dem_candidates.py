@@ -11,17 +11,23 @@ sqrt(n), or the assumed trial CV where the sheets do not measure it) and the mod
 replicate packings' spread).  Held out: each height other than the calibration height is predicted by the
 theta fitted to the others (least squares in ln F); its score is the log predictive density there.  The
 evidence for c is its summed held-out log density minus the baseline's, less ln(N)/2 for the parameter.
-A candidate whose fit lies at the edge of its physical range is reported as implausible and not named.
-Pairs are scored on the sum of the two candidates' effects on ln F (additive in log force; labelled so).
+A candidate whose fit lies at the edge of its physical range is reported as implausible and not named,
+unless its response is flat there (the mechanism no longer acts: a plate limit above every contact's
+pressure), where the fit is a bound, not a value (:func:`range_edge`).  The design is refined where the fits
+land: the physical candidates with evidence are dropped again at their fitted parameter (or halfway to the
+edge they sit at) and scored again (:func:`refinement_points`), so that a fit does not rest on interpolation
+between distant points.  Pairs are scored on the sum of the two candidates' effects on ln F (additive in log
+force; labelled so), and named only where the pair beats each of its halves alone by the threshold.
 
-``CANDIDATES`` lists them; :func:`evaluate_design` drops the design; :func:`score` ranks them;
-:func:`name_cause` gives the verdict.
+``CANDIDATES`` lists them; :func:`design_and_score` drops the design, refines it and scores it (:func:`score`
+ranks them); :func:`name_cause` gives the verdict.
 """
 from __future__ import annotations
 
 import itertools
 import json
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -181,10 +187,10 @@ def score(results: dict, baseline_log_force, y, s, calibration, threshold_nats=m
     for name, r in results.items():
         total, dens, pred, thetas = held_out(r.grid, r.log_force, y, s, calibration, r.log_scale)
         th_all, chi2 = fit_theta(r.grid, r.log_force, y, s, np.isin(np.arange(len(y)), others), r.log_scale)
-        edge = _at_edge(th_all, r.grid, r.log_scale)
+        edge, bound = range_edge(th_all, r, s)
         dof = max(len(others) - 1, 1)
-        rows.append({"candidate": name, "kind": BY_NAME[name].kind if name in BY_NAME else "pair",
-                     "theta": th_all, "theta_at_range_edge": edge, "chi2": chi2, "dof": dof,
+        rows.append({"candidate": name, "kind": BY_NAME[name].kind if name in BY_NAME else "single",
+                     "theta": th_all, "theta_at_range_edge": edge, "theta_bound": bound, "chi2": chi2, "dof": dof,
                      "gof_p": float(stats.chi2.sf(chi2, dof)), "heldout_log_density": total,
                      "evidence_nats": total - base_dens - penalty,
                      "heldout_prediction_N": {str(k): float(pred[k]) for k in others},
@@ -194,9 +200,15 @@ def score(results: dict, baseline_log_force, y, s, calibration, threshold_nats=m
     for a, b in itertools.combinations(names, 2):
         rows.append(_pair_row(results[a], results[b], base, y, s, base_dens, penalty, others))
     rows.sort(key=lambda r: -r["evidence_nats"])
+    single = {r["candidate"]: r["evidence_nats"] for r in rows if r["kind"] != "pair"}
     for r in rows:
         r["passes_gof"] = bool(r["gof_p"] >= alpha)
-        r["named_if_best"] = bool(r["evidence_nats"] >= threshold_nats and r["passes_gof"]
+        # a pair's second cause must earn its own evidence: the pair beats each of its halves alone by the
+        # threshold (nested models: otherwise the pair is one cause and a parameter fitted to noise)
+        if r["kind"] == "pair":
+            r["gain_over_best_half_nats"] = r["evidence_nats"] - max(single[n] for n in r["candidate"].split("+"))
+        earned = r["kind"] != "pair" or r["gain_over_best_half_nats"] >= threshold_nats
+        r["named_if_best"] = bool(r["evidence_nats"] >= threshold_nats and r["passes_gof"] and earned
                                   and not r["theta_at_range_edge"])
     baseline = {"heldout_log_density": base_dens, "chi2": base_chi2, "dof": len(others),
                 "gof_p": float(stats.chi2.sf(base_chi2, len(others)))}
@@ -210,6 +222,48 @@ def _at_edge(theta, grid, log_scale, share=0.02):
     else:
         t, lo, hi = theta, g[0], g[-1]
     return bool(t <= lo + share * (hi - lo) or t >= hi - share * (hi - lo))
+
+
+FLAT_SE = 0.1     # design points whose ln F differ by less than this many standard errors at every height: flat
+
+
+def plateau(result: CandidateResult, s, end: int, flat_se=FLAT_SE):
+    """The design points flat out to one ``end`` of the grid (0: the lower, -1: the upper): the index of the
+    innermost point whose ln F, and every point's beyond it, is within ``flat_se`` standard errors of the end
+    point's at every height (the end's own index where its neighbour already differs)."""
+    v = np.asarray(result.log_force, float)
+    n = len(result.grid)
+    order = range(n) if end == 0 else range(n - 1, -1, -1)
+    ref = v[0] if end == 0 else v[-1]
+    inner = 0 if end == 0 else n - 1
+    for k in order:
+        if np.all(np.abs(v[k] - ref) <= flat_se * np.asarray(s, float)):
+            inner = k
+        else:
+            break
+    return inner
+
+
+def range_edge(theta, result: CandidateResult, s, share=0.02, flat_se=FLAT_SE):
+    """Whether a fitted ``theta`` is held at an edge of the candidate's physical range (implausible: the data
+    want more than the range allows), and the bound it is instead where the response is flat at that edge.
+
+    Where the design points at an end of the range give the same ln F (within ``flat_se`` standard errors at
+    every height: the mechanism no longer acts, as a plate limit above every contact's pressure does not), every
+    value from that flat stretch's inner end to the range's edge fits alike: a fit in that stretch is the
+    interval (the edge and beyond), not a value pressed against a limit.  Returns (False, [low, high]) for a fit
+    in such a stretch, (True, None) for one at an edge where the response still changes, (False, None)
+    otherwise."""
+    g = np.asarray(result.grid, float)
+    gs = np.log(g) if result.log_scale else g
+    t = math.log(theta) if result.log_scale else float(theta)
+    tol = share * (gs[-1] - gs[0])
+    upper, lower = plateau(result, s, -1, flat_se), plateau(result, s, 0, flat_se)
+    if upper < len(g) - 1 and t >= gs[upper] - tol:
+        return False, [float(g[upper]), float(g[-1])]
+    if lower > 0 and t <= gs[lower] + tol:
+        return False, [float(g[0]), float(g[lower])]
+    return _at_edge(theta, result.grid, result.log_scale, share), None
 
 
 def _pair_row(ra, rb, base, y, s, base_dens, penalty, others, n_grid=25):
@@ -238,8 +292,10 @@ def _pair_row(ra, rb, base, y, s, base_dens, penalty, others, n_grid=25):
     (ta, tb, _), chi2 = best(mask)
     from scipy import stats
     dof = max(len(others) - 2, 1)
+    (edge_a, bound_a), (edge_b, bound_b) = range_edge(ta, ra, s), range_edge(tb, rb, s)
     return {"candidate": f"{ra.name}+{rb.name}", "kind": "pair", "theta": [ta, tb],
-            "theta_at_range_edge": _at_edge(ta, ra.grid, ra.log_scale) or _at_edge(tb, rb.grid, rb.log_scale),
+            "theta_at_range_edge": edge_a or edge_b,
+            "theta_bound": [bound_a, bound_b] if bound_a or bound_b else None,
             "chi2": chi2, "dof": dof, "gof_p": float(stats.chi2.sf(chi2, dof)), "heldout_log_density": total,
             "evidence_nats": total - base_dens - 2.0 * penalty, "approximation": "effects added in ln F"}
 
@@ -251,7 +307,7 @@ def name_cause(rows, baseline, alpha=0.001):
     if nameable:
         best = nameable[0]
         return {"verdict": "named", "cause": best["candidate"], "evidence_nats": best["evidence_nats"],
-                "theta": best["theta"], "nearest": best["candidate"]}
+                "theta": best["theta"], "theta_bound": best.get("theta_bound"), "nearest": best["candidate"]}
     nearest = rows[0]["candidate"] if rows else None
     if baseline["gof_p"] >= alpha:
         return {"verdict": "none", "cause": "none", "nearest": nearest}
@@ -380,7 +436,7 @@ SCAN_PHASES = 20     # frame phases averaged over for the scan-rate candidate
 def sensor_readings(contacts, candidate, theta):
     """The readings the mat gives of stored plate contacts under a measurement candidate at ``theta``: one per
     frame phase for the scan rate (a trial's reading depends on where its frames fall), else one."""
-    from ..model.sensor import SensorSpec, peak_force_over_phases, read_sensor
+    from ..model.sensor import SensorSpec, peak_force_over_phases
 
     if candidate.name == "sensor_scan_rate":
         return peak_force_over_phases(contacts, scan_rate=1.0e3 / float(theta), n_phases=SCAN_PHASES)[1]
@@ -390,13 +446,58 @@ def sensor_readings(contacts, candidate, theta):
         spec = SensorSpec(sensels_per_cm2=float(theta))
     else:
         raise ValueError(candidate.name)
-    rd = read_sensor(contacts, scan_rate=1.0e5, spec=spec)   # every stored sample: the sensor's limits alone
-    return np.array([float(np.max(rd.force)) if rd.force.size else 0.0])
+    return np.array([clipped_peak_force(contacts, spec)])
 
 
-def sensor_reading(contacts, candidate, theta):
-    """The mean force the mat reads from stored plate contacts under a measurement candidate at ``theta``."""
-    return float(np.mean(sensor_readings(contacts, candidate, theta)))
+_FRAMES: dict = {}       # the mat's unclipped frames of recent contact records (see clipped_peak_force)
+
+
+def _unclipped_frames(contacts, spec):
+    """The mat's sensel pressures (Pa, unclipped) at every stored sample of ``contacts`` (frames at 100 kHz,
+    finer than the records), for the mat geometry of ``spec``; kept for the last few records read, which the
+    design reads again and again at other force levels and limits."""
+    from dataclasses import replace
+
+    from ..model.sensor import read_sensor
+
+    force = contacts["normal_force"] if isinstance(contacts, dict) else None
+    key = (id(force), spec.side, spec.sensels_per_cm2, spec.centre_x, spec.centre_y)
+    hit = _FRAMES.get(key)
+    if hit is not None and hit[0] is force:
+        return hit[1]
+    raw = replace(spec, saturation=math.inf, noise_threshold=0.0, levels=None)
+    frames = read_sensor(contacts, scan_rate=1.0e5, spec=raw, keep_frames=True).frames
+    frames = np.zeros((0, spec.n_side, spec.n_side)) if frames is None or frames.size == 0 else frames
+    if force is not None:
+        if len(_FRAMES) >= 16:
+            _FRAMES.pop(next(iter(_FRAMES)))
+        _FRAMES[key] = (force, frames)     # the array itself kept: its id cannot be reused while cached
+    return frames
+
+
+def clipped_peak_force(contacts, spec, level=1.0):
+    """The largest force the mat ``spec`` reads at any stored sample of ``contacts`` with every contact force
+    times ``level``: each sensel's pressure clipped, thresholded and quantised by the sensor's response
+    (:func:`potcal.model.sensor.sensor_response`), summed over the sensels, times the sensel area."""
+    from ..model.sensor import sensor_response
+
+    frames = _unclipped_frames(contacts, spec)
+    if frames.shape[0] == 0:
+        return 0.0
+    return float(np.max(np.sum(sensor_response(float(level) * frames, spec), axis=(1, 2))) * spec.sensel_area)
+
+
+def sensor_reading(contacts, candidate, theta, level=1.0):
+    """The mean force the mat reads from stored plate contacts, their forces times ``level``
+    (:func:`scaled_contacts`), under a measurement candidate at ``theta``."""
+    from ..model.sensor import SensorSpec
+
+    if candidate.name in ("sensor_saturation", "sensor_sensel_area"):   # the frames read once, then scaled
+        spec = (SensorSpec(saturation=float(theta) * 1e6) if candidate.name == "sensor_saturation"
+                else SensorSpec(sensels_per_cm2=float(theta)))
+        return clipped_peak_force(contacts, spec, level)
+    return float(np.mean(sensor_readings(contacts if level == 1.0 else scaled_contacts(contacts, level),
+                                         candidate, theta)))
 
 
 def reading_scatter(contacts, candidate, theta):
@@ -425,42 +526,122 @@ def measurement_points(candidate, grid, contacts_by_height, calibration_height_m
         lo, hi = 0.05, 20.0
         for _ in range(40):   # the reading grows with the level: bisection in ln(level)
             mid = math.sqrt(lo * hi)
-            if sensor_reading(scaled_contacts(cal, mid), candidate, theta) < force_target_N:
+            if sensor_reading(cal, candidate, theta, mid) < force_target_N:
                 lo = mid
             else:
                 hi = mid
         level = math.sqrt(lo * hi)
         out.append({"candidate": candidate.name, "theta": float(theta), "level": level,
-                    "force_N": {f"{h:g}": sensor_reading(scaled_contacts(c, level), candidate, theta)
+                    "force_N": {f"{h:g}": sensor_reading(c, candidate, theta, level)
                                 for h, c in contacts_by_height.items()},
                     "reading_cv": {f"{h:g}": reading_scatter(c, candidate, theta)
                                    for h, c in contacts_by_height.items()}})
     return out
 
 
-def evaluate_design(model: Model, contacts_by_height: dict, candidates=CANDIDATES, n_grid=3, workers=1):
-    """Every candidate's design: physical ones dropped (each point recalibrated; ``workers`` processes),
-    measurement ones read off the baseline's stored contacts.  Returns (the design's records, the
-    baseline's Jacobian)."""
+@contextmanager
+def _mapper(workers):
+    """``map`` over ``workers`` processes (the built-in map for one).  Every drop runs in the workers, forked
+    before this process starts the engine's OpenMP threads (which do not survive a fork)."""
     from concurrent.futures import ProcessPoolExecutor
 
-    # every drop in the workers: forked before this process starts the engine's OpenMP threads (which do not
-    # survive a fork)
-    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+    if workers <= 1:
+        yield map
+        return
+    pool = ProcessPoolExecutor(max_workers=workers)
     try:
-        mapper = pool.map if pool else map
+        yield pool.map
+    finally:
+        pool.shutdown()
+
+
+def evaluate_design(model: Model, contacts_by_height: dict, candidates=CANDIDATES, n_grid=3, workers=1,
+                    n_grid_measurement=None):
+    """Every candidate's design: physical ones dropped at ``n_grid`` points (each point recalibrated;
+    ``workers`` processes), measurement ones read off the baseline's stored contacts at ``n_grid_measurement``
+    points (default ``n_grid``; no drops, so a dense grid costs little).  Returns (the design's records, the
+    baseline's Jacobian)."""
+    with _mapper(workers) as mapper:
         jac = baseline_jacobian(model, mapper)
         jobs = [{"model": model, "candidate": c.name, "theta": th, "jacobian": jac}
                 for c in candidates if c.kind == "physical" for th in c.grid(n_grid)]
         records = list(mapper(physical_point, jobs))
-    finally:
-        if pool:
-            pool.shutdown()
     for c in candidates:
         if c.kind == "measurement":
-            records += measurement_points(c, c.grid(n_grid), contacts_by_height, model.calibration_height_mm,
-                                          model.force_target_N)
-    return records, jac
+            records += measurement_points(c, c.grid(n_grid_measurement or n_grid), contacts_by_height,
+                                          model.calibration_height_mm, model.force_target_N)
+    return [dict(r, design_round=0) for r in records], jac
+
+
+def next_point(result: CandidateResult, theta, s, share=0.02, flat_se=FLAT_SE):
+    """Where a physical candidate is dropped next, given its fitted ``theta``: at theta itself where no design
+    point lies within ``share`` of the range of it (the fit rests on interpolation); halfway, in the design's
+    scale, between the end point and its neighbour where the fit sits at an end whose neighbour responds
+    differently (is the edge binding, or is the response flat before it?); else None (the fit rests on a
+    design point, or on a flat end: :func:`range_edge`)."""
+    g = np.log(np.asarray(result.grid, float)) if result.log_scale else np.asarray(result.grid, float)
+    t = math.log(theta) if result.log_scale else float(theta)
+    span = g[-1] - g[0]
+    d = np.abs(g - t)
+    k = int(np.argmin(d))
+    if d[k] > share * span:
+        return float(theta)
+    if k in (0, len(g) - 1):
+        nb = 1 if k == 0 else len(g) - 2
+        if abs(g[k] - g[nb]) <= 2.0 * share * span or plateau(result, s, 0 if k == 0 else -1, flat_se) != k:
+            return None
+        mid = 0.5 * (g[k] + g[nb])
+        return float(math.exp(mid)) if result.log_scale else float(mid)
+    return None
+
+
+def refinement_points(rows, results: dict, s, threshold_nats, max_candidates=2):
+    """The next design points of the physical candidates whose fits can decide the verdict: those in the scored
+    rows (singles and pairs, best first) with at least ``threshold_nats`` of evidence, the first
+    ``max_candidates`` of them, each at :func:`next_point` of its fit in its best row.  Returns
+    [(candidate, theta)]."""
+    seen, out = [], []
+    for r in rows:
+        if r["evidence_nats"] < threshold_nats:
+            break
+        names = r["candidate"].split("+")
+        thetas = list(r["theta"]) if len(names) > 1 else [r["theta"]]
+        for name, theta in zip(names, thetas):
+            if name in seen or name not in results or getattr(BY_NAME.get(name), "kind", None) != "physical":
+                continue
+            seen.append(name)
+            point = next_point(results[name], theta, s)
+            if point is not None:
+                out.append((name, point))
+            if len(seen) == max_candidates:
+                return out
+    return out
+
+
+def design_and_score(model: Model, contacts_by_height: dict, y, s, calibration, baseline_log_force,
+                     candidates=CANDIDATES, n_grid=3, n_grid_measurement=None, refinement_rounds=3,
+                     threshold_nats=math.log(100.0), alpha=0.001, workers=1):
+    """The stage's design and its scores: :func:`evaluate_design`, scored (:func:`score`), then up to
+    ``refinement_rounds`` rounds of :func:`refinement_points` dropped and scored again, until no fit that
+    matters rests on interpolation.  Returns {records, results, rows, baseline, jacobian, rounds}."""
+    records, jac = evaluate_design(model, contacts_by_height, candidates, n_grid=n_grid, workers=workers,
+                                   n_grid_measurement=n_grid_measurement)
+    heights = model.heights_mm
+    results = results_from_records(records, heights)
+    rows, base = score(results, baseline_log_force, y, s, calibration, threshold_nats, alpha)
+    rounds = 0
+    for k in range(1, refinement_rounds + 1):
+        points = refinement_points(rows, results, s, threshold_nats)
+        if not points:
+            break
+        jobs = [{"model": model, "candidate": name, "theta": theta, "jacobian": jac} for name, theta in points]
+        with _mapper(min(workers, len(jobs))) as mapper:
+            records += [dict(r, design_round=k) for r in mapper(physical_point, jobs)]
+        results = results_from_records(records, heights)
+        rows, base = score(results, baseline_log_force, y, s, calibration, threshold_nats, alpha)
+        rounds = k
+    return {"records": records, "results": results, "rows": rows, "baseline": base, "jacobian": jac,
+            "rounds": rounds}
 
 
 def results_from_records(records, heights_mm):
@@ -568,9 +749,10 @@ def extension_candidate(rows, verdict):
 
 def run_stage(val_summaries, packings: dict, settings: dict, raw_dir, restitution_target, calibration_height_mm,
               out: dict, threshold_nats=math.log(100.0), gof_alpha=0.001, assumed_trial_cv=0.056, n_grid=3,
-              workers=1, candidates=CANDIDATES, n_boot=500, emulator=None):
-    """The DEM candidate stage: the design dropped (:func:`evaluate_design`), scored on held-out heights
-    (:func:`score`), the verdict (:func:`name_cause`), and the extension (:func:`extended_model`: the named cause,
+              workers=1, candidates=CANDIDATES, n_boot=500, emulator=None, n_grid_measurement=None,
+              refinement_rounds=3):
+    """The DEM candidate stage: the design dropped, refined and scored on held-out heights
+    (:func:`design_and_score`), the verdict (:func:`name_cause`), and the extension (:func:`extended_model`: the named cause,
     or the nearest candidate, rerun on every packing; its held-out gain).  ``packings``: {seed: the packing's
     folder}, the first seed the design's; ``emulator``: the emulator stage's JSON, checked against the DEM
     (:func:`emulator_check`); ``settings``: config ``dem`` with the fits applied;
@@ -600,10 +782,12 @@ def run_stage(val_summaries, packings: dict, settings: dict, raw_dir, restitutio
     contacts = {k: {h: load_contacts(runs[h][k][0] / "plate_contacts.npz") for h in heights} for k in seeds}
     model = Model(dict(runs[heights[cal]][first][1]["parameters_paper_units"]), dict(settings),
                   str(packings[first]), list(heights), heights[cal], float(y[cal]), float(restitution_target))
-    records, jac = evaluate_design(model, contacts[first], candidates, n_grid=n_grid, workers=workers)
-    results = results_from_records(records, heights)
-    rows, base = score(results, baseline, y, s, cal, threshold_nats, gof_alpha)
+    d = design_and_score(model, contacts[first], y, s, cal, baseline, candidates, n_grid=n_grid,
+                         n_grid_measurement=n_grid_measurement, refinement_rounds=refinement_rounds,
+                         threshold_nats=threshold_nats, alpha=gof_alpha, workers=workers)
+    records, results, rows, base, jac = d["records"], d["results"], d["rows"], d["baseline"], d["jacobian"]
     verdict = name_cause(rows, base, gof_alpha)
+    verdict["refinement_rounds"] = d["rounds"]
     verdict["not_recalibrated"] = not_recalibrated(records, heights[cal])
     row, label = extension_candidate(rows, verdict)
     extended = extended_model(model, BY_NAME[row["candidate"]], row["theta"], jac,
@@ -626,7 +810,8 @@ def run_stage(val_summaries, packings: dict, settings: dict, raw_dir, restitutio
                       for c in candidates]})
     design = pd.DataFrame([{"candidate": r["candidate"], "theta": r["theta"],
                             **{f"force_{h:g}mm_N": r["force_N"][f"{h:g}"] for h in heights},
-                            **{k: r.get(k) for k in ("X9", "u", "level", "recalibration_drops", "recalibrated")}}
+                            **{k: r.get(k) for k in ("X9", "u", "level", "recalibration_drops", "recalibrated",
+                                                     "design_round")}}
                            for r in records])
     for key, path in out.items():
         Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -744,7 +929,7 @@ def extended_model(model: Model, candidate: DemCandidate, theta, jacobian, packi
         level = measurement_points(candidate, [theta], contacts[min(contacts)], model.calibration_height_mm,
                                    model.force_target_N)[0]["level"]
         out["level"] = level
-        out["force_N"] = {str(seed): {f"{h:g}": sensor_reading(scaled_contacts(c[h], level), candidate, theta)
+        out["force_N"] = {str(seed): {f"{h:g}": sensor_reading(c[h], candidate, theta, level)
                                       for h in heights} for seed, c in contacts.items()}
         out["reading_cv"] = {str(seed): {f"{h:g}": reading_scatter(scaled_contacts(c[h], level), candidate, theta)
                                          for h in heights} for seed, c in contacts.items()}
