@@ -77,7 +77,7 @@ def test_the_summary_holds_what_the_table_shows(tmp_path):
     assert s["edem"] == {"n_points": 35, "rms_log_ratio_table4": 0.3304, "rms_log_ratio_tables6_8": 0.5061}
     assert s["emulator_verdict"] == {"cause": "unexplained", "closest_candidate": "sensor_saturation"}
     assert s["dem_verdict"] == {"verdict": "named", "cause": "plate_yield_pressure", "nearest": "plate_yield_pressure",
-                                "theta": 0.5, "nearest_implausible": None}
+                                "theta": 0.5, "theta_bound": None, "nearest_implausible": None}
     v = s["validation"]
     assert [r["specimen"] for r in v] == ["pot", "pot", "seedling"]
     assert v[0]["measured"] == 3.95 and v[0]["simulated"] == 2.62 and v[0]["drop_height_mm"] == 50.0
@@ -105,6 +105,14 @@ def test_the_dem_verdict_s_words():
     base = {"validation": []}
     named = study_table.render(dict(base, dem_verdict={"verdict": "named", "cause": "A", "nearest": "A"}))
     assert named.endswith("| discrepancy, candidates run in the DEM | | named: A | |")
+    at = study_table.render(dict(base, dem_verdict={"verdict": "named", "cause": "A", "nearest": "A", "theta": 0.4321}))
+    assert at.endswith("| named: A (its parameter at 0.432) | |")
+    bound = study_table.render(dict(base, dem_verdict={"verdict": "named", "cause": "A", "nearest": "A",
+                                                        "theta": 0.7, "theta_bound": [0.645, 1.0]}))
+    assert bound.endswith("| named: A (its parameter anywhere from 0.645 to 1, the range's edge) | |")
+    pair = study_table.render(dict(base, dem_verdict={"verdict": "named", "cause": "A+B", "nearest": "A+B",
+                                                       "theta": [0.2, 3.0], "theta_bound": [[0.1, 1.0], None]}))
+    assert pair.endswith("| named: A+B | |")
     edge = study_table.render(dict(base, dem_verdict={"verdict": "unexplained", "cause": "unexplained",
                                                        "nearest": "B", "nearest_implausible": True}))
     assert edge.endswith("| unexplained (nearest: B, only at the edge of its physical range) | |")

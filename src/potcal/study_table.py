@@ -57,7 +57,8 @@ def study_summary(results_dir) -> dict:
     if dem.exists():
         v = json.loads(dem.read_text())
         out["dem_verdict"] = {"verdict": v["verdict"], "cause": v["cause"], "nearest": v.get("nearest"),
-                              "theta": v.get("theta"), "nearest_implausible": v.get("nearest_implausible")}
+                              "theta": v.get("theta"), "theta_bound": v.get("theta_bound"),
+                              "nearest_implausible": v.get("nearest_implausible")}
     return out
 
 
@@ -93,6 +94,12 @@ def render(summary: dict, timing: dict | None = None) -> str:
         v = summary["dem_verdict"]
         if v["verdict"] == "named":
             text = f"named: {v['cause']}"
+            bound = v.get("theta_bound")
+            if isinstance(bound, list) and len(bound) == 2 and not isinstance(bound[0], list):
+                # a fit on a flat end of the range: the mechanism acts alike anywhere in the bound
+                text += f" (its parameter anywhere from {bound[0]:.3g} to {bound[1]:.3g}, the range's edge)"
+            elif isinstance(v.get("theta"), (int, float)):
+                text += f" (its parameter at {v['theta']:.3g})"
         else:
             text = f"{v['verdict']} (nearest: {v['nearest']}" + (
                 ", only at the edge of its physical range)" if v.get("nearest_implausible") else ")")
