@@ -180,6 +180,16 @@ MODULES = {
     "stability": (["src/dem/stability.py"], ["tests/dem/test_stability.py",
                                              "tests/dem/test_scenario_input.py::test_time_step_above_stability_limit_refused",
                                              "tests/dem/test_plastic_viscous.py::test_kk_lowers_the_stability_limit"]),
+    # the scenario runner (plain Python around the kernels): the time loop and its probes, the time-step refusal,
+    # the blow-up and energy checks, the elastic energies, the outputs and the failure note, the laws' record
+    "runner": (["src/dem/runner.py"], ["tests/dem/test_runner.py", "tests/dem/test_run_loop.py",
+                                       "tests/dem/test_scenario_input.py", "tests/dem/test_plastic_viscous.py",
+                                       "tests/dem/test_vtk.py", "tests/dem/test_examples.py"]),
+    # the discrepancy stage as the workflow runs it: the emulator from the pot's runs and the top run's contacts,
+    # the verdict and tables written from analyse()'s (a stub: analyse() is "analyse")
+    "discrepancy_stage": (["src/potcal/discrepancy/stage.py"], ["tests/test_discrepancy_stage.py"]),
+    # the report's browser check against a stand-in driver (the real browser is the workflow tests')
+    "report_check": (["src/potcal/report_check.py"], ["tests/test_report_check.py"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
@@ -188,7 +198,11 @@ FUNCTIONS = {"analyse": ["analyse"],
                                 "reading_scatter", "scaled_contacts", "measurement_points", "results_from_records",
                                 "measured_means", "model_scatter", "stage_inputs", "extension_candidate",
                                 "speed_exponent", "heldout_rmse", "heldout_gain", "extension_table",
-                                "extension_account", "emulator_check", "_jsonable"]}
+                                "extension_account", "emulator_check", "_jsonable",
+                                # the refined design (issue 36): flat ends, bounds, the next points, the
+                                # refinement loop on a stub drop, the pair rule (in score), the mat's frames
+                                "plateau", "range_edge", "next_point", "refinement_points", "design_and_score",
+                                "clipped_peak_force", "_unclipped_frames"]}
 FUNCTIONS["timestep_point"] = ["check_model", "study_ranges", "resolve", "resolve_for_point"]
 FUNCTIONS["calibration"] = ["pair_distances", "_between", "fit_formation_distance", "count_curve",
                              "fit_unloading_ratio", "unloading_ratio_interval", "restitution_target",
