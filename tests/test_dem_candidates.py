@@ -508,3 +508,31 @@ def test_a_pair_is_named_only_where_its_second_cause_earns_its_own_evidence():
     by2 = {r["candidate"]: r for r in rows2}
     assert by2["A+B"]["gain_over_best_half_nats"] >= math.log(100.0)
     assert dc.name_cause(rows2, base2)["cause"] == "A+B"
+
+
+def test_the_clipped_reading_scales_the_frames_read_once():
+    """The saturation and sensel-area readings scale the mat's unclipped frames, read once per record: the
+    force at every level and limit as the sensor would read the scaled record, a second record read as itself
+    (not served the first one's frames), and a record with nothing on the plate read as 0."""
+    from potcal.model.sensor import SensorSpec, read_sensor
+
+    a, b = _contacts(6.0), _contacts(2.0, duration=0.004, spread=0.03)
+    pitch_area = 1e-4 / 3.2
+    per_sensel = 6.0 / 16 / pitch_area
+    for c, specs in ((a, (SensorSpec(saturation=0.5 * per_sensel), SensorSpec(sensels_per_cm2=1.0,
+                                                                             saturation=0.4 * per_sensel))),
+                     (b, (SensorSpec(saturation=0.9 * per_sensel, noise_threshold=0.2 * per_sensel, levels=7),)),
+                     (a, (SensorSpec(saturation=0.3 * per_sensel),))):
+        for spec in specs:
+            for level in (0.5, 1.7):
+                direct = read_sensor(dc.scaled_contacts(c, level), scan_rate=1.0e5, spec=spec).force.max()
+                assert dc.clipped_peak_force(c, spec, level) == pytest.approx(direct, rel=1e-9)
+    assert dc.clipped_peak_force(a, SensorSpec(), 1.0) == pytest.approx(6.0, rel=1e-3)
+    assert dc.clipped_peak_force(b, SensorSpec(), 1.0) == pytest.approx(2.0, rel=1e-3)
+    empty = {"time_fall": np.zeros(0), "offsets": np.zeros(1, np.int64), "x": np.zeros(0), "y": np.zeros(0),
+             "normal_force": np.zeros(0)}
+    assert dc.clipped_peak_force(empty, SensorSpec(), 2.0) == 0.0
+    # the candidate's reading at a level is the scaled record's
+    sat = dc.BY_NAME["sensor_saturation"]
+    assert dc.sensor_reading(a, sat, 0.5 * per_sensel * 1e-6, 1.6) == pytest.approx(
+        dc.sensor_reading(dc.scaled_contacts(a, 1.6), sat, 0.5 * per_sensel * 1e-6), rel=1e-9)
