@@ -121,7 +121,7 @@ MODULES = {
     # the effective contact fitted to DEM runs, read and written
     "emulator": (["src/potcal/discrepancy/emulator.py"], ["tests/test_emulator.py"]),
     # the paper's tables rebuilt from the published data
-    "reconstruct": (["src/potcal/reconstruct.py"], ["tests/test_reconstruct.py"]),
+    "reconstruct": (["src/potcal/reconstruct.py"], ["tests/test_reconstruct.py", "tests/test_reconstruct_branches.py"]),
     # the Snakemake scripts' wrapper: logging, one line on bad input, the rule's resources
     "scripting": (["src/potcal/scripting.py"], ["tests/test_scripting.py",
                                                 "tests/test_limits.py::test_the_script_wrapper_applies_the_rules_resources"]),
