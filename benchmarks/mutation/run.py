@@ -190,6 +190,15 @@ MODULES = {
     "discrepancy_stage": (["src/potcal/discrepancy/stage.py"], ["tests/test_discrepancy_stage.py"]),
     # the report's browser check against a stand-in driver (the real browser is the workflow tests')
     "report_check": (["src/potcal/report_check.py"], ["tests/test_report_check.py"]),
+    # potcal's command line: each option check's message, the bond radii and their bound, the files the bond table
+    # may not overwrite, the parameter file's bounds, what each command hands the model (stand-ins), the help
+    "cli": (["src/potcal/cli.py"], ["tests/test_potcal_cli.py", "tests/test_cli.py",
+                                    _HOSTILE + "test_more_options_are_checked_before_the_model_builds_anything",
+                                    _HOSTILE + "test_a_hostile_parameter_file_is_refused_before_the_drop"]),
+    # the pot's geometry and files (frustum, wall distances, the packing check, density, bond counts, the counts and
+    # radii that fill a pot, pot.json and particles.csv, the bond table) against closed forms; the packing itself
+    # (pack_pot, the press protocol: seconds a run) is judged by test_pot.py's packings, not here (FUNCTIONS)
+    "pot": (["src/potcal/model/pot.py"], ["tests/dem/test_pot_geometry.py", "tests/dem/test_pot.py"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
@@ -209,6 +218,10 @@ FUNCTIONS["calibration"] = ["pair_distances", "_between", "fit_formation_distanc
                              "check_fit_settings", "fits_wanted", "resolve_yield_pressure", "with_fits",
                              "bond_formation_fit", "_drop_restitution", "unloading_ratio_fit"]
 FUNCTIONS["effective_contact"] = ["saturated_fraction", "drop_response", "fit_power_law"]
+FUNCTIONS["pot"] = ["wall_distances", "xǁFrustumǁhalf_width", "xǁFrustumǁplanes", "xǁFrustumǁvolume_below",
+                    "check_packing", "particle_density", "count_bonds", "bond_count_table", "particles_csv_text",
+                    "write_pot", "read_pot", "sphere_volume", "particle_count", "default_radius",
+                    "frustum_from_properties", "write_bond_table"]
 # pytest's marker expression for a module's tests (default: pyproject's, 'not slow')
 MARKERS = {"analyse": "not slow or slow"}
 STATES = ("killed", "survived", "no tests", "timeout", "suspicious", "skipped", "segfault", "not checked")
