@@ -536,3 +536,75 @@ def test_the_clipped_reading_scales_the_frames_read_once():
     sat = dc.BY_NAME["sensor_saturation"]
     assert dc.sensor_reading(a, sat, 0.5 * per_sensel * 1e-6, 1.6) == pytest.approx(
         dc.sensor_reading(dc.scaled_contacts(a, 1.6), sat, 0.5 * per_sensel * 1e-6), rel=1e-9)
+
+
+# ----------------------------------------------------------------------------- the mutation run's survivors
+def test_linear_interpolation_between_design_points():
+    """A linear range: ln F linear in theta itself between design points, held at the ends."""
+    grid = [0.0, 1.0, 3.0]
+    values = np.array([[0.0, 1.0], [1.0, 1.0], [5.0, 0.0]])
+    assert dc.interpolate(grid, values, 2.0, False) == pytest.approx([3.0, 0.5])
+    assert dc.interpolate(grid, values, 0.25, False) == pytest.approx([0.25, 1.0])
+    assert dc.interpolate(grid, values, 7.0, False) == pytest.approx([5.0, 0.0])
+
+
+def test_a_flat_response_is_flat_from_either_end_and_a_fit_on_a_lower_flat_stretch_is_its_bound():
+    flat = dc.CandidateResult(PLATE.name, [0.03, 0.1, 0.3, 1.0], np.array([BASE] * 4), True)
+    assert dc.plateau(flat, S, -1) == 0 and dc.plateau(flat, S, 0) == 3
+    low_flat = dc.CandidateResult(PLATE.name, [0.03, 0.1, 0.3, 1.0],
+                                  np.array([BASE, BASE, BASE - 0.2 * W, BASE - 0.4 * W]), True)
+    span = math.log(1.0 / 0.03)
+    # just above the stretch's inner end (0.1), within 2 % of the range: in the stretch
+    assert dc.range_edge(0.1 * math.exp(0.015 * span), low_flat, S) == (False, [0.03, 0.1])
+    assert dc.range_edge(0.1 * math.exp(0.03 * span), low_flat, S) == (False, None)
+
+
+def test_a_pair_row_says_it_is_an_approximation():
+    res = _pair_results()
+    rows, _ = dc.score(res, BASE, _made_by(res, 0.01, 0.1), S, CAL)
+    pair = next(r for r in rows if r["kind"] == "pair")
+    assert pair["approximation"] == "effects added in ln F"
+    assert all("approximation" not in r for r in rows if r["kind"] != "pair")
+
+
+def test_the_sensel_area_candidate_reads_one_value_without_scatter():
+    c = _contacts(6.0)
+    area = dc.BY_NAME["sensor_sensel_area"]
+    r = dc.sensor_readings(c, area, 1.5)
+    assert r.shape == (1,) and r[0] == pytest.approx(6.0, rel=1e-3)
+    assert dc.reading_scatter(c, area, 1.5) == 0.0
+    with pytest.raises(ValueError):
+        dc.sensor_readings(c, dc.BY_NAME["plate_yield_pressure"], 0.1)
+
+
+def test_the_emulator_check_allows_three_seed_sds(tmp_path):
+    """Seeds that scatter by 2.8 % (SD): an emulator 8 % off agrees (within 3 SDs), 13 % off does not; one seed
+    alone has no SD, and the 1 % floor holds."""
+    import json
+
+    from potcal.model.effective_contact import drop_response
+    em = {"stiffness_N_per_m_n": 900.0, "exponent": 1.0, "damping_ratio": -0.3, "pot_mass_kg": 0.015,
+          "sensel_fractions": [1.0], "sensel_area_m2": 3.1e-5}
+    path = tmp_path / "em.json"
+    path.write_text(json.dumps(em))
+    r = drop_response(0.015, 0.35, 900.0, 1.0, -0.3)
+
+    def runs(scale, spread):
+        fs = [scale * (1 + spread), scale * (1 - spread)] if spread else [scale]
+        return {350.0: {k: (None, {"impact_force_N": r["peak_force"] * f}) for k, f in enumerate(fs)}}
+    sd_of = lambda spread: float(np.std([1 + spread, 1 - spread], ddof=1))   # noqa: E731
+    row = dc.emulator_check(path, runs(1.09, 0.02), [350.0])["rows"][0]
+    assert row["peak_force_N_dem_sd"] == pytest.approx(r["peak_force"] * 1.09 * sd_of(0.02))
+    assert 0.09 < 3 * 1.09 * sd_of(0.02) and row["peak_force_N_agrees"]
+    assert not dc.emulator_check(path, runs(1.15, 0.02), [350.0])["rows"][0]["peak_force_N_agrees"]
+    one = dc.emulator_check(path, runs(1.009, 0.0), [350.0])["rows"][0]
+    assert one["peak_force_N_dem_sd"] == 0.0 and one["peak_force_N_agrees"]
+    assert not dc.emulator_check(path, runs(1.02, 0.0), [350.0])["rows"][0]["peak_force_N_agrees"]
+
+
+def test_a_force_on_the_interval_s_upper_end_is_inside():
+    y, se = np.array([4.0, 6.0]), np.array([0.05, 0.05])
+    hi = 4.0 * math.exp(1.96 * 0.05)
+    t = dc.extension_table([50.0, 350.0], y, se, {1: {50.0: hi, 350.0: 6.0}},
+                           {"force_N": {"1": {"50": hi, "350": 6.0}}})
+    assert t["rows"][0]["calibrated_inside"] and t["rows"][0]["extended_inside"]
