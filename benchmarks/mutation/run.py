@@ -199,6 +199,24 @@ MODULES = {
     # radii that fill a pot, pot.json and particles.csv, the bond table) against closed forms; the packing itself
     # (pack_pot, the press protocol: seconds a run) is judged by test_pot.py's packings, not here (FUNCTIONS)
     "pot": (["src/potcal/model/pot.py"], ["tests/dem/test_pot_geometry.py", "tests/dem/test_pot.py"]),
+    # the drop's parts that need no drop (parameter files, the pot-plate laws' keys, scaled bonds, packed plate
+    # contacts, the look-ahead, the contact times between steps, the save grid's stored peaks, the runtime and
+    # ParaView bounds, added mass) on hand-made inputs; run_drop and its recorder (a drop: seconds) are judged
+    # by test_drop.py's drops and the workflow, not here (FUNCTIONS)
+    "drop": (["src/potcal/model/drop.py"], ["tests/dem/test_drop_parts.py", "tests/dem/test_save_grid.py",
+                                           "tests/dem/test_contact_times.py"] + [
+        "tests/dem/test_drop.py::" + t for t in (
+            "test_paper_units_converted_once", "test_params_file_yaml_and_json", "test_bad_parameters_named",
+            "test_missing_parameter_named", "test_a_sphere_heading_for_the_plate_keeps_the_drop_going")] + [
+        "tests/dem/test_plastic_viscous.py::test_add_top_mass_total_and_centre_of_mass",
+        _HOSTILE + "test_paraview_frames_are_bounded_before_the_run",
+        _HOSTILE + "test_a_drop_that_cannot_finish_within_its_rule_says_so_before_it_starts"]),
+    # the DEM stage's bookkeeping (factor keys, the conventions and extras handed a drop, drop heights and added
+    # masses, shared drops, the validation design and table, the per-point means, the runs table) on hand-made
+    # designs and records and stub drops; pack and simulate_point (a packing, a drop) are the workflow's (FUNCTIONS)
+    "dem_stage": (["src/potcal/dem_stage.py"], ["tests/test_dem_stage_parts.py", "tests/test_shared_drops.py",
+                                               "tests/test_seedling_mass.py",
+                                               "tests/test_provenance.py::test_an_edited_sealed_record_is_refused_by_the_gather"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
@@ -222,6 +240,14 @@ FUNCTIONS["pot"] = ["wall_distances", "xǁFrustumǁhalf_width", "xǁFrustumǁpla
                     "check_packing", "particle_density", "count_bonds", "bond_count_table", "particles_csv_text",
                     "write_pot", "read_pot", "sphere_volume", "particle_count", "default_radius",
                     "frustum_from_properties", "write_bond_table"]
+FUNCTIONS["drop"] = ["storage_step_after", "stored_peaks_by_phase", "stored_peak_over_phases", "heading_for_plate",
+                     "_crossing", "xǁPlateContactTimesǁ__init__", "xǁPlateContactTimesǁobserve", "validate_params",
+                     "load_params", "_plate_contact_extras", "check_declared_runtime", "vtk_frame_steps",
+                     "add_top_mass", "scaled_bonds", "_pack_plate_contacts", "_require_positive", "_read_pot"]
+FUNCTIONS["dem_stage"] = ["dem_parameter_name", "point_parameters", "model_conventions", "model_extras",
+                          "plate_material", "added_mass_g", "drop_height_mm", "drop_key", "shared_drops", "same_drop",
+                          "reuse_drop", "gather", "seedling_shoot_masses", "design_validation", "validation_table",
+                          "runs_table"]
 # pytest's marker expression for a module's tests (default: pyproject's, 'not slow')
 MARKERS = {"analyse": "not slow or slow"}
 STATES = ("killed", "survived", "no tests", "timeout", "suspicious", "skipped", "segfault", "not checked")
