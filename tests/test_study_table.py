@@ -168,3 +168,15 @@ def test_the_summary_keeps_the_dem_verdict_s_flags_and_the_simulated_specimen(tm
     assert s["dem_verdict"]["nearest_implausible"] is True
     assert [v["simulated_as"] for v in s["validation"]] == ["pot", "pot", "seedling"]   # without the column
     assert "simulated as the bare" not in study_table.render(s)
+
+
+def test_a_bound_of_the_dem_verdict_reaches_the_table(tmp_path):
+    """A cause named on a flat end of its range: the summary carries its bound and the table says it."""
+    r = _with_edem(tmp_path)
+    (r / "discrepancy" / "dem" / "verdict.json").write_text(json.dumps(
+        {"verdict": "named", "cause": "plate_yield_pressure", "nearest": "plate_yield_pressure", "theta": 0.7,
+         "theta_bound": [0.645, 1.0]}))
+    s = study_table.study_summary(r)
+    assert s["dem_verdict"]["theta_bound"] == [0.645, 1.0]
+    assert "| named: plate_yield_pressure (its parameter anywhere from 0.645 to 1, the range's edge) | |" in \
+        study_table.render(s)
