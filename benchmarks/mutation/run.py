@@ -217,6 +217,10 @@ MODULES = {
     "dem_stage": (["src/potcal/dem_stage.py"], ["tests/test_dem_stage_parts.py", "tests/test_shared_drops.py",
                                                "tests/test_seedling_mass.py",
                                                "tests/test_provenance.py::test_an_edited_sealed_record_is_refused_by_the_gather"]),
+    # the engine's command line in-process (a run's printed summary, potcal's commands sent there, bad input) and
+    # the numba-cache guard of dem/__init__.py (stale kernels dropped when a source changed, and only then)
+    "dem_main": (["src/dem/__main__.py"], ["tests/dem/test_dem_command.py", "tests/test_cli.py"]),
+    "dem_init": (["src/dem/__init__.py"], ["tests/dem/test_dem_command.py"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
