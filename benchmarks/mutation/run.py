@@ -221,6 +221,9 @@ MODULES = {
     # the numba-cache guard of dem/__init__.py (stale kernels dropped when a source changed, and only then)
     "dem_main": (["src/dem/__main__.py"], ["tests/dem/test_dem_command.py", "tests/test_cli.py"]),
     "dem_init": (["src/dem/__init__.py"], ["tests/dem/test_dem_command.py"]),
+    # the statistics' figures read back from their artists (bars, points, lines, bands, the chosen factors' colours,
+    # the labels); the DEM, discrepancy, EDEM and contour figures are not tested here (FUNCTIONS)
+    "plots": (["src/potcal/plots.py"], ["tests/test_plots.py"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
@@ -248,6 +251,7 @@ FUNCTIONS["drop"] = ["storage_step_after", "stored_peaks_by_phase", "stored_peak
                      "_crossing", "xǁPlateContactTimesǁ__init__", "xǁPlateContactTimesǁobserve", "validate_params",
                      "load_params", "_plate_contact_extras", "check_declared_runtime", "vtk_frame_steps",
                      "add_top_mass", "scaled_bonds", "_pack_plate_contacts", "_require_positive", "_read_pot"]
+FUNCTIONS["plots"] = ["pareto", "half_normal", "steepest_curve", "predicted_vs_actual", "force_by_height"]
 FUNCTIONS["dem_stage"] = ["dem_parameter_name", "point_parameters", "model_conventions", "model_extras",
                           "plate_material", "added_mass_g", "drop_height_mm", "drop_key", "shared_drops", "same_drop",
                           "reuse_drop", "gather", "seedling_shoot_masses", "design_validation", "validation_table",
