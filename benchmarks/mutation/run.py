@@ -224,6 +224,10 @@ MODULES = {
     # the statistics' figures read back from their artists (bars, points, lines, bands, the chosen factors' colours,
     # the labels); the DEM, discrepancy, EDEM and contour figures are not tested here (FUNCTIONS)
     "plots": (["src/potcal/plots.py"], ["tests/test_plots.py"]),
+    # some of the workflow's steps in-process (the factors' average values, the properties, the Plackett-Burman
+    # design, the screening on planted effects, the steepest-ascent interval); the others are judged by the replay
+    # and DEM workflows end to end, not here (FUNCTIONS)
+    "stages": (["src/potcal/stages.py"], ["tests/test_stages_steps.py"]),
 }
 # the functions a module's mutants are drawn from (default: every function of its files)
 FUNCTIONS = {"analyse": ["analyse"],
@@ -251,6 +255,7 @@ FUNCTIONS["drop"] = ["storage_step_after", "stored_peaks_by_phase", "stored_peak
                      "_crossing", "xǁPlateContactTimesǁ__init__", "xǁPlateContactTimesǁobserve", "validate_params",
                      "load_params", "_plate_contact_extras", "check_declared_runtime", "vtk_frame_steps",
                      "add_top_mass", "scaled_bonds", "_pack_plate_contacts", "_require_positive", "_read_pot"]
+FUNCTIONS["stages"] = ["fixed_values", "_lookup", "properties", "design_pb", "screening_analysis", "steepest_interval"]
 FUNCTIONS["plots"] = ["pareto", "half_normal", "steepest_curve", "predicted_vs_actual", "force_by_height"]
 FUNCTIONS["dem_stage"] = ["dem_parameter_name", "point_parameters", "model_conventions", "model_extras",
                           "plate_material", "added_mass_g", "drop_height_mm", "drop_key", "shared_drops", "same_drop",
