@@ -16,8 +16,9 @@ the data cannot be planted at a detectable magnitude (the issue's condition), an
     .venv/bin/python benchmarks/discrepancy/dem_planted.py [RESULTS] [--datasets 10] [--cases plate,scan,pair,null]
         [--json benchmarks/discrepancy/results/dem_planted.json]
 
-Needs a finished default study in RESULTS (default results/). Cost: about 70 drops per data set (1.5-2 min
-with 2 workers on the 2-core machine), so the issue's 10 data sets per case take 15-20 min a case.
+Needs a finished default study in RESULTS (default results/). Cost: about 70 drops per data set and up to 6
+rounds of refinement drops (5-6 min with 2 workers on the 2-core machine, beside other jobs), so the issue's 10
+data sets per case take about an hour a case. The JSON is written after every data set.
 """
 from __future__ import annotations
 
@@ -117,6 +118,13 @@ def expected(case):
     return "+".join(names) if names else None
 
 
+def write(report, path: Path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(report, indent=1, default=float) + "\n")
+    os.replace(tmp, path)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("results", nargs="?", default="results")
@@ -144,6 +152,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     for name in a.cases.split(","):
         case = CASES[name]
+        print(f"{name}: the planted pot's drops", flush=True)
         y_true, e_true = truth(params, settings, packings[2], heights, cal, case)
         runs = []
         for k in range(a.datasets):
@@ -162,14 +171,12 @@ def main(argv=None):
                                                           "chi2", "dof", "gof_p", "named_if_best")} for r in rows[:3]]})
             print(f"{name} #{k}: {verdict['verdict']} {named or ''} (nearest {verdict.get('nearest')}); "
                   f"{'correct' if ok else 'WRONG'}; {time.perf_counter() - t0:.0f} s", flush=True)
-        report["cases"][name] = {"planted": case, "expected": expected(case), "truth_force_N": y_true.tolist(),
-                                 "truth_restitution": e_true, "datasets": len(runs),
-                                 "correct": sum(r["correct"] for r in runs), "runs": runs}
-    report["seconds"] = time.perf_counter() - t0
-    Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(a.json).with_suffix(".tmp")
-    tmp.write_text(json.dumps(report, indent=1, default=float) + "\n")
-    os.replace(tmp, a.json)
+            # written after every data set, so that a run cut short keeps what it measured
+            report["cases"][name] = {"planted": case, "expected": expected(case), "truth_force_N": y_true.tolist(),
+                                     "truth_restitution": e_true, "datasets": len(runs),
+                                     "correct": sum(r["correct"] for r in runs), "runs": runs}
+            report["seconds"] = time.perf_counter() - t0
+            write(report, Path(a.json))
     for name, c in report["cases"].items():
         print(f"{name}: {c['correct']} of {c['datasets']} correct")
     print("not plantable at a detectable magnitude:", ", ".join(report["not_plantable"]))
