@@ -260,3 +260,40 @@ def test_one_drop_s_point_inside_the_study_s_region_takes_its_step(tmp_path):
         with pytest.raises(InputError, match="bond_stiffness_MN_per_m3 inside the range"):
             ts.resolve_for_point(model, {"bond_stiffness_MN_per_m3": x9}, path)
     assert ts.resolve_for_point(dict(model, rayleigh_fraction=0.03), {}, "nowhere") == (0.03, "--rayleigh-fraction")
+
+
+# ----------------------------------------------------------------------------- the mutation run's survivors
+def test_three_fractions_not_halving_get_no_richardson_extrapolation():
+    """The extrapolation assumes the steps halve; with fractions in the ratios 2.5 and 2 the reference is the
+    smallest step's value, its change the uncertainty, and no order."""
+    f = [0.005, 0.0125, 0.025]
+    y = [1.0 + 2.0 * x ** 2 for x in f]
+    y0, unc, p = ts.reference(f, y)
+    assert p is None and y0 == y[0] and unc == pytest.approx(y[1] - y[0])
+
+
+def test_a_failed_run_below_the_paper_s_step_does_not_stop_the_choice():
+    """Below the paper's 1 % the drops are the reference's, not candidates for the step: one of them failing
+    leaves the choice to the larger fractions (the largest within tolerance, 0.2); the analysis counts the cases
+    each fraction's worst error is taken over and says which observables its rule read."""
+    rows = planted_rows(lambda obs, f: 0.0, SPREAD, failed={("corner", 350.0, 0.005)})
+    out = ts.analyse(rows, {1, 2, 3})
+    assert not out["by_fraction"]["0.005"]["within_tolerance"] and out["by_fraction"]["0.005"]["failed_runs"]
+    assert out["default_rayleigh_fraction"] == 0.2
+    # 2 points x 2 heights x seeds 1 and 2 (seed 3 has the paper's step alone)
+    assert out["by_fraction"]["0.1"]["worst"]["peak_force_stored_N"]["cases"] == 8
+    assert out["rule_observables"] == list(ts.OBSERVABLES)
+    scoped = ts.analyse(rows, {1, 2, 3}, rule_observables=("restitution",))
+    assert scoped["rule_observables"] == ["restitution"]
+
+
+def test_a_model_refusal_says_what_the_config_has(study):
+    with pytest.raises(InputError) as err:
+        ts.resolve(dict(MODEL, rayleigh_fraction=None, rolling_friction_torque="capped"), FACTORS, study)
+    assert "'capped'" in str(err.value)
+
+
+def test_a_mechanism_refusal_says_what_the_config_has(study):
+    with pytest.raises(InputError) as err:
+        ts.resolve(dict(MODEL, rayleigh_fraction=None, bond_compressive_strength_MPa=0.0375), FACTORS, study)
+    assert "0.0375" in str(err.value)
