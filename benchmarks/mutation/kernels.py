@@ -51,6 +51,15 @@ KERNELS = {
     "engine": ("src/dem/engine.py", ["tests/dem/test_chunks.py", "tests/dem/test_neighbour_shift.py",
                                      "tests/dem/test_dynamics.py", "tests/dem/test_run_loop.py",
                                      "tests/dem/test_save_grid.py"]),
+    # the plane walls' contacts and motion: an oblique impact's rotation and Galilean invariance (a tilted,
+    # sliding plane), drops and rebounds on a plate, Thornton's limit and Kuwabara-Kono damping at the wall
+    "walls": ("src/dem/walls.py", ["tests/dem/test_wall_invariance.py", "tests/dem/test_dynamics.py",
+                                   "tests/dem/test_plastic_viscous.py", "tests/dem/test_run_loop.py"]),
+    # the pair contact's dispatch over the laws (Hertz-Mindlin, Thornton, Kuwabara-Kono, rolling friction)
+    "contact_model": ("src/dem/contact_model.py", ["tests/dem/test_contact_laws_tangential_limit.py",
+                                                   "tests/dem/test_rolling_friction.py",
+                                                   "tests/dem/test_plastic_viscous.py", "tests/dem/test_chung_ooi.py",
+                                                   "tests/dem/test_dynamics.py"]),
 }
 
 SWAP_BINOP = {ast.Add: ("+", "-"), ast.Sub: ("-", "+"), ast.Mult: ("*", "/"), ast.Div: ("/", "*")}
