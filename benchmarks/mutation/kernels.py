@@ -56,8 +56,8 @@ KERNELS = {
     "walls": ("src/dem/walls.py", ["tests/dem/test_wall_invariance.py", "tests/dem/test_dynamics.py",
                                    "tests/dem/test_plastic_viscous.py", "tests/dem/test_run_loop.py"]),
     # the neighbour search: Verlet lists against brute force, the shift check, the cell grid
-    "neighbours": ("src/dem/neighbours.py", ["tests/dem/test_dynamics.py", "tests/dem/test_neighbour_shift.py",
-                                             "tests/dem/test_chunks.py"]),
+    "neighbours": ("src/dem/neighbours.py", ["tests/dem/test_carry_history.py", "tests/dem/test_dynamics.py",
+                                             "tests/dem/test_neighbour_shift.py", "tests/dem/test_chunks.py"]),
     # the pair contact's dispatch over the laws (Hertz-Mindlin, Thornton, Kuwabara-Kono, rolling friction)
     "contact_model": ("src/dem/contact_model.py", ["tests/dem/test_contact_laws_tangential_limit.py",
                                                    "tests/dem/test_rolling_friction.py",
