@@ -85,3 +85,36 @@ def test_nothing_planted_names_nothing(pots):
     verdict, rows = _blind_stage(pots, f * np.exp(SE * NOISE), e)
     assert verdict["verdict"] != "named", rows[:3]
 
+
+
+
+_EXTENSION = """
+import json, sys
+from potcal.discrepancy import dem_candidates as dc
+from potcal.model.drop import PAPER_OPTIMUM
+settings, pots = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+params = dict(PAPER_OPTIMUM, bond_unloading_stiffness_ratio=8.0)
+model = dc.Model(params, settings, pots["1"], [250.0, 350.0], 350.0, 2.0, 0.3)
+with dc._mapper(2) as mapper:
+    jac = dc.baseline_jacobian(model, mapper)
+cand = dc.BY_NAME["plate_yield_pressure"]
+both = dc.extended_model(model, cand, 0.1, jac, {1: pots["1"], 2: pots["2"]}, {}, workers=2)
+one = dc.extended_model(model, cand, 0.1, jac, {1: pots["1"], 2: pots["2"]}, {}, workers=1)
+print(json.dumps([both["force_N"], one["force_N"], both["X9"], one["X9"]]))
+"""
+
+
+def test_the_extension_of_a_physical_candidate_runs_in_workers(pots):
+    """The stage's process, which drops nothing itself: the extension's recalibration and reruns on two packings
+    in two workers (a drop in the stage's own process would start the engine's OpenMP threads, and the workers
+    forked after it are killed: the pool breaks), with the numbers of the same drops one at a time. In a fresh
+    process, as the workflow's rule runs it (this test process has dropped pots already)."""
+    import json
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-c", _EXTENSION, json.dumps(SETTINGS), json.dumps({str(k): v for k, v in pots.items()})],
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    both, one, x9_both, x9_one = json.loads(out.stdout.strip().splitlines()[-1])
+    assert both == one and x9_both == x9_one
+    assert set(both) == {"1", "2"} and set(both["2"]) == {"250", "350"}

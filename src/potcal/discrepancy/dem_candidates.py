@@ -907,6 +907,15 @@ def heldout_gain(result: CandidateResult, baseline_log_force, y, s, calibration,
             "bootstrap": int(n_boot)}
 
 
+def _recalibration(job):
+    """:func:`recalibrate` in a worker: (params, drops, converged)."""
+    import numba
+    numba.set_num_threads(1)
+    model, params, jacobian = job
+    params, _, drops, ok = recalibrate(model, params, jacobian)
+    return params, drops, ok
+
+
 def _seed_drop(job):
     import numba
     numba.set_num_threads(1)
@@ -921,8 +930,6 @@ def extended_model(model: Model, candidate: DemCandidate, theta, jacobian, packi
     packing (X9 and u for a physical candidate, the force level for a measurement one) and rerun on every
     packing at every height.  ``packings``: {seed: folder}; ``contacts``: {seed: {height: the validation run's
     stored plate contacts}}.  Returns {"force_N": {seed: {height: F}}, "restitution": ..., the settings}."""
-    from concurrent.futures import ProcessPoolExecutor
-
     heights = model.heights_mm
     out = {"candidate": candidate.name, "theta": float(theta)}
     if candidate.kind == "measurement":
@@ -934,15 +941,14 @@ def extended_model(model: Model, candidate: DemCandidate, theta, jacobian, packi
         out["reading_cv"] = {str(seed): {f"{h:g}": reading_scatter(scaled_contacts(c[h], level), candidate, theta)
                                          for h in heights} for seed, c in contacts.items()}
         return out
-    params, _, drops, ok = recalibrate(model, dict(model.params, **{candidate.parameter: float(theta)}), jacobian)
-    out.update({"X9": params[X9], "u": params.get(U), "recalibration_drops": drops, "recalibrated": ok})
-    jobs = [(model, params, str(packings[seed]), h) for seed in sorted(packings) for h in heights]
-    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
-    try:
-        res = list((pool.map if pool else map)(_seed_drop, jobs))
-    finally:
-        if pool:
-            pool.shutdown()
+    # every drop in the workers, the recalibration's too: a drop in this process starts the engine's OpenMP
+    # threads, and a worker forked after that is killed (the pool then breaks)
+    with _mapper(workers) as mapper:
+        params, drops, ok = next(iter(mapper(_recalibration, [(model, dict(model.params, **{
+            candidate.parameter: float(theta)}), jacobian)])))
+        out.update({"X9": params[X9], "u": params.get(U), "recalibration_drops": drops, "recalibrated": ok})
+        jobs = [(model, params, str(packings[seed]), h) for seed in sorted(packings) for h in heights]
+        res = list(mapper(_seed_drop, jobs))
     out["force_N"], out["restitution"] = {}, {}
     for (_, _, packing, h), (f, e) in zip(jobs, res):
         seed = next(k for k, v in packings.items() if str(v) == packing)
