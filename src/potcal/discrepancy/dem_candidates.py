@@ -449,7 +449,7 @@ def sensor_readings(contacts, candidate, theta):
     return np.array([clipped_peak_force(contacts, spec)])
 
 
-_FRAMES: dict = {}       # the mat's unclipped frames of recent contact records (see clipped_peak_force)
+_FRAMES: dict = {}       # the mat's unclipped frames of the last 4 contact records read (see clipped_peak_force)
 
 
 def _unclipped_frames(contacts, spec):
@@ -469,7 +469,7 @@ def _unclipped_frames(contacts, spec):
     frames = read_sensor(contacts, scan_rate=1.0e5, spec=raw, keep_frames=True).frames
     frames = np.zeros((0, spec.n_side, spec.n_side)) if frames is None or frames.size == 0 else frames
     if force is not None:
-        if len(_FRAMES) >= 16:
+        if len(_FRAMES) >= 4:   # one record per height: up to about 60 MB each at 10 sensels per cm2
             _FRAMES.pop(next(iter(_FRAMES)))
         _FRAMES[key] = (force, frames)     # the array itself kept: its id cannot be reused while cached
     return frames
