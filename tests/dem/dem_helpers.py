@@ -1,11 +1,32 @@
 """Shared helpers for the DEM engine tests."""
 import copy
 import math
+import textwrap
 
 import numpy as np
 
 from dem.runner import build_simulation
 from dem.scenario import parse_scenario
+
+
+# a valid scenario file (one glass sphere dropped on a steel plate): the scenario tests edit it; the line numbers
+# their expected messages name are those of this text
+GOOD = textwrap.dedent("""\
+    time_step: 1e-7
+    duration: 2.0e-5
+    gravity: [0.0, 0.0, -9.81]
+    output_interval: 1e-6
+    threads: 1
+    materials:
+      glass: {density: 2800.0, youngs_modulus: 4.8e10, poisson: 0.2}
+      steel: {density: 7850.0, shear_modulus: 7.0e10, poisson: 0.3}
+    interactions:
+      - {materials: [glass, steel], restitution: 0.5, static_friction: 0.3, rolling_friction: 0.0}
+    particles:
+      - {position: [0, 0, 0.0101], radius: 0.01, material: glass, velocity: [0, 0, -0.2], angular_velocity: [0, 0, 0]}
+    walls:
+      - {name: plate, point: [0, 0, 0], normal: [0, 0, 1], material: steel}
+    """)
 
 
 def base_scenario(**overrides):
@@ -99,4 +120,4 @@ def run_impact(sim, max_steps, on_wall=True):
     return {"peak_force": peak_f, "peak_overlap": peak_d, "duration": duration}
 
 
-__all__ = ["base_scenario", "simulation", "two_material_impact", "run_impact", "math", "np"]
+__all__ = ["GOOD", "base_scenario", "simulation", "two_material_impact", "run_impact", "math", "np"]

@@ -3,33 +3,16 @@ import json
 import os
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
-from dem_helpers import base_scenario
+from dem_helpers import GOOD, base_scenario
 
 from dem import BlowUpError, ScenarioError, TimeStepError, load_scenario, run_scenario
 from dem.yaml12 import load_yaml
 
 REPO = Path(__file__).resolve().parents[2]
-GOOD = textwrap.dedent("""\
-    time_step: 1e-7
-    duration: 2.0e-5
-    gravity: [0.0, 0.0, -9.81]
-    output_interval: 1e-6
-    threads: 1
-    materials:
-      glass: {density: 2800.0, youngs_modulus: 4.8e10, poisson: 0.2}
-      steel: {density: 7850.0, shear_modulus: 7.0e10, poisson: 0.3}
-    interactions:
-      - {materials: [glass, steel], restitution: 0.5, static_friction: 0.3, rolling_friction: 0.0}
-    particles:
-      - {position: [0, 0, 0.0101], radius: 0.01, material: glass, velocity: [0, 0, -0.2], angular_velocity: [0, 0, 0]}
-    walls:
-      - {name: plate, point: [0, 0, 0], normal: [0, 0, 1], material: steel}
-    """)
 
 
 def test_yaml_12_numbers():

@@ -3,31 +3,14 @@ value gives one ScenarioError "<file> line <n>: <dotted key>: <what is wrong>", 
 key stands on in the file written here, the bound or plausible range the one the reader documents (RANGES),
 and the optional laws' values, given right, land in the per-pair tables."""
 import math
-import textwrap
 
 import numpy as np
 import pytest
 
 from dem import ScenarioError, load_scenario
 from dem.scenario import MAX_INITIAL_OVERLAP, RANGES, Scenario, parse_scenario
+from dem_helpers import GOOD  # the line numbers the expected messages name are those of this text
 
-# the line numbers the expected messages name are those of this text
-GOOD = textwrap.dedent("""\
-    time_step: 1e-7
-    duration: 2.0e-5
-    gravity: [0.0, 0.0, -9.81]
-    output_interval: 1e-6
-    threads: 1
-    materials:
-      glass: {density: 2800.0, youngs_modulus: 4.8e10, poisson: 0.2}
-      steel: {density: 7850.0, shear_modulus: 7.0e10, poisson: 0.3}
-    interactions:
-      - {materials: [glass, steel], restitution: 0.5, static_friction: 0.3, rolling_friction: 0.0}
-    particles:
-      - {position: [0, 0, 0.0101], radius: 0.01, material: glass, velocity: [0, 0, -0.2], angular_velocity: [0, 0, 0]}
-    walls:
-      - {name: plate, point: [0, 0, 0], normal: [0, 0, 1], material: steel}
-    """)
 INTERACTION = "{materials: [glass, steel], restitution: 0.5, static_friction: 0.3, rolling_friction: 0.0"
 BONDS = ("bonds: {materials: [glass, glass], radius: 0.001, normal_stiffness: 1.0e10, shear_stiffness: 1.0e10, "
          "normal_strength: 1.0e6, shear_strength: 1.0e6")
