@@ -79,6 +79,8 @@ def largest_effects(results: Path, se_by_height):
     s = np.asarray(verdict["log_standard_error"])
     out = {}
     for name, g in design.groupby("candidate"):
+        if "+" in name:          # a pair's design (the measurement read off a physical point's contacts)
+            continue
         cols = [f"force_{h:g}mm_N" for h in verdict["heights_mm"]]
         dev = np.abs(np.log(g[cols].to_numpy(float)) - base) / s
         out[name] = float(dev.max())

@@ -169,12 +169,14 @@ class CandidateResult:
 
 
 def score(results: dict, baseline_log_force, y, s, calibration, threshold_nats=math.log(100.0), alpha=0.001,
-          n_data=None):
-    """The held-out evidence of every candidate (and of every pair, additive in ln F) against the baseline.
+          n_data=None, joint=None):
+    """The held-out evidence of every candidate (and of every pair) against the baseline.
 
     ``results``: {name: CandidateResult}; ``baseline_log_force``: ln F of the calibrated model per height; y,
     s: measured mean force and the standard error of its log per height; ``calibration``: the index of the
-    calibration height.  Returns (rows sorted by evidence, the baseline's held-out log density)."""
+    calibration height; ``joint``: {(physical, measurement): JointResult}, the pairs whose measurement was read
+    off the physical points' own contacts (scored on that design); the other pairs are scored on their effects
+    added in ln F.  Returns (rows sorted by evidence, the baseline's held-out log density)."""
     from scipy import stats
 
     n = len(y) if n_data is None else int(n_data)
@@ -197,8 +199,11 @@ def score(results: dict, baseline_log_force, y, s, calibration, threshold_nats=m
                      "heldout_theta": {str(k): float(thetas[k]) for k in others}})
     # pairs: effects added in ln F (each candidate's effect against the baseline), fitted jointly on a grid
     names = sorted(results)
+    joint = joint or {}
     for a, b in itertools.combinations(names, 2):
-        rows.append(_pair_row(results[a], results[b], base, y, s, base_dens, penalty, others))
+        jr = joint.get((a, b)) or joint.get((b, a))
+        rows.append(_joint_pair_row(jr, base, y, s, base_dens, penalty, others) if jr is not None else
+                    _pair_row(results[a], results[b], base, y, s, base_dens, penalty, others))
     rows.sort(key=lambda r: -r["evidence_nats"])
     single = {r["candidate"]: r["evidence_nats"] for r in rows if r["kind"] != "pair"}
     for r in rows:
@@ -300,6 +305,51 @@ def _pair_row(ra, rb, base, y, s, base_dens, penalty, others, n_grid=25):
             "evidence_nats": total - base_dens - 2.0 * penalty, "approximation": "effects added in ln F"}
 
 
+def _joint_pair_row(jr: JointResult, base, y, s, base_dens, penalty, others, n_grid=25):
+    """A physical x measurement pair on its own design (:class:`JointResult`): ln F bilinear between the design
+    points, fitted on a grid (``n_grid`` values over each range, and the design values themselves, where a
+    scan's reading changes from one interval to the next)."""
+    from scipy import stats
+
+    def span(grid, log_scale):
+        g = np.geomspace(grid[0], grid[-1], n_grid) if log_scale else np.linspace(grid[0], grid[-1], n_grid)
+        return sorted(set(float(v) for v in g) | set(float(v) for v in grid))
+
+    tb_all = span(jr.grid_measurement, jr.log_measurement)
+    models = []                               # (theta_physical, theta_measurement, ln F per height)
+    for ta in span(jr.grid_physical, jr.log_physical):
+        along = jr.along_physical(ta)
+        models += [(ta, tb, interpolate(jr.grid_measurement, along, tb, jr.log_measurement)) for tb in tb_all]
+    chi_terms = np.array([((np.log(y) - m) / s) ** 2 for _, _, m in models])   # (models, heights)
+
+    def best(mask):
+        chi = chi_terms[:, mask].sum(axis=1)
+        k = int(np.argmin(chi))
+        return models[k], float(chi[k])
+
+    total = 0.0
+    for k in others:
+        mask = np.zeros(len(y), bool)
+        mask[[o for o in others if o != k]] = True
+        (_, _, m), _ = best(mask)
+        total += float(log_density(y[k], m[k], s[k]))
+    (ta, tb, _), chi2 = best(np.isin(np.arange(len(y)), others))
+    dof = max(len(others) - 2, 1)
+    # each parameter's edge judged on the design's slice through the other's fit
+    slice_a = CandidateResult(jr.physical, jr.grid_physical,
+                              np.stack([interpolate(jr.grid_measurement, jr.log_force[i], tb, jr.log_measurement)
+                                        for i in range(len(jr.grid_physical))]), jr.log_physical)
+    slice_b = CandidateResult(jr.measurement, jr.grid_measurement, jr.along_physical(ta), jr.log_measurement)
+    (edge_a, bound_a), (edge_b, bound_b) = range_edge(ta, slice_a, s), range_edge(tb, slice_b, s)
+    names = sorted([(jr.physical, ta, bound_a), (jr.measurement, tb, bound_b)])
+    bounds = [b for _, _, b in names]
+    return {"candidate": "+".join(n for n, _, _ in names), "kind": "pair", "theta": [t for _, t, _ in names],
+            "theta_at_range_edge": edge_a or edge_b, "theta_bound": bounds if any(bounds) else None,
+            "chi2": chi2, "dof": dof, "gof_p": float(stats.chi2.sf(chi2, dof)), "heldout_log_density": total,
+            "evidence_nats": total - base_dens - 2.0 * penalty,
+            "approximation": "measurement read off each physical design point's own plate contacts"}
+
+
 def name_cause(rows, baseline, alpha=0.001):
     """The verdict: the best candidate (or pair) that :func:`score` marks as nameable; else 'none' where the
     baseline passes its goodness of fit, 'unexplained' where it does not (with the nearest candidate)."""
@@ -360,6 +410,11 @@ def recalibrate(model: Model, params: dict, jacobian, max_drops=4, force_tol=0.0
     alone, to the force, for a model without u): Newton steps in (ln X9, ln u) with ``jacobian`` (d(ln F,
     ln e)/d(ln X9, ln u), the baseline's), updated by Broyden's rule.  Returns (params, the last drop's force
     and restitution, drops used, converged)."""
+    return _recalibrated(model, params, jacobian, max_drops, force_tol, restitution_tol)[:4]
+
+
+def _recalibrated(model: Model, params: dict, jacobian, max_drops=4, force_tol=0.003, restitution_tol=0.01):
+    """:func:`recalibrate`, and the last drop's stored plate contacts as a fifth item."""
     keys = calibrated_keys(params)
     k = len(keys)
     x = np.log([params[key] for key in keys])
@@ -367,7 +422,7 @@ def recalibrate(model: Model, params: dict, jacobian, max_drops=4, force_tol=0.0
     tol = np.array([force_tol, restitution_tol])[:k]
     J = np.array(jacobian, float)[:k, :k]
     p = dict(params)
-    f, e, _, _ = _drop(model, p, model.calibration_height_mm)
+    f, e, contacts, _ = _drop(model, p, model.calibration_height_mm)
     drops = 1
     r = np.log([f, max(e, 1e-6)])[:k] - target
     while drops < max_drops and not np.all(np.abs(r) <= tol):
@@ -376,14 +431,14 @@ def recalibrate(model: Model, params: dict, jacobian, max_drops=4, force_tol=0.0
         p = dict(params, **{key: float(math.exp(v)) for key, v in zip(keys, x_new)})
         if U in keys:
             p[U] = max(p[U], 1.0)        # u >= 1: unloading at least as stiff as loading
-        f, e, _, _ = _drop(model, p, model.calibration_height_mm)
+        f, e, contacts, _ = _drop(model, p, model.calibration_height_mm)
         drops += 1
         r_new = np.log([f, max(e, 1e-6)])[:k] - target
         dx, dr = x_new - x, r_new - r
         if float(dx @ dx) > 0:
             J = J + np.outer(dr - J @ dx, dx) / float(dx @ dx)
         x, r = x_new, r_new
-    return p, (f, e), drops, bool(np.all(np.abs(r) <= tol))
+    return p, (f, e), drops, bool(np.all(np.abs(r) <= tol)), contacts
 
 
 def _jacobian_drop(job):
@@ -412,22 +467,31 @@ def baseline_jacobian(model: Model, mapper=map):
 
 def physical_point(job):
     """One design point of a physical candidate, in a worker: recalibrated at the calibration height, then
-    dropped at every height.  Returns its record."""
+    dropped at every height.  Where ``job["measurement"]`` lists measurement candidates with their design
+    values ([(name, grid)]), each is read off this point's own stored plate contacts too (the physical x
+    measurement pairs' design: :func:`joint_results_from_records`).  Returns its record."""
     import numba
     numba.set_num_threads(1)
     model, cand, theta, jac = job["model"], BY_NAME[job["candidate"]], job["theta"], job["jacobian"]
     params = dict(model.params, **{cand.parameter: float(theta)})
-    params, (f_cal, e_cal), drops, ok = recalibrate(model, params, jac)
-    forces, rest, seconds = {}, {}, 0.0
+    params, (f_cal, e_cal), drops, ok, c_cal = _recalibrated(model, params, jac)
+    forces, rest, contacts = {}, {}, {}
     for h in model.heights_mm:
         if math.isclose(h, model.calibration_height_mm):
-            forces[f"{h:g}"], rest[f"{h:g}"] = f_cal, e_cal
+            forces[f"{h:g}"], rest[f"{h:g}"], contacts[h] = f_cal, e_cal, c_cal
             continue
-        f, e, _, w = _drop(model, params, h)
-        forces[f"{h:g}"], rest[f"{h:g}"] = f, e
-        seconds += w
-    return {"candidate": cand.name, "theta": float(theta), "X9": params[X9], "u": params.get(U),
-            "recalibration_drops": drops, "recalibrated": ok, "force_N": forces, "restitution": rest}
+        f, e, c, _ = _drop(model, params, h)
+        forces[f"{h:g}"], rest[f"{h:g}"], contacts[h] = f, e, c
+    record = {"candidate": cand.name, "theta": float(theta), "X9": params[X9], "u": params.get(U),
+              "recalibration_drops": drops, "recalibrated": ok, "force_N": forces, "restitution": rest}
+    measurement = job.get("measurement") or []
+    if measurement:
+        record["readings"] = {
+            name: [{k: p[k] for k in ("theta", "level", "force_N")}
+                   for p in measurement_points(BY_NAME[name], grid, contacts, model.calibration_height_mm,
+                                               model.force_target_N, with_scatter=False)]
+            for name, grid in measurement}
+    return record
 
 
 SCAN_PHASES = 20     # frame phases averaged over for the scan-rate candidate
@@ -454,8 +518,9 @@ _FRAMES: dict = {}       # the mat's unclipped frames of the last 4 contact reco
 
 def _unclipped_frames(contacts, spec):
     """The mat's sensel pressures (Pa, unclipped) at every stored sample of ``contacts`` (frames at 100 kHz,
-    finer than the records), for the mat geometry of ``spec``; kept for the last few records read, which the
-    design reads again and again at other force levels and limits."""
+    finer than the records), for the mat geometry of ``spec``, in decreasing order of their sum over the
+    sensels, and those sums: (frames, sums).  Kept for the last few records read, which the design reads again
+    and again at other force levels and limits."""
     from dataclasses import replace
 
     from ..model.sensor import read_sensor
@@ -468,23 +533,41 @@ def _unclipped_frames(contacts, spec):
     raw = replace(spec, saturation=math.inf, noise_threshold=0.0, levels=None)
     frames = read_sensor(contacts, scan_rate=1.0e5, spec=raw, keep_frames=True).frames
     frames = np.zeros((0, spec.n_side, spec.n_side)) if frames is None or frames.size == 0 else frames
+    # the frames in decreasing order of their unclipped sum, which bounds what the mat can read of them
+    totals = np.sum(np.maximum(frames, 0.0), axis=(1, 2))
+    order = np.argsort(-totals, kind="stable")
+    frames, totals = frames[order], totals[order]
     if force is not None:
         if len(_FRAMES) >= 4:   # one record per height: up to about 60 MB each at 10 sensels per cm2
             _FRAMES.pop(next(iter(_FRAMES)))
-        _FRAMES[key] = (force, frames)     # the array itself kept: its id cannot be reused while cached
-    return frames
+        _FRAMES[key] = (force, (frames, totals))   # the array itself kept: its id cannot be reused while cached
+    return frames, totals
 
 
-def clipped_peak_force(contacts, spec, level=1.0):
+def clipped_peak_force(contacts, spec, level=1.0, batch=64):
     """The largest force the mat ``spec`` reads at any stored sample of ``contacts`` with every contact force
     times ``level``: each sensel's pressure clipped, thresholded and quantised by the sensor's response
-    (:func:`potcal.model.sensor.sensor_response`), summed over the sensels, times the sensel area."""
+    (:func:`potcal.model.sensor.sensor_response`), summed over the sensels, times the sensel area.
+
+    Exact, without reading every frame: the response never reads a sensel above its pressure (clipping,
+    flooring to a level and the noise threshold all lower it; the level's floor is taken with a 1e-9 step's
+    allowance), so a frame's reading is at most ``level`` times its unclipped sum.  The frames are read in
+    decreasing order of that sum, ``batch`` at a time, until the next frame's bound is below the best
+    reading."""
     from ..model.sensor import sensor_response
 
-    frames = _unclipped_frames(contacts, spec)
+    frames, totals = _unclipped_frames(contacts, spec)
     if frames.shape[0] == 0:
         return 0.0
-    return float(np.max(np.sum(sensor_response(float(level) * frames, spec), axis=(1, 2))) * spec.sensel_area)
+    level = float(level)
+    slack = (spec.saturation / int(spec.levels) * 1e-9 * spec.n_side ** 2) if spec.levels else 0.0
+    best = -math.inf
+    for start in range(0, frames.shape[0], int(batch)):
+        if start and level * totals[start] + slack < best:
+            break
+        best = max(best, float(np.max(np.sum(sensor_response(level * frames[start:start + int(batch)], spec),
+                                             axis=(1, 2)))))
+    return best * spec.sensel_area
 
 
 def sensor_reading(contacts, candidate, theta, level=1.0):
@@ -516,10 +599,12 @@ def scaled_contacts(contacts, factor):
     return out
 
 
-def measurement_points(candidate, grid, contacts_by_height, calibration_height_mm, force_target_N):
+def measurement_points(candidate, grid, contacts_by_height, calibration_height_mm, force_target_N,
+                       with_scatter=True):
     """The measurement candidate's design: at each theta the reading of the baseline's stored contacts at every
     height, with the force level scaled so that the calibration height reads the measured force (as a
-    recalibrated X9 would: :func:`scaled_contacts`)."""
+    recalibrated X9 would: :func:`scaled_contacts`); with ``with_scatter``, the reading's own trial scatter
+    (:func:`reading_scatter`) too."""
     out = []
     cal = contacts_by_height[calibration_height_mm]
     for theta in grid:
@@ -531,11 +616,13 @@ def measurement_points(candidate, grid, contacts_by_height, calibration_height_m
             else:
                 hi = mid
         level = math.sqrt(lo * hi)
-        out.append({"candidate": candidate.name, "theta": float(theta), "level": level,
-                    "force_N": {f"{h:g}": sensor_reading(c, candidate, theta, level)
-                                for h, c in contacts_by_height.items()},
-                    "reading_cv": {f"{h:g}": reading_scatter(c, candidate, theta)
-                                   for h, c in contacts_by_height.items()}})
+        point = {"candidate": candidate.name, "theta": float(theta), "level": level,
+                 "force_N": {f"{h:g}": sensor_reading(c, candidate, theta, level)
+                             for h, c in contacts_by_height.items()}}
+        if with_scatter:
+            point["reading_cv"] = {f"{h:g}": reading_scatter(c, candidate, theta)
+                                   for h, c in contacts_by_height.items()}
+        out.append(point)
     return out
 
 
@@ -559,18 +646,24 @@ def evaluate_design(model: Model, contacts_by_height: dict, candidates=CANDIDATE
                     n_grid_measurement=None):
     """Every candidate's design: physical ones dropped at ``n_grid`` points (each point recalibrated;
     ``workers`` processes), measurement ones read off the baseline's stored contacts at ``n_grid_measurement``
-    points (default ``n_grid``; no drops, so a dense grid costs little).  Returns (the design's records, the
-    baseline's Jacobian)."""
+    points (default ``n_grid``; no drops, so a dense grid costs little), and off each physical point's own
+    contacts (:func:`physical_point`, for the pairs).  Returns (the design's records, the baseline's
+    Jacobian)."""
+    measurement = measurement_design(candidates, n_grid_measurement or n_grid)
     with _mapper(workers) as mapper:
         jac = baseline_jacobian(model, mapper)
-        jobs = [{"model": model, "candidate": c.name, "theta": th, "jacobian": jac}
+        jobs = [{"model": model, "candidate": c.name, "theta": th, "jacobian": jac, "measurement": measurement}
                 for c in candidates if c.kind == "physical" for th in c.grid(n_grid)]
         records = list(mapper(physical_point, jobs))
-    for c in candidates:
-        if c.kind == "measurement":
-            records += measurement_points(c, c.grid(n_grid_measurement or n_grid), contacts_by_height,
-                                          model.calibration_height_mm, model.force_target_N)
+    for name, grid in measurement:
+        records += measurement_points(BY_NAME[name], grid, contacts_by_height, model.calibration_height_mm,
+                                      model.force_target_N)
     return [dict(r, design_round=0) for r in records], jac
+
+
+def measurement_design(candidates, n_grid):
+    """[(name, its design values)] of the measurement candidates among ``candidates``."""
+    return [(c.name, c.grid(n_grid)) for c in candidates if c.kind == "measurement"]
 
 
 def next_point(result: CandidateResult, theta, s, share=0.02, flat_se=FLAT_SE):
@@ -626,22 +719,24 @@ def design_and_score(model: Model, contacts_by_height: dict, y, s, calibration, 
     matters rests on interpolation.  Returns {records, results, rows, baseline, jacobian, rounds}."""
     records, jac = evaluate_design(model, contacts_by_height, candidates, n_grid=n_grid, workers=workers,
                                    n_grid_measurement=n_grid_measurement)
+    measurement = measurement_design(candidates, n_grid_measurement or n_grid)
     heights = model.heights_mm
-    results = results_from_records(records, heights)
-    rows, base = score(results, baseline_log_force, y, s, calibration, threshold_nats, alpha)
+    results, joint = results_from_records(records, heights), joint_results_from_records(records, heights)
+    rows, base = score(results, baseline_log_force, y, s, calibration, threshold_nats, alpha, joint=joint)
     rounds = 0
     for k in range(1, refinement_rounds + 1):
         points = refinement_points(rows, results, s, threshold_nats)
         if not points:
             break
-        jobs = [{"model": model, "candidate": name, "theta": theta, "jacobian": jac} for name, theta in points]
+        jobs = [{"model": model, "candidate": name, "theta": theta, "jacobian": jac, "measurement": measurement}
+                for name, theta in points]
         with _mapper(min(workers, len(jobs))) as mapper:
             records += [dict(r, design_round=k) for r in mapper(physical_point, jobs)]
-        results = results_from_records(records, heights)
-        rows, base = score(results, baseline_log_force, y, s, calibration, threshold_nats, alpha)
+        results, joint = results_from_records(records, heights), joint_results_from_records(records, heights)
+        rows, base = score(results, baseline_log_force, y, s, calibration, threshold_nats, alpha, joint=joint)
         rounds = k
-    return {"records": records, "results": results, "rows": rows, "baseline": base, "jacobian": jac,
-            "rounds": rounds}
+    return {"records": records, "results": results, "joint": joint, "rows": rows, "baseline": base,
+            "jacobian": jac, "rounds": rounds}
 
 
 def results_from_records(records, heights_mm):
@@ -653,6 +748,51 @@ def results_from_records(records, heights_mm):
         rs = sorted((r for r in records if r["candidate"] == name), key=lambda r: r["theta"])
         values = np.log([[max(r["force_N"][f"{h:g}"], 1e-9) for h in heights_mm] for r in rs])
         out[name] = CandidateResult(name, [r["theta"] for r in rs], values, BY_NAME[name].log_scale)
+    return out
+
+
+@dataclass
+class JointResult:
+    """A physical x measurement pair's design: the measurement candidate read off each physical design point's
+    own stored plate contacts, ln F per (physical point, measurement point, height)."""
+    physical: str
+    measurement: str
+    grid_physical: list
+    grid_measurement: list
+    log_force: np.ndarray          # (physical points, measurement points, heights)
+    log_physical: bool
+    log_measurement: bool
+
+    def along_physical(self, theta_physical):
+        """ln F (measurement points, heights) at ``theta_physical``, interpolated between the physical points."""
+        v = self.log_force
+        return np.stack([interpolate(self.grid_physical, v[:, j, :], theta_physical, self.log_physical)
+                         for j in range(v.shape[1])])
+
+    def at(self, theta_physical, theta_measurement):
+        """ln F per height at the pair's parameters: bilinear in (theta or ln theta) between design points."""
+        return interpolate(self.grid_measurement, self.along_physical(theta_physical), theta_measurement,
+                           self.log_measurement)
+
+
+def joint_results_from_records(records, heights_mm):
+    """{(physical, measurement): JointResult} from the physical points' ``readings`` (:func:`physical_point`),
+    for every pair whose physical points were all read on the same measurement design (none otherwise: the
+    pair is then scored additively)."""
+    out = {}
+    for name in sorted({r["candidate"] for r in records if "readings" in r}):
+        rs = sorted((r for r in records if r["candidate"] == name), key=lambda r: r["theta"])
+        if not rs or any("readings" not in r for r in rs):
+            continue
+        for m in sorted(set.intersection(*(set(r["readings"]) for r in rs))):
+            grids = [[p["theta"] for p in r["readings"][m]] for r in rs]
+            if any(g != grids[0] for g in grids):
+                continue
+            order = np.argsort(grids[0])
+            values = np.log([[[max(r["readings"][m][j]["force_N"][f"{h:g}"], 1e-9) for h in heights_mm]
+                              for j in order] for r in rs])
+            out[(name, m)] = JointResult(name, m, [r["theta"] for r in rs], [grids[0][j] for j in order], values,
+                                         BY_NAME[name].log_scale, BY_NAME[m].log_scale)
     return out
 
 
@@ -812,7 +952,7 @@ def run_stage(val_summaries, packings: dict, settings: dict, raw_dir, restitutio
                             **{f"force_{h:g}mm_N": r["force_N"][f"{h:g}"] for h in heights},
                             **{k: r.get(k) for k in ("X9", "u", "level", "recalibration_drops", "recalibrated",
                                                      "design_round")}}
-                           for r in records])
+                           for r in records] + pair_design_rows(records, heights))
     for key, path in out.items():
         Path(path).parent.mkdir(parents=True, exist_ok=True)
     design.to_csv(out["design"], index=False)
@@ -821,6 +961,20 @@ def run_stage(val_summaries, packings: dict, settings: dict, raw_dir, restitutio
     verdict = _jsonable(verdict)
     write_json(verdict, out["verdict"])
     return verdict
+
+
+def pair_design_rows(records, heights):
+    """design.csv's rows of the physical x measurement pairs: each physical point's reading under each
+    measurement value (``theta`` the physical parameter, ``theta_measurement`` the sensor's, ``level`` the
+    force scale that makes the calibration height read the measured force)."""
+    rows = []
+    for r in records:
+        for m, points in sorted((r.get("readings") or {}).items()):
+            rows += [{"candidate": f"{r['candidate']}+{m}", "theta": r["theta"], "theta_measurement": p["theta"],
+                      **{f"force_{h:g}mm_N": p["force_N"][f"{h:g}"] for h in heights},
+                      "X9": r.get("X9"), "u": r.get("u"), "level": p["level"],
+                      "design_round": r.get("design_round")} for p in points]
+    return rows
 
 
 def _jsonable(value):
