@@ -172,3 +172,116 @@ def test_a_physical_point_reads_the_measurement_off_its_own_contacts(monkeypatch
     seen.clear()
     assert "readings" not in dc.physical_point(dict(job, measurement=[]))
     assert seen == {}
+
+
+def test_a_named_joint_pair_is_rerun_as_the_pair_and_an_additive_one_through_its_better_half():
+    joint = {"candidate": "A+B", "kind": "pair", "approximation": dc.JOINT}
+    additive = {"candidate": "A+C", "kind": "pair", "approximation": "effects added in ln F"}
+    rows = [joint, additive, {"candidate": "A", "kind": "physical"}, {"candidate": "B", "kind": "measurement"}]
+    assert dc.extension_candidate(rows, {"verdict": "named", "cause": "A+B"}) == (joint, "named pair")
+    row, label = dc.extension_candidate(rows, {"verdict": "named", "cause": "A+C"})
+    assert row is rows[2] and label == "the better half of the named pair"
+
+
+def test_the_held_out_rmse_of_a_joint_pair_refits_both_parameters():
+    """On data the joint design makes exactly, the pair's held-out predictions are the data (RMSE near 0), the
+    baseline's are not, and the gain is large; the held-out predictions are the pair's own fits without each
+    height."""
+    jr = _joint()
+    s = np.full(4, 0.01)
+    y = np.exp(jr.at(0.17, 20.0))
+    assert dc.heldout_rmse(jr, BASE, y, s, CAL) < 1e-6 * dc.heldout_rmse(None, BASE, y, s, CAL)
+    g = dc.heldout_gain(jr, BASE, y, s, CAL, n_boot=20)
+    assert g["gain"] > 100.0 and g["gain_ci_95"][0] > 1.0
+    total, dens, pred = jr.held_out(y, s, [0, 1, 2])
+    assert np.allclose(pred[:3], y[:3], rtol=1e-9) and np.isnan(pred[3])
+    assert total == pytest.approx(float(np.sum(dens[:3])))
+
+
+def _pulse(peak, duration=0.007, n=701):
+    t = np.linspace(0.0, duration, n)
+    f = peak * np.sin(np.pi * t / duration)
+    g = np.linspace(-0.01, 0.01, 4)
+    xs, ys = np.meshgrid(g, g)
+    k = xs.size
+    return {"time_fall": t, "offsets": np.arange(n + 1) * k, "x": np.tile(xs.ravel(), n),
+            "y": np.tile(ys.ravel(), n), "normal_force": np.repeat(f / k, k)}
+
+
+def test_the_extended_pair_reads_the_measurement_off_its_own_drops(monkeypatch):
+    """The extension of a named pair: the physical half recalibrated and dropped on every packing, the
+    measurement read off those drops' contacts (not the validation runs'), its level set so that the first
+    packing's calibration height reads the measured force."""
+    peaks = {50.0: 3.0, 150.0: 4.5, 250.0: 5.5, 350.0: 6.5}
+
+    def seed_drop(job):
+        model, params, packing, h, keep = job
+        scale = 1.0 if packing == "p1" else 1.1
+        return peaks[h] * scale, 0.2, (_pulse(peaks[h] * scale) if keep else None)
+
+    monkeypatch.setattr(dc, "_seed_drop", seed_drop)
+    monkeypatch.setattr(dc, "_recalibration", lambda job: (dict(job[1], bond_stiffness_MN_per_m3=0.4), 2, True))
+    model = dc.Model({"bond_stiffness_MN_per_m3": 0.5}, {}, "p1", HEIGHTS, 350.0, 6.84, 0.21)
+    sat = dc.BY_NAME["sensor_saturation"]
+    validation = {1: {h: _pulse(100.0) for h in HEIGHTS}, 2: {h: _pulse(100.0) for h in HEIGHTS}}
+    out = dc.extended_model(model, PLATE, 0.2, None, {1: "p1", 2: "p2"}, validation,
+                            measurement=(sat, 1.0))
+    assert out["candidate"] == PLATE.name and out["measurement"] == sat.name and out["theta_measurement"] == 1.0
+    assert out["physical_force_N"]["2"]["50"] == pytest.approx(3.3)
+    # 1 MPa: no sensel saturates, so the reading is the level times the drop's own peak
+    assert out["level"] == pytest.approx(6.84 / 6.5, rel=1e-6)
+    assert out["force_N"]["1"]["350"] == pytest.approx(6.84, rel=1e-3)
+    assert out["force_N"]["2"]["50"] == pytest.approx(3.3 * 6.84 / 6.5, rel=1e-3)
+    assert out["X9"] == 0.4 and out["recalibrated"]
+    # without the pair: the drops' own forces, no contacts kept
+    plain = dc.extended_model(model, PLATE, 0.2, None, {1: "p1", 2: "p2"}, validation)
+    assert plain["force_N"]["2"]["50"] == pytest.approx(3.3) and "measurement" not in plain
+
+
+def test_the_stage_reruns_a_named_joint_pair_and_measures_its_gain_on_the_joint_design(tmp_path, monkeypatch):
+    """run_stage with the design stubbed: where the verdict names a physical x measurement pair scored on its
+    joint design, the extension drops the physical half at its fit and reads the measurement through at its
+    own, and the held-out gain is the joint design's."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    peaks = {50.0: 2.6, 150.0: 4.4, 250.0: 5.7, 350.0: 6.84}
+    summaries = []
+    for seed in (1, 2):
+        for h in HEIGHTS:
+            d = tmp_path / f"val-{h:g}-s{seed}"
+            d.mkdir()
+            np.savez(d / "plate_contacts.npz", **_pulse(peaks[h]))
+            (d / "summary.json").write_text(json.dumps(
+                {"specimen": "pot", "drop_height_mm": h, "seed": seed, "impact_force_N": peaks[h],
+                 "parameters_paper_units": {"bond_stiffness_MN_per_m3": 0.5}}))
+            summaries.append(d / "summary.json")
+    jr, singles = _joint(), _singles()
+    s = np.full(4, 0.01)
+    rows, base = dc.score(singles, BASE, np.exp(jr.at(0.17, 20.0)), s, CAL, joint={(PLATE.name, SCAN.name): jr})
+    monkeypatch.setattr(dc, "design_and_score", lambda *a, **k: {
+        "records": [], "results": singles, "joint": {(PLATE.name, SCAN.name): jr}, "rows": rows, "baseline": base,
+        "jacobian": [[1.0, 0.0], [0.0, 1.0]], "rounds": 0})
+    called = {}
+
+    def extended(model, cand, theta, jac, packings, contacts, workers=1, measurement=None):
+        called.update(candidate=cand.name, theta=theta, measurement=measurement, packings=packings)
+        return {"candidate": cand.name, "theta": theta, "force_N": {str(k): {f"{h:g}": peaks[h] for h in HEIGHTS}
+                                                                     for k in packings}}
+
+    def gain(result, *a, **k):
+        called["gain_model"] = result
+        return {"gain": 1.0}
+
+    monkeypatch.setattr(dc, "extended_model", extended)
+    monkeypatch.setattr(dc, "heldout_gain", gain)
+    out = {k: tmp_path / "out" / f"{k}.{ext}" for k, ext in (("design", "csv"), ("candidates", "csv"),
+                                                             ("verdict", "json"))}
+    verdict = dc.run_stage(summaries, {1: "p1", 2: "p2"}, {}, root / "data" / "raw", 0.21, 350.0, out)
+    assert verdict["verdict"] == "named" and verdict["cause"] == f"{PLATE.name}+{SCAN.name}"
+    assert called["candidate"] == PLATE.name and called["theta"] == pytest.approx(0.17)
+    m_cand, m_theta = called["measurement"]
+    assert m_cand is SCAN and m_theta == pytest.approx(20.0)
+    assert called["gain_model"] is jr and called["packings"] == {1: "p1", 2: "p2"}
+    assert verdict["extension"]["label"] == "named pair"

@@ -112,7 +112,10 @@ def test_the_dem_verdict_s_words():
     assert bound.endswith("| named: A (its parameter anywhere from 0.645 to 1, the range's edge) | |")
     pair = study_table.render(dict(base, dem_verdict={"verdict": "named", "cause": "A+B", "nearest": "A+B",
                                                        "theta": [0.2, 3.0], "theta_bound": [[0.1, 1.0], None]}))
-    assert pair.endswith("| named: A+B | |")
+    assert pair.endswith("| named: A+B (its parameters at 0.1 to 1, the range's edge and 3) | |")
+    both = study_table.render(dict(base, dem_verdict={"verdict": "named", "cause": "A+B", "nearest": "A+B",
+                                                       "theta": [0.2, 3.0]}))
+    assert both.endswith("| named: A+B (its parameters at 0.2 and 3) | |")
     edge = study_table.render(dict(base, dem_verdict={"verdict": "unexplained", "cause": "unexplained",
                                                        "nearest": "B", "nearest_implausible": True}))
     assert edge.endswith("| unexplained (nearest: B, only at the edge of its physical range) | |")

@@ -100,6 +100,11 @@ def render(summary: dict, timing: dict | None = None) -> str:
                 text += f" (its parameter anywhere from {bound[0]:.3g} to {bound[1]:.3g}, the range's edge)"
             elif isinstance(v.get("theta"), (int, float)):
                 text += f" (its parameter at {v['theta']:.3g})"
+            elif isinstance(v.get("theta"), list):    # a pair: each parameter, or its bound
+                bounds = bound if isinstance(bound, list) else [None] * len(v["theta"])
+                text += " (its parameters at " + " and ".join(
+                    f"{b[0]:.3g} to {b[1]:.3g}, the range's edge" if b else f"{t:.3g}"
+                    for t, b in zip(v["theta"], bounds)) + ")"
         else:
             text = f"{v['verdict']} (nearest: {v['nearest']}" + (
                 ", only at the edge of its physical range)" if v.get("nearest_implausible") else ")")

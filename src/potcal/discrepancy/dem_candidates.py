@@ -305,35 +305,13 @@ def _pair_row(ra, rb, base, y, s, base_dens, penalty, others, n_grid=25):
             "evidence_nats": total - base_dens - 2.0 * penalty, "approximation": "effects added in ln F"}
 
 
-def _joint_pair_row(jr: JointResult, base, y, s, base_dens, penalty, others, n_grid=25):
-    """A physical x measurement pair on its own design (:class:`JointResult`): ln F bilinear between the design
-    points, fitted on a grid (``n_grid`` values over each range, and the design values themselves, where a
-    scan's reading changes from one interval to the next)."""
+def _joint_pair_row(jr: "JointResult", base, y, s, base_dens, penalty, others):
+    """A physical x measurement pair on its own design (:class:`JointResult`), fitted on its search grid
+    (:meth:`JointResult.search`)."""
     from scipy import stats
 
-    def span(grid, log_scale):
-        g = np.geomspace(grid[0], grid[-1], n_grid) if log_scale else np.linspace(grid[0], grid[-1], n_grid)
-        return sorted(set(float(v) for v in g) | set(float(v) for v in grid))
-
-    tb_all = span(jr.grid_measurement, jr.log_measurement)
-    models = []                               # (theta_physical, theta_measurement, ln F per height)
-    for ta in span(jr.grid_physical, jr.log_physical):
-        along = jr.along_physical(ta)
-        models += [(ta, tb, interpolate(jr.grid_measurement, along, tb, jr.log_measurement)) for tb in tb_all]
-    chi_terms = np.array([((np.log(y) - m) / s) ** 2 for _, _, m in models])   # (models, heights)
-
-    def best(mask):
-        chi = chi_terms[:, mask].sum(axis=1)
-        k = int(np.argmin(chi))
-        return models[k], float(chi[k])
-
-    total = 0.0
-    for k in others:
-        mask = np.zeros(len(y), bool)
-        mask[[o for o in others if o != k]] = True
-        (_, _, m), _ = best(mask)
-        total += float(log_density(y[k], m[k], s[k]))
-    (ta, tb, _), chi2 = best(np.isin(np.arange(len(y)), others))
+    total, _, _ = jr.held_out(y, s, others)
+    (ta, tb, _), chi2 = jr.best(y, s, np.isin(np.arange(len(y)), others))
     dof = max(len(others) - 2, 1)
     # each parameter's edge judged on the design's slice through the other's fit
     slice_a = CandidateResult(jr.physical, jr.grid_physical,
@@ -347,7 +325,10 @@ def _joint_pair_row(jr: JointResult, base, y, s, base_dens, penalty, others, n_g
             "theta_at_range_edge": edge_a or edge_b, "theta_bound": bounds if any(bounds) else None,
             "chi2": chi2, "dof": dof, "gof_p": float(stats.chi2.sf(chi2, dof)), "heldout_log_density": total,
             "evidence_nats": total - base_dens - 2.0 * penalty,
-            "approximation": "measurement read off each physical design point's own plate contacts"}
+            "approximation": JOINT}
+
+
+JOINT = "measurement read off each physical design point's own plate contacts"
 
 
 def name_cause(rows, baseline, alpha=0.001):
@@ -774,6 +755,50 @@ class JointResult:
         return interpolate(self.grid_measurement, self.along_physical(theta_physical), theta_measurement,
                            self.log_measurement)
 
+    def search(self, n_grid=25):
+        """The pair's fitting grid: [(theta_physical, theta_measurement, ln F per height)] over ``n_grid`` values
+        of each range and the design values themselves (where a scan's reading changes from one interval to
+        the next), made once (with the models' ln F as one array, :meth:`best`'s)."""
+        cached = self.__dict__.get("_search")
+        if cached is not None and cached[0] == n_grid:
+            return cached[1]
+
+        def span(grid, log_scale):
+            g = np.geomspace(grid[0], grid[-1], n_grid) if log_scale else np.linspace(grid[0], grid[-1], n_grid)
+            return sorted(set(float(v) for v in g) | set(float(v) for v in grid))
+
+        tb_all = span(self.grid_measurement, self.log_measurement)
+        models = []
+        for ta in span(self.grid_physical, self.log_physical):
+            along = self.along_physical(ta)
+            models += [(ta, tb, interpolate(self.grid_measurement, along, tb, self.log_measurement))
+                       for tb in tb_all]
+        self.__dict__["_search"] = (n_grid, models, np.array([m for _, _, m in models]))
+        return models
+
+    def best(self, y, s, mask):
+        """The search grid's best model for the heights in ``mask``: ((theta_physical, theta_measurement,
+        ln F), chi2)."""
+        models = self.search()
+        logs = self.__dict__["_search"][2]
+        chi = np.sum((((np.log(y) - logs) / s) ** 2)[:, mask], axis=1)
+        k = int(np.argmin(chi))
+        return models[k], float(chi[k])
+
+    def held_out(self, y, s, others):
+        """Leave one height out over ``others``: the pair fitted to the rest, the held-out height's log
+        density and prediction there.  Returns (total log density, per-height log density, per-height
+        predictions)."""
+        n = len(y)
+        dens, pred = np.full(n, np.nan), np.full(n, np.nan)
+        for k in others:
+            mask = np.zeros(n, bool)
+            mask[[o for o in others if o != k]] = True
+            (_, _, m), _ = self.best(y, s, mask)
+            dens[k] = float(log_density(y[k], m[k], s[k]))
+            pred[k] = math.exp(m[k])
+        return float(np.nansum(dens)), dens, pred
+
 
 def joint_results_from_records(records, heights_mm):
     """{(physical, measurement): JointResult} from the physical points' ``readings`` (:func:`physical_point`),
@@ -876,11 +901,16 @@ def stage_inputs(val_summaries, specimen="pot"):
 
 
 def extension_candidate(rows, verdict):
-    """The single candidate the extension reruns: the named cause, else the best-scoring single candidate
-    (labelled nearest); a named pair is rerun through its better half, labelled so."""
+    """The candidate the extension reruns: the named cause, else the best-scoring single candidate (labelled
+    nearest).  A named physical x measurement pair scored on its joint design is rerun as the pair (the
+    physical half in the drops, the measurement read off their contacts); another named pair (its effects
+    added in ln F, which no drop can run) through its better half, labelled so."""
     singles = [r for r in rows if r["kind"] != "pair"]
     if verdict["verdict"] == "named" and "+" not in verdict["cause"]:
         return next(r for r in singles if r["candidate"] == verdict["cause"]), "named cause"
+    named = next((r for r in rows if r["candidate"] == verdict.get("cause") and r["kind"] == "pair"), None)
+    if verdict["verdict"] == "named" and named is not None and named.get("approximation") == JOINT:
+        return named, "named pair"
     if verdict["verdict"] == "named":
         halves = verdict["cause"].split("+")
         return next(r for r in singles if r["candidate"] in halves), "the better half of the named pair"
@@ -930,15 +960,23 @@ def run_stage(val_summaries, packings: dict, settings: dict, raw_dir, restitutio
     verdict["refinement_rounds"] = d["rounds"]
     verdict["not_recalibrated"] = not_recalibrated(records, heights[cal])
     row, label = extension_candidate(rows, verdict)
-    extended = extended_model(model, BY_NAME[row["candidate"]], row["theta"], jac,
-                              {k: packings[k] for k in seeds}, contacts, workers=workers)
+    if row["kind"] == "pair":         # a named pair on its joint design: the physical half dropped, the other read
+        (p_name, p_theta), (m_name, m_theta) = sorted(zip(row["candidate"].split("+"), row["theta"]),
+                                                      key=lambda nt: BY_NAME[nt[0]].kind != "physical")
+        extended = extended_model(model, BY_NAME[p_name], p_theta, jac, {k: packings[k] for k in seeds}, contacts,
+                                  workers=workers, measurement=(BY_NAME[m_name], m_theta))
+        gain_model = d["joint"][(p_name, m_name)]
+    else:
+        extended = extended_model(model, BY_NAME[row["candidate"]], row["theta"], jac,
+                                  {k: packings[k] for k in seeds}, contacts, workers=workers)
+        gain_model = results[row["candidate"]]
     table = extension_table(heights, y, se, {k: {h: runs[h][k][1]["impact_force_N"] for h in heights}
                                              for k in seeds}, extended, trial_cv=assumed_trial_cv)
     verdict["extension_account"] = extension_account(row, table, assumed_trial_cv, heights[cal])
     if emulator is not None:   # the emulator stage's pre-screen, checked against the DEM it stands for
         verdict["emulator_check"] = emulator_check(emulator, runs, heights)
     verdict["extension"] = {"label": label, **extended, **table,
-                            **heldout_gain(results[row["candidate"]], baseline, y, s, cal, n_boot=n_boot)}
+                            **heldout_gain(gain_model, baseline, y, s, cal, n_boot=n_boot)}
     verdict.update({
         "heights_mm": heights, "calibration_height_mm": heights[cal], "measured_force_N": y.tolist(),
         "log_standard_error": s.tolist(), "measurement_log_se": se.tolist(), "model_log_scatter": sigma_model,
@@ -1009,7 +1047,8 @@ def figure(design_csv, verdict: dict, path) -> None:
     ext = verdict.get("extension")
     if ext:
         ax.plot(heights, [r["extended_N"] for r in ext["rows"]], "b-", lw=2.5, alpha=0.6,
-                label=f"extended: {ext['candidate']} ({ext['label']}), every packing")
+                label=f"extended: {ext['candidate']}" + (f" read through {ext['measurement']}" if ext.get("measurement")
+                                                           else "") + f" ({ext['label']}), every packing")
     ax.set_xlabel("drop height (mm)")
     ax.set_ylabel("pot impact force (N)")
     ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2)
@@ -1036,10 +1075,13 @@ def speed_exponent(heights_mm, forces):
 
 def heldout_rmse(result: CandidateResult | None, baseline_log_force, y, s, calibration):
     """Leave-one-height-out RMSE (N) over the heights other than the calibration height: the candidate's
-    prediction of each from the parameter fitted to the others (None: the calibrated model, which has none)."""
+    prediction of each from the parameter fitted to the others (None: the calibrated model, which has none; a
+    :class:`JointResult`: the pair's two parameters)."""
     others = [k for k in range(len(y)) if k != calibration]
     if result is None:
         pred = np.exp(np.asarray(baseline_log_force, float))
+    elif isinstance(result, JointResult):
+        pred = result.held_out(y, s, others)[2]
     else:
         pred = held_out(result.grid, result.log_force, y, s, calibration, result.log_scale)[2]
     return float(np.sqrt(np.mean((pred[others] - y[others]) ** 2)))
@@ -1071,43 +1113,62 @@ def _recalibration(job):
 
 
 def _seed_drop(job):
+    """One drop of the extended model on one packing, in a worker: (force, restitution, the plate contacts
+    where the job asks for them, else None)."""
     import numba
     numba.set_num_threads(1)
-    model, params, packing, h = job
-    f, e, _, _ = _drop(Model(**{**model.__dict__, "packing": packing}), params, h)
-    return f, e
+    model, params, packing, h, keep = job
+    f, e, c, _ = _drop(Model(**{**model.__dict__, "packing": packing}), params, h)
+    return f, e, (c if keep else None)
+
+
+def _read_through(out, candidate, theta, contacts, model):
+    """``out`` with the measurement ``candidate`` at ``theta`` read off ``contacts`` ({seed: {height: stored
+    plate contacts}}): the force level that makes the first seed's calibration height read the measured force,
+    and every seed's reading and trial scatter at every height."""
+    heights = model.heights_mm
+    level = measurement_points(candidate, [theta], contacts[min(contacts)], model.calibration_height_mm,
+                               model.force_target_N, with_scatter=False)[0]["level"]
+    out["level"] = level
+    out["force_N"] = {str(seed): {f"{h:g}": sensor_reading(c[h], candidate, theta, level)
+                                  for h in heights} for seed, c in contacts.items()}
+    out["reading_cv"] = {str(seed): {f"{h:g}": reading_scatter(scaled_contacts(c[h], level), candidate, theta)
+                                     for h in heights} for seed, c in contacts.items()}
+    return out
 
 
 def extended_model(model: Model, candidate: DemCandidate, theta, jacobian, packings: dict, contacts: dict,
-                   workers=1):
+                   workers=1, measurement=None):
     """The model extended by ``candidate`` at ``theta``, recalibrated at the calibration height on the first
     packing (X9 and u for a physical candidate, the force level for a measurement one) and rerun on every
     packing at every height.  ``packings``: {seed: folder}; ``contacts``: {seed: {height: the validation run's
-    stored plate contacts}}.  Returns {"force_N": {seed: {height: F}}, "restitution": ..., the settings}."""
+    stored plate contacts}}; ``measurement``: (candidate, theta) read off the physical candidate's own drops (a
+    named pair), its level set at the calibration height.  Returns {"force_N": {seed: {height: F}},
+    "restitution": ..., the settings}."""
     heights = model.heights_mm
     out = {"candidate": candidate.name, "theta": float(theta)}
     if candidate.kind == "measurement":
-        level = measurement_points(candidate, [theta], contacts[min(contacts)], model.calibration_height_mm,
-                                   model.force_target_N)[0]["level"]
-        out["level"] = level
-        out["force_N"] = {str(seed): {f"{h:g}": sensor_reading(c[h], candidate, theta, level)
-                                      for h in heights} for seed, c in contacts.items()}
-        out["reading_cv"] = {str(seed): {f"{h:g}": reading_scatter(scaled_contacts(c[h], level), candidate, theta)
-                                         for h in heights} for seed, c in contacts.items()}
-        return out
+        return _read_through(out, candidate, theta, contacts, model)
     # every drop in the workers, the recalibration's too: a drop in this process starts the engine's OpenMP
     # threads, and a worker forked after that is killed (the pool then breaks)
     with _mapper(workers) as mapper:
         params, drops, ok = next(iter(mapper(_recalibration, [(model, dict(model.params, **{
             candidate.parameter: float(theta)}), jacobian)])))
         out.update({"X9": params[X9], "u": params.get(U), "recalibration_drops": drops, "recalibrated": ok})
-        jobs = [(model, params, str(packings[seed]), h) for seed in sorted(packings) for h in heights]
+        jobs = [(model, params, str(packings[seed]), h, measurement is not None)
+                for seed in sorted(packings) for h in heights]
         res = list(mapper(_seed_drop, jobs))
-    out["force_N"], out["restitution"] = {}, {}
-    for (_, _, packing, h), (f, e) in zip(jobs, res):
+    out["force_N"], out["restitution"], own = {}, {}, {}
+    for (_, _, packing, h, _), (f, e, c) in zip(jobs, res):
         seed = next(k for k, v in packings.items() if str(v) == packing)
         out["force_N"].setdefault(str(seed), {})[f"{h:g}"] = f
         out["restitution"].setdefault(str(seed), {})[f"{h:g}"] = e
+        own.setdefault(seed, {})[h] = c
+    if measurement is not None:
+        m_cand, m_theta = measurement
+        out["physical_force_N"] = out.pop("force_N")
+        out.update({"measurement": m_cand.name, "theta_measurement": float(m_theta)})
+        _read_through(out, m_cand, m_theta, own, model)
     return out
 
 
@@ -1136,13 +1197,13 @@ def extension_account(row, table, stated_trial_cv, calibration_height_mm):
     """What the extended model still misses, and why its candidate is (not) named, in sentences."""
     out = []
     if not row["passes_gof"]:
-        out.append(f"{row['candidate']} at {row['theta']:.3g} fails the goodness of fit on the held-out heights "
+        out.append(f"{row['candidate']} at {_theta_text(row['theta'])} fails the goodness of fit on the held-out heights "
                    f"(chi2 {row['chi2']:.1f} on {row['dof']} degrees of freedom, p = {row['gof_p']:.2g}).")
     if row["theta_at_range_edge"]:
-        out.append(f"{row['candidate']} fits only at the edge of its physical range ({row['theta']:.3g}): implausible.")
+        out.append(f"{row['candidate']} fits only at the edge of its physical range ({_theta_text(row['theta'])}): implausible.")
     cvs = [r.get("extended_trial_cv") for r in table["rows"] if r.get("extended_trial_cv")]
     if cvs and stated_trial_cv and max(cvs) > 3 * stated_trial_cv:
-        out.append(f"At {row['theta']:.3g} the readings would scatter from trial to trial with a CV of {100 * min(cvs):.0f}-"
+        out.append(f"At {_theta_text(row['theta'])} the readings would scatter from trial to trial with a CV of {100 * min(cvs):.0f}-"
                    f"{100 * max(cvs):.0f} % (the frames miss most of the pulse), against the {100 * stated_trial_cv:.1f} % "
                    "the paper states: the measurement contradicts it.")
     missed = [r for r in table["rows"] if not r["extended_inside"]]
@@ -1153,6 +1214,11 @@ def extension_account(row, table, stated_trial_cv, calibration_height_mm):
     out.append(f"The force grows with the impact speed as v^{e['measured']:.2f} in the measurements, v^{e['calibrated']:.2f} "
                f"in the calibrated DEM and v^{e['extended']:.2f} in the extended one.")
     return out
+
+
+def _theta_text(theta):
+    """A fitted parameter as the sentences give it (a pair's two, joined)."""
+    return " and ".join(f"{t:.3g}" for t in theta) if isinstance(theta, (list, tuple)) else f"{theta:.3g}"
 
 
 def emulator_check(emulator_path, runs: dict, heights, tolerance_sd=3.0, floor=0.01):
