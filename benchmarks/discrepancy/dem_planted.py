@@ -14,7 +14,10 @@ design (results/discrepancy/dem/design.csv): a candidate whose effect nowhere re
 the data cannot be planted at a detectable magnitude (the issue's condition), and is reported so, not run.
 
     .venv/bin/python benchmarks/discrepancy/dem_planted.py [RESULTS] [--datasets 10] [--cases plate,scan,pair,null]
-        [--json benchmarks/discrepancy/results/dem_planted.json]
+        [--json benchmarks/discrepancy/results/dem_planted.json] [--first K]
+
+``--first K`` extends a run: it keeps each case's data sets 0 to K-1 from the JSON and runs K onwards (the
+data sets' noise is seeded by their number, so five and then five more are the ten of one run).
 
 Needs a finished default study in RESULTS (default results/). Cost: about 70 drops per data set and up to 6
 rounds of refinement drops (5-6 min with 2 workers on the 2-core machine, beside other jobs), so the issue's 10
@@ -131,6 +134,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("results", nargs="?", default="results")
     ap.add_argument("--datasets", type=int, default=10)
+    ap.add_argument("--first", type=int, default=0,
+                    help="start at this data set, keeping the earlier ones of each case from --json (extends a run)")
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--design-points", type=int, default=None,
@@ -151,13 +156,18 @@ def main(argv=None):
               "largest_effect_in_se": effects,
               "not_plantable": sorted(n for n, v in effects.items() if v < DETECTABLE_SE),
               "cases": {}, "machine": f"{platform.machine()}, {os.cpu_count()} cores"}
+    old = json.loads(Path(a.json).read_text()) if a.first and Path(a.json).exists() else {}
+    earlier, earlier_s = old.get("cases", {}), float(old.get("seconds", 0.0))
+    report["cases"] = dict(earlier)
     t0 = time.perf_counter()
     for name in a.cases.split(","):
         case = CASES[name]
         print(f"{name}: the planted pot's drops", flush=True)
         y_true, e_true = truth(params, settings, packings[2], heights, cal, case)
-        runs = []
-        for k in range(a.datasets):
+        runs = [r for r in earlier.get(name, {}).get("runs", []) if r["dataset"] < a.first]
+        if len(runs) != a.first and a.first:
+            sys.exit(f"{a.json}: case {name} has {len(runs)} data sets below --first {a.first}, expected {a.first}")
+        for k in range(a.first, a.datasets):
             z = np.random.default_rng(1000 + k).standard_normal(len(heights))
             y = y_true * np.exp(se * z)
             verdict, rows = blind_stage(params, settings, packings[1], heights, cal, y, e_true, se, a.workers,
@@ -177,7 +187,7 @@ def main(argv=None):
             report["cases"][name] = {"planted": case, "expected": expected(case), "truth_force_N": y_true.tolist(),
                                      "truth_restitution": e_true, "datasets": len(runs),
                                      "correct": sum(r["correct"] for r in runs), "runs": runs}
-            report["seconds"] = time.perf_counter() - t0
+            report["seconds"] = earlier_s + time.perf_counter() - t0
             write(report, Path(a.json))
     for name, c in report["cases"].items():
         print(f"{name}: {c['correct']} of {c['datasets']} correct")

@@ -69,9 +69,10 @@ MODULES = {
                  "tests/test_discrepancy.py::test_nothing_planted_gives_none[108]"]),
     # the DEM candidate stage's reasoning (issue 36): scores, held-out fits, verdict, the sensor readings, the
     # extension's tables, on hand-made designs; the functions that drop the pot (_drop, recalibrate,
-    # evaluate_design, physical_point, extended_model, run_stage) are judged by the slow planted-in-the-DEM
-    # tests and the workflow, not here
-    "dem_candidates": (["src/potcal/discrepancy/dem_candidates.py"], ["tests/test_dem_candidates.py"]),
+    # evaluate_design, run_stage) are judged by the slow planted-in-the-DEM tests and the workflow, not here
+    # (physical_point and extended_model are mutated: their tests stub the drops)
+    "dem_candidates": (["src/potcal/discrepancy/dem_candidates.py"], ["tests/test_dem_candidates.py",
+                                                                      "tests/test_dem_candidates_joint.py"]),
     # the README's table of what the study reaches
     "study_table": (["src/potcal/study_table.py"], ["tests/test_study_table.py"]),
     # the time step by convergence (reference, analysis, the rule) and the workflow's fits
@@ -240,7 +241,13 @@ FUNCTIONS = {"analyse": ["analyse"],
                                 # the refined design (issue 36): flat ends, bounds, the next points, the
                                 # refinement loop on a stub drop, the pair rule (in score), the mat's frames
                                 "plateau", "range_edge", "next_point", "refinement_points", "design_and_score",
-                                "clipped_peak_force", "_unclipped_frames"]}
+                                "clipped_peak_force", "_unclipped_frames",
+                                # the physical x measurement pairs (issue 36): the joint design, its fit, its
+                                # rows, a worker's readings and the pair's extension (on stubbed drops)
+                                "physical_point", "measurement_design", "joint_results_from_records",
+                                "xǁJointResultǁalong_physical", "xǁJointResultǁat", "xǁJointResultǁsearch",
+                                "xǁJointResultǁbest", "xǁJointResultǁheld_out", "_joint_pair_row",
+                                "pair_design_rows", "_read_through", "extended_model", "_theta_text"]}
 FUNCTIONS["timestep_point"] = ["check_model", "study_ranges", "resolve", "resolve_for_point"]
 FUNCTIONS["calibration"] = ["pair_distances", "_between", "fit_formation_distance", "count_curve",
                              "fit_unloading_ratio", "unloading_ratio_interval", "restitution_target",
