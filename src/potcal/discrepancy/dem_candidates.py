@@ -271,30 +271,49 @@ def range_edge(theta, result: CandidateResult, s, share=0.02, flat_se=FLAT_SE):
     return _at_edge(theta, result.grid, result.log_scale, share), None
 
 
+class PairGrid:
+    """A pair's models on a grid of its two parameters, fitted by search: ``thetas`` [(theta_a, theta_b)],
+    ``log_force`` (models, heights)."""
+
+    def __init__(self, thetas, log_force):
+        self.thetas = list(thetas)
+        self.log_force = np.asarray(log_force, float)
+
+    def best(self, y, s, mask):
+        """The model that fits the heights in ``mask`` best: ((theta_a, theta_b, ln F per height), chi2)."""
+        chi = np.sum((((np.log(y) - self.log_force) / s) ** 2)[:, mask], axis=1)
+        k = int(np.argmin(chi))
+        return (*self.thetas[k], self.log_force[k]), float(chi[k])
+
+    def held_out(self, y, s, others):
+        """Leave one height out over ``others``: the pair fitted to the rest, the held-out height's log
+        density and prediction there.  Returns (total log density, per-height log density, per-height
+        predictions)."""
+        n = len(y)
+        dens, pred = np.full(n, np.nan), np.full(n, np.nan)
+        for k in others:
+            mask = np.zeros(n, bool)
+            mask[[o for o in others if o != k]] = True
+            (_, _, m), _ = self.best(y, s, mask)
+            dens[k] = float(log_density(y[k], m[k], s[k]))
+            pred[k] = math.exp(m[k])
+        return float(np.nansum(dens)), dens, pred
+
+
+def _span(grid, log_scale, n_grid):
+    """``n_grid`` values over a design's range (geometric for a log-scale parameter)."""
+    return list(np.geomspace(grid[0], grid[-1], n_grid) if log_scale else np.linspace(grid[0], grid[-1], n_grid))
+
+
 def _pair_row(ra, rb, base, y, s, base_dens, penalty, others, n_grid=25):
     """A pair: ln F = baseline + (effect of a at theta_a) + (effect of b at theta_b), fitted on a grid."""
     def effect(r, th):
         return interpolate(r.grid, r.log_force, th, r.log_scale) - base
 
-    def span(r):
-        return list(np.geomspace(r.grid[0], r.grid[-1], n_grid)) if r.log_scale else list(
-            np.linspace(r.grid[0], r.grid[-1], n_grid))
-
-    grid = [(ta, tb, base + effect(ra, ta) + effect(rb, tb)) for ta in span(ra) for tb in span(rb)]
-
-    def best(mask):
-        chi = [float(np.sum(((np.log(y) - m) / s)[mask] ** 2)) for _, _, m in grid]
-        k = int(np.argmin(chi))
-        return grid[k], chi[k]
-
-    total = 0.0
-    for k in others:
-        mask = np.zeros(len(y), bool)
-        mask[[o for o in others if o != k]] = True
-        (_, _, m), _ = best(mask)
-        total += float(log_density(y[k], m[k], s[k]))
-    mask = np.isin(np.arange(len(y)), others)
-    (ta, tb, _), chi2 = best(mask)
+    pairs = [(ta, tb) for ta in _span(ra.grid, ra.log_scale, n_grid) for tb in _span(rb.grid, rb.log_scale, n_grid)]
+    grid = PairGrid(pairs, [base + effect(ra, ta) + effect(rb, tb) for ta, tb in pairs])
+    total, _, _ = grid.held_out(y, s, others)
+    (ta, tb, _), chi2 = grid.best(y, s, np.isin(np.arange(len(y)), others))
     from scipy import stats
     dof = max(len(others) - 2, 1)
     (edge_a, bound_a), (edge_b, bound_b) = range_edge(ta, ra, s), range_edge(tb, rb, s)
@@ -756,48 +775,32 @@ class JointResult:
                            self.log_measurement)
 
     def search(self, n_grid=25):
-        """The pair's fitting grid: [(theta_physical, theta_measurement, ln F per height)] over ``n_grid`` values
-        of each range and the design values themselves (where a scan's reading changes from one interval to
-        the next), made once (with the models' ln F as one array, :meth:`best`'s)."""
+        """The pair's fitting grid (:class:`PairGrid`, made once): ``n_grid`` values over each range and the
+        design values themselves (where a scan's reading changes from one interval to the next)."""
         cached = self.__dict__.get("_search")
         if cached is not None and cached[0] == n_grid:
             return cached[1]
 
         def span(grid, log_scale):
-            g = np.geomspace(grid[0], grid[-1], n_grid) if log_scale else np.linspace(grid[0], grid[-1], n_grid)
-            return sorted(set(float(v) for v in g) | set(float(v) for v in grid))
+            return sorted(set(float(v) for v in _span(grid, log_scale, n_grid)) | set(float(v) for v in grid))
 
         tb_all = span(self.grid_measurement, self.log_measurement)
-        models = []
+        thetas, logs = [], []
         for ta in span(self.grid_physical, self.log_physical):
             along = self.along_physical(ta)
-            models += [(ta, tb, interpolate(self.grid_measurement, along, tb, self.log_measurement))
-                       for tb in tb_all]
-        self.__dict__["_search"] = (n_grid, models, np.array([m for _, _, m in models]))
-        return models
+            thetas += [(ta, tb) for tb in tb_all]
+            logs += [interpolate(self.grid_measurement, along, tb, self.log_measurement) for tb in tb_all]
+        grid = PairGrid(thetas, logs)
+        self.__dict__["_search"] = (n_grid, grid)
+        return grid
 
     def best(self, y, s, mask):
-        """The search grid's best model for the heights in ``mask``: ((theta_physical, theta_measurement,
-        ln F), chi2)."""
-        models = self.search()
-        logs = self.__dict__["_search"][2]
-        chi = np.sum((((np.log(y) - logs) / s) ** 2)[:, mask], axis=1)
-        k = int(np.argmin(chi))
-        return models[k], float(chi[k])
+        """:meth:`PairGrid.best` on :meth:`search`'s grid."""
+        return self.search().best(y, s, mask)
 
     def held_out(self, y, s, others):
-        """Leave one height out over ``others``: the pair fitted to the rest, the held-out height's log
-        density and prediction there.  Returns (total log density, per-height log density, per-height
-        predictions)."""
-        n = len(y)
-        dens, pred = np.full(n, np.nan), np.full(n, np.nan)
-        for k in others:
-            mask = np.zeros(n, bool)
-            mask[[o for o in others if o != k]] = True
-            (_, _, m), _ = self.best(y, s, mask)
-            dens[k] = float(log_density(y[k], m[k], s[k]))
-            pred[k] = math.exp(m[k])
-        return float(np.nansum(dens)), dens, pred
+        """:meth:`PairGrid.held_out` on :meth:`search`'s grid."""
+        return self.search().held_out(y, s, others)
 
 
 def joint_results_from_records(records, heights_mm):
