@@ -132,12 +132,37 @@ def test_the_measurement_design_meets_the_calibration_force():
     """Each measurement design point's force level is scaled so that the calibration height reads the
     measured force, as a recalibrated X9 would."""
     contacts = {50.0: _contacts(2.6), 350.0: _contacts(6.84, duration=0.006)}
-    pts = dc.measurement_points(dc.BY_NAME["sensor_scan_rate"], [2.0, 10.0], contacts, 350.0, 6.84)
+    pts = dc.measurement_points(dc.BY_NAME["sensor_scan_rate"], [2.0, 10.0], contacts, 350.0, 6.84,
+                                {50.0: 2.6, 350.0: 6.84})
     for p in pts:
         assert p["force_N"]["350"] == pytest.approx(6.84, rel=1e-4)
     assert [p["theta"] for p in pts] == [2.0, 10.0] and all(p["candidate"] == "sensor_scan_rate" for p in pts)
     assert set(pts[0]["reading_cv"]) == {"50", "350"} and pts[1]["reading_cv"]["50"] > 0
     assert pts[1]["level"] > pts[0]["level"] > 1.0
+
+
+def test_a_measurement_candidate_scales_the_study_s_force_by_the_mat_s_own_ratio():
+    """The study reads a drop's force its own way (here 5 % below the mat's, as a save grid misses a spike):
+    an inactive candidate (a saturation far above every sensel's pressure) reports the study's force, scaled
+    to the calibration force, not the mat's absolute reading; a saturating one reports it times the fraction
+    of the ideal mat's reading that is left, up to the mat's limit."""
+    contacts = {50.0: _contacts(2.6), 350.0: _contacts(6.84)}
+    study = {50.0: 2.6 * 0.95, 350.0: 6.84 * 0.95}
+    sat = dc.BY_NAME["sensor_saturation"]
+    pitch_area = 1e-4 / 3.2
+    idle, = dc.measurement_points(sat, [1e3], contacts, 350.0, 6.84, study)
+    assert idle["level"] == pytest.approx(1.0 / 0.95, rel=1e-6)
+    assert idle["force_N"]["50"] == pytest.approx(2.6, rel=1e-6) and idle["force_N"]["350"] == pytest.approx(6.84)
+    assert dc.reference_reading(contacts[50.0]) == pytest.approx(2.6, rel=1e-3)
+    # a limit at half the 350 mm peak's sensel pressure: 350 mm reads half of what an ideal mat would
+    limit = 0.5 * 6.84 / 16 / pitch_area * 1e-6
+    one, = dc.measurement_points(sat, [limit], contacts, 350.0, 6.84, {50.0: 2.6, 350.0: 6.84})
+    at_level_1 = dc.read_force(6.84, contacts[350.0], sat, limit, 1.0, dc.reference_reading(contacts[350.0]))
+    assert at_level_1 == pytest.approx(0.5 * 6.84, rel=1e-3)
+    # every sensel clipped at the peak: no level reads more than the mat's limit, 16 sensels at it
+    assert one["force_N"]["350"] == pytest.approx(0.5 * 6.84, rel=1e-3) and one["level"] > 19.0
+    with pytest.raises(ValueError, match="no load on the mat"):
+        dc.measurement_points(sat, [limit], {350.0: _contacts(0.0)}, 350.0, 6.84, {350.0: 6.84})
 
 
 def test_the_measured_means_use_the_assumed_scatter_where_trials_are_not_measured(tmp_path):

@@ -152,8 +152,9 @@ def test_a_physical_point_reads_the_measurement_off_its_own_contacts(monkeypatch
         return dict(params, bond_stiffness_MN_per_m3=0.4), (6.8, 0.21), 2, True, {"drop": (params[PLATE.parameter],
                                                                                             "recalibration")}
 
-    def points(cand, grid, contacts, cal_h, target, with_scatter=True):
-        seen.update(cand=cand.name, grid=list(grid), contacts=contacts, target=target, scatter=with_scatter)
+    def points(cand, grid, contacts, cal_h, target, forces, with_scatter=True):
+        seen.update(cand=cand.name, grid=list(grid), contacts=contacts, target=target, scatter=with_scatter,
+                    forces=forces)
         return [{"candidate": cand.name, "theta": t, "level": 1.0, "force_N": {"350": 6.8}} for t in grid]
 
     monkeypatch.setattr(dc, "_drop", drop)
@@ -166,7 +167,7 @@ def test_a_physical_point_reads_the_measurement_off_its_own_contacts(monkeypatch
     assert seen["cand"] == SCAN.name and seen["grid"] == [10.0, 20.0] and seen["target"] == 6.84
     assert seen["contacts"] == {50.0: {"drop": (0.2, 50.0)}, 150.0: {"drop": (0.2, 150.0)},
                                 250.0: {"drop": (0.2, 250.0)}, 350.0: {"drop": (0.2, "recalibration")}}
-    assert not seen["scatter"]
+    assert not seen["scatter"] and seen["forces"] == {50.0: 2.0, 150.0: 2.0, 250.0: 2.0, 350.0: 6.8}
     assert [p["theta"] for p in rec["readings"][SCAN.name]] == [10.0, 20.0]
     assert rec["force_N"]["350"] == 6.8 and rec["force_N"]["50"] == 2.0
     seen.clear()
@@ -265,7 +266,7 @@ def test_the_stage_reruns_a_named_joint_pair_and_measures_its_gain_on_the_joint_
         "jacobian": [[1.0, 0.0], [0.0, 1.0]], "rounds": 0})
     called = {}
 
-    def extended(model, cand, theta, jac, packings, contacts, workers=1, measurement=None):
+    def extended(model, cand, theta, jac, packings, contacts, workers=1, measurement=None, forces=None):
         called.update(candidate=cand.name, theta=theta, measurement=measurement, packings=packings)
         return {"candidate": cand.name, "theta": theta, "force_N": {str(k): {f"{h:g}": peaks[h] for h in HEIGHTS}
                                                                      for k in packings}}

@@ -489,7 +489,8 @@ def physical_point(job):
         record["readings"] = {
             name: [{k: p[k] for k in ("theta", "level", "force_N")}
                    for p in measurement_points(BY_NAME[name], grid, contacts, model.calibration_height_mm,
-                                               model.force_target_N, with_scatter=False)]
+                                               model.force_target_N, {h: forces[f"{h:g}"] for h in contacts},
+                                               with_scatter=False)]
             for name, grid in measurement}
     return record
 
@@ -599,25 +600,50 @@ def scaled_contacts(contacts, factor):
     return out
 
 
+def reference_reading(contacts):
+    """What an ideal mat reads of stored plate contacts: the largest sum of compressive sensel pressures times
+    the sensel area over every stored sample, on the nominal mat's sensels, nothing clipped, thresholded or
+    quantised.  The measurement candidates' effects are taken against it (:func:`read_force`)."""
+    from ..model.sensor import SensorSpec
+
+    return clipped_peak_force(contacts, SensorSpec(saturation=math.inf, noise_threshold=0.0, levels=None))
+
+
+def read_force(study_force, contacts, candidate, theta, level, reference):
+    """The force a measurement candidate at ``theta`` reports for a drop whose force, as the study reads it, is
+    ``study_force``: that force times ``level`` times the candidate's reading of the drop's contacts (their
+    forces times ``level``) over an ideal mat's (``reference``: :func:`reference_reading` at level 1).  An
+    inactive candidate reports the study's force times the level, whatever the study's reading misses or
+    adds (its save grid, a tensile contact force) against the mat's."""
+    return float(study_force) * sensor_reading(contacts, candidate, theta, level) / reference
+
+
 def measurement_points(candidate, grid, contacts_by_height, calibration_height_mm, force_target_N,
-                       with_scatter=True):
-    """The measurement candidate's design: at each theta the reading of the baseline's stored contacts at every
-    height, with the force level scaled so that the calibration height reads the measured force (as a
-    recalibrated X9 would: :func:`scaled_contacts`); with ``with_scatter``, the reading's own trial scatter
-    (:func:`reading_scatter`) too."""
+                       forces_by_height, with_scatter=True):
+    """The measurement candidate's design on drops whose forces, as the study reads them, are
+    ``forces_by_height`` and whose stored contacts are ``contacts_by_height``: at each theta the force the
+    candidate reports at every height (:func:`read_force`), with the force level scaled so that the
+    calibration height reads the measured force (as a recalibrated X9 would: :func:`scaled_contacts`); with
+    ``with_scatter``, the reading's own trial scatter (:func:`reading_scatter`) too."""
     out = []
+    ref = {}
+    for h, c in contacts_by_height.items():
+        ref[h] = reference_reading(c)
+        if not ref[h] > 0.0:
+            raise ValueError(f"the stored plate contacts at {h:g} mm put no load on the mat: no reading to scale")
     cal = contacts_by_height[calibration_height_mm]
+    f_cal, r_cal = forces_by_height[calibration_height_mm], ref[calibration_height_mm]
     for theta in grid:
         lo, hi = 0.05, 20.0
         for _ in range(40):   # the reading grows with the level: bisection in ln(level)
             mid = math.sqrt(lo * hi)
-            if sensor_reading(cal, candidate, theta, mid) < force_target_N:
+            if read_force(f_cal, cal, candidate, theta, mid, r_cal) < force_target_N:
                 lo = mid
             else:
                 hi = mid
         level = math.sqrt(lo * hi)
         point = {"candidate": candidate.name, "theta": float(theta), "level": level,
-                 "force_N": {f"{h:g}": sensor_reading(c, candidate, theta, level)
+                 "force_N": {f"{h:g}": read_force(forces_by_height[h], c, candidate, theta, level, ref[h])
                              for h, c in contacts_by_height.items()}}
         if with_scatter:
             point["reading_cv"] = {f"{h:g}": reading_scatter(c, candidate, theta)
@@ -643,21 +669,23 @@ def _mapper(workers):
 
 
 def evaluate_design(model: Model, contacts_by_height: dict, candidates=CANDIDATES, n_grid=3, workers=1,
-                    n_grid_measurement=None):
+                    n_grid_measurement=None, forces_by_height=None):
     """Every candidate's design: physical ones dropped at ``n_grid`` points (each point recalibrated;
     ``workers`` processes), measurement ones read off the baseline's stored contacts at ``n_grid_measurement``
-    points (default ``n_grid``; no drops, so a dense grid costs little), and off each physical point's own
-    contacts (:func:`physical_point`, for the pairs).  Returns (the design's records, the baseline's
-    Jacobian)."""
+    points (default ``n_grid``; no drops, so a dense grid costs little; ``forces_by_height``: the baseline's
+    forces as the study reads them), and off each physical point's own contacts (:func:`physical_point`, for
+    the pairs).  Returns (the design's records, the baseline's Jacobian)."""
     measurement = measurement_design(candidates, n_grid_measurement or n_grid)
     with _mapper(workers) as mapper:
         jac = baseline_jacobian(model, mapper)
         jobs = [{"model": model, "candidate": c.name, "theta": th, "jacobian": jac, "measurement": measurement}
                 for c in candidates if c.kind == "physical" for th in c.grid(n_grid)]
         records = list(mapper(physical_point, jobs))
+    if measurement and forces_by_height is None:
+        raise ValueError("the measurement candidates need the baseline's forces (forces_by_height)")
     for name, grid in measurement:
         records += measurement_points(BY_NAME[name], grid, contacts_by_height, model.calibration_height_mm,
-                                      model.force_target_N)
+                                      model.force_target_N, forces_by_height)
     return [dict(r, design_round=0) for r in records], jac
 
 
@@ -717,8 +745,9 @@ def design_and_score(model: Model, contacts_by_height: dict, y, s, calibration, 
     """The stage's design and its scores: :func:`evaluate_design`, scored (:func:`score`), then up to
     ``refinement_rounds`` rounds of :func:`refinement_points` dropped and scored again, until no fit that
     matters rests on interpolation.  Returns {records, results, rows, baseline, jacobian, rounds}."""
+    forces = dict(zip(model.heights_mm, np.exp(np.asarray(baseline_log_force, float))))
     records, jac = evaluate_design(model, contacts_by_height, candidates, n_grid=n_grid, workers=workers,
-                                   n_grid_measurement=n_grid_measurement)
+                                   n_grid_measurement=n_grid_measurement, forces_by_height=forces)
     measurement = measurement_design(candidates, n_grid_measurement or n_grid)
     heights = model.heights_mm
     results, joint = results_from_records(records, heights), joint_results_from_records(records, heights)
@@ -851,7 +880,8 @@ def planted_truth(params: dict, settings: dict, packing, heights_mm, calibration
         if h == cal_h:
             e_cal = e
     if measurement:
-        read = measurement_points(measurement[0], [measurement[1]], contacts, cal_h, forces[calibration])[0]
+        read = measurement_points(measurement[0], [measurement[1]], contacts, cal_h, forces[calibration],
+                                  dict(zip(heights_mm, forces)), with_scatter=False)[0]
         forces = [read["force_N"][f"{h:g}"] for h in heights_mm]
     return np.array(forces), float(e_cal)
 
@@ -971,7 +1001,8 @@ def run_stage(val_summaries, packings: dict, settings: dict, raw_dir, restitutio
         gain_model = d["joint"][(p_name, m_name)]
     else:
         extended = extended_model(model, BY_NAME[row["candidate"]], row["theta"], jac,
-                                  {k: packings[k] for k in seeds}, contacts, workers=workers)
+                                  {k: packings[k] for k in seeds}, contacts, workers=workers,
+                                  forces={k: {h: runs[h][k][1]["impact_force_N"] for h in heights} for k in seeds})
         gain_model = results[row["candidate"]]
     table = extension_table(heights, y, se, {k: {h: runs[h][k][1]["impact_force_N"] for h in heights}
                                              for k in seeds}, extended, trial_cv=assumed_trial_cv)
@@ -1125,15 +1156,18 @@ def _seed_drop(job):
     return f, e, (c if keep else None)
 
 
-def _read_through(out, candidate, theta, contacts, model):
+def _read_through(out, candidate, theta, contacts, forces, model):
     """``out`` with the measurement ``candidate`` at ``theta`` read off ``contacts`` ({seed: {height: stored
-    plate contacts}}): the force level that makes the first seed's calibration height read the measured force,
-    and every seed's reading and trial scatter at every height."""
+    plate contacts}}) of drops whose forces, as the study reads them, are ``forces`` ({seed: {height: F}}):
+    the force level that makes the first seed's calibration height read the measured force, and every seed's
+    reported force (:func:`read_force`) and trial scatter at every height."""
     heights = model.heights_mm
-    level = measurement_points(candidate, [theta], contacts[min(contacts)], model.calibration_height_mm,
-                               model.force_target_N, with_scatter=False)[0]["level"]
+    first = min(contacts)
+    level = measurement_points(candidate, [theta], contacts[first], model.calibration_height_mm,
+                               model.force_target_N, forces[first], with_scatter=False)[0]["level"]
     out["level"] = level
-    out["force_N"] = {str(seed): {f"{h:g}": sensor_reading(c[h], candidate, theta, level)
+    out["force_N"] = {str(seed): {f"{h:g}": read_force(forces[seed][h], c[h], candidate, theta, level,
+                                                       reference_reading(c[h]))
                                   for h in heights} for seed, c in contacts.items()}
     out["reading_cv"] = {str(seed): {f"{h:g}": reading_scatter(scaled_contacts(c[h], level), candidate, theta)
                                      for h in heights} for seed, c in contacts.items()}
@@ -1141,17 +1175,20 @@ def _read_through(out, candidate, theta, contacts, model):
 
 
 def extended_model(model: Model, candidate: DemCandidate, theta, jacobian, packings: dict, contacts: dict,
-                   workers=1, measurement=None):
+                   workers=1, measurement=None, forces=None):
     """The model extended by ``candidate`` at ``theta``, recalibrated at the calibration height on the first
     packing (X9 and u for a physical candidate, the force level for a measurement one) and rerun on every
     packing at every height.  ``packings``: {seed: folder}; ``contacts``: {seed: {height: the validation run's
-    stored plate contacts}}; ``measurement``: (candidate, theta) read off the physical candidate's own drops (a
+    stored plate contacts}} and ``forces`` ({seed: {height: their forces as the study reads them}}, for a
+    measurement candidate); ``measurement``: (candidate, theta) read off the physical candidate's own drops (a
     named pair), its level set at the calibration height.  Returns {"force_N": {seed: {height: F}},
     "restitution": ..., the settings}."""
     heights = model.heights_mm
     out = {"candidate": candidate.name, "theta": float(theta)}
     if candidate.kind == "measurement":
-        return _read_through(out, candidate, theta, contacts, model)
+        if forces is None:
+            raise ValueError("a measurement candidate's extension needs the validation runs' forces")
+        return _read_through(out, candidate, theta, contacts, forces, model)
     # every drop in the workers, the recalibration's too: a drop in this process starts the engine's OpenMP
     # threads, and a worker forked after that is killed (the pool then breaks)
     with _mapper(workers) as mapper:
@@ -1161,17 +1198,18 @@ def extended_model(model: Model, candidate: DemCandidate, theta, jacobian, packi
         jobs = [(model, params, str(packings[seed]), h, measurement is not None)
                 for seed in sorted(packings) for h in heights]
         res = list(mapper(_seed_drop, jobs))
-    out["force_N"], out["restitution"], own = {}, {}, {}
+    out["force_N"], out["restitution"], own, own_forces = {}, {}, {}, {}
     for (_, _, packing, h, _), (f, e, c) in zip(jobs, res):
         seed = next(k for k, v in packings.items() if str(v) == packing)
         out["force_N"].setdefault(str(seed), {})[f"{h:g}"] = f
         out["restitution"].setdefault(str(seed), {})[f"{h:g}"] = e
         own.setdefault(seed, {})[h] = c
+        own_forces.setdefault(seed, {})[h] = f
     if measurement is not None:
         m_cand, m_theta = measurement
         out["physical_force_N"] = out.pop("force_N")
         out.update({"measurement": m_cand.name, "theta_measurement": float(m_theta)})
-        _read_through(out, m_cand, m_theta, own, model)
+        _read_through(out, m_cand, m_theta, own, own_forces, model)
     return out
 
 
