@@ -87,3 +87,38 @@ def test_reset_forces_gives_weight_to_free_spheres_only():
     np.testing.assert_allclose(force, expected, rtol=1e-15, atol=0)
     assert np.all(force[2] != 0.0)   # the 5 kg sphere (inverse mass 0.2) is free
     np.testing.assert_array_equal(torque, 0.0)
+
+
+def test_the_implicit_rolling_resistance_slows_the_spin_along_itself_by_its_impulse():
+    """rolling_resisted_spin: a skew spin (every component different) loses |w| by the impulse R dt/(2I) along
+    its own direction; an impulse above |w| stops it (it does not reverse); none leaves it as it is."""
+    from dem.integrator import rolling_resisted_spin
+    w = np.array([30.0, -40.0, 120.0])          # |w| = 130
+    out = np.array(rolling_resisted_spin(*w, 13.0))
+    np.testing.assert_allclose(out, w * (1.0 - 13.0 / 130.0), rtol=1e-15, atol=0)
+    assert np.linalg.norm(out) == pytest.approx(117.0, rel=1e-15)
+    assert rolling_resisted_spin(*w, 130.0) == (0.0, 0.0, 0.0)
+    assert rolling_resisted_spin(*w, 131.0) == (0.0, 0.0, 0.0)
+    assert rolling_resisted_spin(*w, 0.0) == tuple(w)
+    assert rolling_resisted_spin(0.0, 0.0, -5.0, 2.0) == (0.0, 0.0, -3.0)
+
+
+def test_the_half_kick_applies_each_sphere_s_own_rolling_resistance_to_its_own_spin():
+    """kick_drift_predict with the implicit rolling resistance summed per sphere: each free sphere's spin after
+    the half kick is its half-kicked spin slowed by its own impulse R dt/(2I) along itself, the resistance is
+    then cleared; a sphere with none, and the fixed one, are the plain half kick."""
+    x, v, w, force, torque, mass, inv_mass, inv_inertia = _state()
+    w0, t0 = w.copy(), torque.copy()
+    w_half = w0 + t0 * (inv_inertia * DT / 2)[:, None]
+    speed = np.linalg.norm(w_half, axis=1)
+    # impulses of a quarter and a half of the half-kicked spin on spheres 0 and 2, none on 1, some on the fixed 3
+    resistance = np.array([0.25 * speed[0] / (inv_inertia[0] * DT / 2), 0.0,
+                           0.5 * speed[2] / (inv_inertia[2] * DT / 2), 1.0])
+    vp, wp = np.empty_like(v), np.empty_like(w)
+    kick_drift_predict(x, v, w, vp, wp, force, torque, resistance, inv_mass, inv_inertia, mass, GRAVITY, DT, 0.0)
+    np.testing.assert_allclose(w[0], 0.75 * w_half[0], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(w[2], 0.5 * w_half[2], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(w[1], w_half[1], rtol=1e-15, atol=0)
+    np.testing.assert_array_equal(w[3], w0[3])
+    np.testing.assert_array_equal(resistance, 0.0)
+    np.testing.assert_allclose(wp, w, rtol=1e-15, atol=0)
