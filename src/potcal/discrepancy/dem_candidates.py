@@ -867,8 +867,8 @@ def planted_truth(params: dict, settings: dict, packing, heights_mm, calibration
     """The drops of a pot with an effect planted (the "measured" pot of a planted-in-the-DEM check): (force per
     height as the mat reads it, restitution at the calibration height, an index into ``heights_mm``).
     ``physical``: (candidate, value) set in the drop; ``measurement``: (candidate, value) read off the pot's
-    stored plate contacts through the virtual sensor, their forces scaled as one so that the mat reads at the
-    calibration height what the pot's force is there (:func:`measurement_points`)."""
+    stored plate contacts through the virtual sensor (:func:`read_force`), their forces scaled as one so that
+    the calibration height reports what the pot's force is there (:func:`measurement_points`)."""
     params = dict(params, **({physical[0].parameter: physical[1]} if physical else {}))
     cal_h = heights_mm[calibration]
     model = Model(params, settings, packing, list(heights_mm), cal_h, 1.0, 1.0)
