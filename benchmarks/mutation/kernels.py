@@ -43,7 +43,8 @@ from run import RESULTS, ROOT, copy_tree, wilson  # noqa: E402
 KERNELS = {
     "bonds": ("src/dem/bonds.py", ["tests/dem/test_bonds.py", "tests/dem/test_bond_block.py",
                                    "tests/dem/test_chunks.py"]),
-    "contact_laws": ("src/dem/contact_laws.py", ["tests/dem/test_contact_laws_tangential_limit.py",
+    "contact_laws": ("src/dem/contact_laws.py", ["tests/dem/test_mindlin_stiffness.py",
+                                                 "tests/dem/test_contact_laws_tangential_limit.py",
                                                  "tests/dem/test_rolling_friction.py",
                                                  "tests/dem/test_plastic_viscous.py", "tests/dem/test_chung_ooi.py"]),
     "integrator": ("src/dem/integrator.py", ["tests/dem/test_integrator.py", "tests/dem/test_dynamics.py"]),
@@ -63,6 +64,13 @@ KERNELS = {
                                                    "tests/dem/test_rolling_friction.py",
                                                    "tests/dem/test_plastic_viscous.py", "tests/dem/test_chung_ooi.py",
                                                    "tests/dem/test_dynamics.py"]),
+    # the pair forces and their scatter / gather into particle sums: a skew, spinning collision's rotation,
+    # Galilean and label invariance and its momenta, chunked against unchunked sums, head-on and oblique
+    # sphere-sphere impacts (Chung-Ooi), rolling friction, momentum in collisions
+    "contacts": ("src/dem/contacts.py", ["tests/dem/test_pair_invariance.py", "tests/dem/test_chunks.py",
+                                         "tests/dem/test_chung_ooi.py",
+                                         "tests/dem/test_chung_ooi_oblique.py", "tests/dem/test_rolling_friction.py",
+                                         "tests/dem/test_dynamics.py"]),
 }
 
 SWAP_BINOP = {ast.Add: ("+", "-"), ast.Sub: ("-", "+"), ast.Mult: ("*", "/"), ast.Div: ("/", "*")}

@@ -70,8 +70,12 @@ def _bonded_lattice(strength):
     }
 
 
-def _run(n_chunks, steps=400):
-    sim = build_simulation(parse_scenario(_bonded_lattice(2.0e4)), check_time_step=False)
+def _run(n_chunks, steps=400, rolling_torque=None):
+    sc = _bonded_lattice(2.0e4)
+    if rolling_torque:
+        for entry in sc["interactions"]:
+            entry["rolling_torque"] = rolling_torque
+    sim = build_simulation(parse_scenario(sc), check_time_step=False)
     sim.n_chunks = n_chunks
     sim.most_pair_contacts = 0
     for _ in range(steps // 50):
@@ -97,6 +101,18 @@ def test_results_do_not_depend_on_the_split_bitwise():
         assert sim.bond_chunks.shape[1] == 3
         for name in ("x", "v", "w", "bond_state", "intact"):
             assert np.array_equal(getattr(sim, name), getattr(ref, name)), name
+
+
+def test_the_implicit_rolling_resistance_does_not_depend_on_the_split_bitwise():
+    """Rolling resistance summed per particle and applied in its half kicks ("implicit"): a pair whose j lies in a
+    later chunk adds i's share of it when i's chunk gathers, and the result is the one-chunk run's to the bit."""
+    ref = _run(1, rolling_torque="implicit")
+    assert ref.most_pair_contacts > 20 and not np.array_equal(ref.w, _run(1).w)   # the scheme acts
+    for n_chunks in (2, 7):
+        sim = _run(n_chunks, rolling_torque="implicit")
+        assert sim.pair_cross.size > 0
+        for name in ("x", "v", "w", "history"):
+            assert np.array_equal(getattr(sim, name), getattr(ref, name)), (n_chunks, name)
 
 
 def chain_bonds():
