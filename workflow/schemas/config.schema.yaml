@@ -315,7 +315,7 @@ properties:
         type: integer
         minimum: 2
         maximum: 65
-        description: Design points per measurement candidate (read off the stored plate contacts, no drops, so a dense grid costs little; the scan rate's reading is not monotonic in the interval).
+        description: Design points per measurement candidate (read off the stored plate contacts of the validation runs, and of each physical design point's own drops for the pairs; no drops, so a dense grid costs little; the scan rate's reading is not monotonic in the interval).
         default: 17
       dem_refinement_rounds:
         type: integer
