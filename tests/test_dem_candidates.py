@@ -238,6 +238,7 @@ def test_the_account_says_what_the_extension_still_misses():
     text = " ".join(dc.extension_account(row, table, 0.056, 350.0))
     assert "fails the goodness of fit" in text and "chi2 124.8 on 2" in text
     assert "CV of 148-164 %" in text and "5.6 %" in text
+    assert "the paper states: the measurement contradicts it." in text
     assert "At 50 mm the extended model gives 2.98 N against the measured 3.93 N (-24 %" in text
     assert "At 350 mm" not in text and "v^0.53" in text and "v^0.98" in text and "v^0.84" in text
     ok = dict(row, passes_gof=True)
@@ -418,6 +419,15 @@ def test_a_fit_on_a_flat_end_is_a_bound_not_an_implausible_value():
     low_flat = dc.CandidateResult(PLATE.name, [0.03, 0.1, 0.3, 1.0],
                                   np.array([BASE, BASE, BASE - 0.2 * W, BASE - 0.4 * W]), True)
     assert dc.range_edge(0.03, low_flat, S) == (False, [0.03, 0.1])
+    # a linear range is judged in theta, not ln theta: 0.1 is 5 % of the way up 0-2, not at the edge;
+    # 0.03 is within 2 % of it
+    lin = dc.CandidateResult(PLATE.name, [0.0, 1.0, 2.0], np.array([BASE, BASE + 0.1 * W, BASE + 0.2 * W]), False)
+    assert dc.range_edge(0.1, lin, S) == (False, None)
+    assert dc.range_edge(0.03, lin, S) == (True, None)
+    lin_flat = dc.CandidateResult(PLATE.name, [0.0, 1.0, 2.0], np.array([BASE, BASE + 0.1 * W, BASE + 0.1 * W]),
+                                  False)
+    assert dc.range_edge(1.98, lin_flat, S) == (False, [1.0, 2.0])
+    assert dc.range_edge(0.5, lin_flat, S) == (False, None)      # below the flat stretch, inside the range
 
 
 def test_the_next_design_point_is_where_the_fit_rests_on_interpolation():
@@ -431,6 +441,8 @@ def test_the_next_design_point_is_where_the_fit_rests_on_interpolation():
     assert dc.next_point(res, 0.03, S) == pytest.approx(math.sqrt(0.03 * 0.17))
     # at an end already flat to its neighbour: a bound, nothing new
     assert dc.next_point(_result([0.03, 0.17, 0.7, 1.0]), 1.0, S) is None
+    # on a four-point design the lower end's neighbour is the second point, not the one below the top
+    assert dc.next_point(_result([0.03, 0.1, 0.3, 1.0]), 0.03, S) == pytest.approx(math.sqrt(0.03 * 0.1))
     # a linear range: halfway in theta
     lin = dc.CandidateResult(PLATE.name, [0.0, 1.0, 2.0], np.array([BASE, BASE + 0.1 * W, BASE + 0.2 * W]), False)
     assert dc.next_point(lin, 2.0, S) == pytest.approx(1.5)

@@ -83,6 +83,27 @@ def test_a_pair_with_an_interaction_is_recovered_on_the_joint_design_and_not_by_
     assert add["chi2"] > 10.0 and add["evidence_nats"] < pair["evidence_nats"] - 10.0
 
 
+def test_the_pair_s_degrees_of_freedom_are_the_held_out_heights_less_two():
+    """Five heights, four held out: the pair's chi2 has 2 degrees of freedom, the additive pair's too; a bound
+    on one half only is reported for that half (the other None)."""
+    heights5 = np.array([1.0, 2.0 / 3.0, 0.5, 1.0 / 3.0, 0.0])
+    base5 = np.log([2.6, 4.4, 5.0, 5.7, 6.84])
+    values = np.array([[base5 + 0.1 * math.log(1 / tp) * heights5 - 0.02 * math.log(tm / 10) * heights5[::-1]
+                        for tm in GRID_M] for tp in GRID_P])
+    jr = dc.JointResult(PLATE.name, SCAN.name, GRID_P, GRID_M, values, True, True)
+    s = np.full(5, 0.01)
+    row = dc._joint_pair_row(jr, base5, np.exp(jr.at(0.17, 20.0)), s, 0.0, 0.8, [0, 1, 2, 3])
+    assert row["dof"] == 2 and row["chi2"] < 1e-6
+    flat = dc.CandidateResult(PLATE.name, GRID_P, np.array([base5, base5 + 0.1 * heights5, base5 + 0.1 * heights5]),
+                              True)
+    rising = dc.CandidateResult("bond_crushing", [0.002, 0.02, 0.2],
+                                np.array([base5, base5 + 0.05 * heights5, base5 + 0.1 * heights5]), True)
+    y = np.exp(base5 + 0.1 * heights5 + 0.1 * heights5)
+    add = dc._pair_row(flat, rising, base5, y, s, 0.0, 0.8, [0, 1, 2, 3])
+    assert add["dof"] == 2
+    assert add["theta_bound"] == [[0.17, 1.0], None]
+
+
 def test_the_joint_pair_names_nothing_on_data_the_baseline_explains():
     jr, res = _joint(), _singles()
     s = np.full(4, 0.01)
@@ -234,6 +255,7 @@ def test_the_extended_pair_reads_the_measurement_off_its_own_drops(monkeypatch):
     assert out["force_N"]["1"]["350"] == pytest.approx(6.84, rel=1e-3)
     assert out["force_N"]["2"]["50"] == pytest.approx(3.3 * 6.84 / 6.5, rel=1e-3)
     assert out["X9"] == 0.4 and out["recalibrated"]
+    assert set(out["reading_cv"]) == {"1", "2"} and set(out["reading_cv"]["2"]) == {"50", "150", "250", "350"}
     # without the pair: the drops' own forces, no contacts kept
     plain = dc.extended_model(model, PLATE, 0.2, None, {1: "p1", 2: "p2"}, validation)
     assert plain["force_N"]["2"]["50"] == pytest.approx(3.3) and "measurement" not in plain
