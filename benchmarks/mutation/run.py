@@ -246,7 +246,8 @@ FUNCTIONS = {"analyse": ["analyse"],
                                 # rows, a worker's readings and the pair's extension (on stubbed drops)
                                 "physical_point", "measurement_design", "joint_results_from_records",
                                 "xǁJointResultǁalong_physical", "xǁJointResultǁat", "xǁJointResultǁsearch",
-                                "xǁJointResultǁbest", "xǁJointResultǁheld_out", "_joint_pair_row",
+                                "xǁJointResultǁbest", "xǁJointResultǁheld_out", "xǁPairGridǁbest",
+                                "xǁPairGridǁheld_out", "xǁPairGridǁ__init__", "_span", "_joint_pair_row",
                                 "pair_design_rows", "_read_through", "extended_model", "_theta_text"]}
 FUNCTIONS["timestep_point"] = ["check_model", "study_ranges", "resolve", "resolve_for_point"]
 FUNCTIONS["calibration"] = ["pair_distances", "_between", "fit_formation_distance", "count_curve",

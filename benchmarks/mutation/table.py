@@ -128,6 +128,13 @@ def _git(root: Path, *args) -> str | None:
     return res.stdout.strip() if res.returncode == 0 else None
 
 
+def _has_function(path: Path) -> bool:
+    """Whether a module defines a function or a method (mutmut has nothing to mutate otherwise)."""
+    import ast
+    tree = ast.parse(path.read_text())
+    return any(isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) for n in ast.walk(tree))
+
+
 def staleness(root: Path, module: str, result: Path) -> str:
     """Whether a results file may be out of date: it is not committed, or the module changed (a commit after
     the result's last one, or uncommitted changes).  Empty where neither (or outside a git checkout)."""
@@ -166,7 +173,7 @@ def build(root: Path = ROOT, results: Path = HERE / "results", equivalent: Path 
             row = score_result(n, r, triage, elsewhere)
             row["stale"] = staleness(root, path, results / f"{n}.json")
             rows.append(row)
-        table.append({"module": path, "rows": rows})
+        table.append({"module": path, "rows": rows, "has_function": _has_function(root / path)})
     return table
 
 
@@ -189,7 +196,8 @@ def render(table, command="benchmarks/mutation/table.py") -> str:
            "|---|---|---|---|---|---|---|---|"]
     for t in table:
         if not t["rows"]:
-            out.append(f"| `{t['module']}` | — | | | | not scored | | |")
+            why = "" if t.get("has_function", True) else "no function: mutmut mutates only functions' bodies"
+            out.append(f"| `{t['module']}` | — | | | | not scored | | {why} |")
             continue
         for r in t["rows"]:
             notes = ["its @njit kernels (kernels.py)"] if r["kernels"] else []
