@@ -56,7 +56,8 @@ def _tree(tmp_path):
     eq = tmp_path / "equivalent.json"
     eq.write_text(json.dumps({
         "a": [dict(function="f", removed="a", added="b0", reason="r"), dict(function="f", removed="a", added="b2",
-                                                                             reason="r")],
+                                                                             reason="r"),
+              dict(function="f", removed="a", added="b3", killed_by="tests/test_a.py::test_b3")],
         "kernels_k": [dict(function="k", source="s5", original="+", replacement="-", reason="r")],
         "sub": [dict(function="f", removed="a", added="b1", reason="another module's entry: no match")]}))
     return res, eq
@@ -72,6 +73,8 @@ def test_table_arithmetic(table, tmp_path):
     a = by["src/potcal/a.py"]["a"]
     assert (a["tested"], a["killed"], a["equivalent"]) == (20, 15, 2)   # equivalent.json now, not the file's 3
     assert a["score"] == pytest.approx(15 / 18) and a["ci95"] is None
+    # b3, killed by a test added after the run: classified, not equivalent, still against the score as run
+    assert a["other"] == {"survived, not equivalent": 1, "killed by a test added after": 1, "no tests": 1}
     b = by["src/potcal/sub/b.py"]["sub"]
     assert by["src/potcal/sub/c.py"]["sub"] == b     # a glob scores every file it matches
     assert (b["tested"], b["killed"], b["equivalent"]) == (10, 9, 0)   # the timeout not killed

@@ -9,7 +9,9 @@ equivalent.json *now*, matched as run.py and kernels.py match them, so an entry 
 and the score killed / (tested - equivalent).  Not counted as tested: the mutants numba refused to compile
 (kernels.py's "invalid": not programs), and the "no tests" mutants of functions that another results file
 of the same source file scores by name (its ``functions``, e.g. selection.py's analyse()).  Every other
-mutant that is not killed (survived, no tests, timeout, suspicious) counts against the score.  Where the
+mutant that is not killed (survived, no tests, timeout, suspicious) counts against the score; a survivor
+that an equivalent.json entry with ``killed_by`` (a test's node id) names instead of a ``reason`` is
+classified as killed by a test added after the run, and still counts against the score as run.  Where the
 mutants were a random draw from a larger population the score comes with its 95 % (Wilson) interval.  A row
 is marked where its result may be out of date (git): the results file is not committed, or the module changed
 after it (a later commit, or uncommitted changes).
@@ -101,11 +103,17 @@ def score_result(name: str, r: dict, triage: dict, judged_elsewhere=frozenset())
         elsewhere = [n for n in not_covered if _function(n) in judged_elsewhere]
         tested = r["mutants"] - len(elsewhere)
         killed = r["killed"]
-        equivalent = sum(1 for sv in r.get("survivors", []) if any(_matches_run(e, sv) for e in known))
+        equivalent = sum(1 for sv in r.get("survivors", []) if any(_matches_run(e, sv) and "killed_by" not in e
+                                                                    for e in known))
+        # survivors a test added after the run kills (entries with "killed_by": that test): classified, and
+        # still counted against the score as run
+        killed_after = sum(1 for sv in r.get("survivors", []) if any(_matches_run(e, sv) and "killed_by" in e
+                                                                      for e in known))
         population, drawn = r.get("population"), r["mutants"]
         other = {s: r.get(s, 0) or 0 for s in ("survived", "no tests", "timeout", "suspicious")}
         other["no tests"] -= len(elsewhere)
-        other["survived"] -= equivalent
+        other["survived"] -= equivalent + killed_after
+        other["killed by a test added after"] = killed_after
         excluded = len(elsewhere)
         excluded_why = f"no tests here, their functions ({', '.join(sorted(judged_elsewhere))}) scored elsewhere" \
             if elsewhere else ""
