@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from potcal.discrepancy import dem_candidates as dc
+from test_dem_candidates import _contacts as _pulse
 
 HEIGHTS = [50.0, 150.0, 250.0, 350.0]
 CAL = 3
@@ -218,16 +219,6 @@ def test_the_held_out_rmse_of_a_joint_pair_refits_both_parameters():
     total, dens, pred = jr.held_out(y, s, [0, 1, 2])
     assert np.allclose(pred[:3], y[:3], rtol=1e-9) and np.isnan(pred[3])
     assert total == pytest.approx(float(np.sum(dens[:3])))
-
-
-def _pulse(peak, duration=0.007, n=701):
-    t = np.linspace(0.0, duration, n)
-    f = peak * np.sin(np.pi * t / duration)
-    g = np.linspace(-0.01, 0.01, 4)
-    xs, ys = np.meshgrid(g, g)
-    k = xs.size
-    return {"time_fall": t, "offsets": np.arange(n + 1) * k, "x": np.tile(xs.ravel(), n),
-            "y": np.tile(ys.ravel(), n), "normal_force": np.repeat(f / k, k)}
 
 
 def test_the_extended_pair_reads_the_measurement_off_its_own_drops(monkeypatch):
