@@ -26,14 +26,17 @@ def _tree(tmp_path):
     for f in ("potcal/a.py", "potcal/sub/b.py", "potcal/sub/c.py", "potcal/unscored.py", "dem/k.py"):
         (src / f).write_text("x = 1\n")
     (src / "potcal/unscored.py").write_text("def h():\n    return 2\n")   # a function no results file scores
+    (src / "potcal/a.py").write_text("def f():\n    return a\n")   # the survivors' line "a"
     res = tmp_path / "results"
     res.mkdir()
     # run.py, every mutant: 20, 15 killed, 4 survived (2 of them equivalent now, one judged at run time only),
     # 1 no tests
+    # 1 no tests; then 1 more survivor whose line a.py no longer has (21 mutants)
     survivors = [{"name": f"potcal.a.x_f__mutmut_{i}", "function": "f", "removed": "a", "added": f"b{i}"}
-                 for i in range(4)]
+                 for i in range(4)] + [{"name": "potcal.a.x_f__mutmut_5", "function": "f",
+                                        "removed": "  return gone  ", "added": "return None"}]
     (res / "a.json").write_text(json.dumps({
-        "module": "a", "mutated": ["src/potcal/a.py"], "mutants": 20, "killed": 15, "survived": 4, "no tests": 1,
+        "module": "a", "mutated": ["src/potcal/a.py"], "mutants": 21, "killed": 15, "survived": 5, "no tests": 1,
         "timeout": 0, "equivalent": 3, "survivors": survivors, "not_covered": ["potcal.a.x_f__mutmut_9"]}))
     # run.py, a glob over a subpackage, 10 drawn of 200: 9 killed, 1 timeout
     (res / "sub.json").write_text(json.dumps({
@@ -71,10 +74,12 @@ def test_table_arithmetic(table, tmp_path):
     assert list(by) == ["src/potcal/a.py", "src/potcal/sub/b.py", "src/potcal/sub/c.py", "src/potcal/unscored.py",
                         "src/dem/__init__.py", "src/dem/k.py"]
     a = by["src/potcal/a.py"]["a"]
-    assert (a["tested"], a["killed"], a["equivalent"]) == (20, 15, 2)   # equivalent.json now, not the file's 3
-    assert a["score"] == pytest.approx(15 / 18) and a["ci95"] is None
-    # b3, killed by a test added after the run: classified, not equivalent, still against the score as run
-    assert a["other"] == {"survived, not equivalent": 1, "killed by a test added after": 1, "no tests": 1}
+    assert (a["tested"], a["killed"], a["equivalent"]) == (21, 15, 2)   # equivalent.json now, not the file's 3
+    assert a["score"] == pytest.approx(15 / 19) and a["ci95"] is None
+    # b3, killed by a test added after the run: classified, not equivalent, still against the score as run;
+    # so is the survivor whose line is gone; b1 (no entry for a, its line still there) is unclassified
+    assert a["other"] == {"survived, not equivalent": 1, "killed by a test added after": 1,
+                          "its line since removed": 1, "no tests": 1}
     b = by["src/potcal/sub/b.py"]["sub"]
     assert by["src/potcal/sub/c.py"]["sub"] == b     # a glob scores every file it matches
     assert (b["tested"], b["killed"], b["equivalent"]) == (10, 9, 0)   # the timeout not killed
@@ -97,11 +102,12 @@ def test_table_arithmetic(table, tmp_path):
     assert "| `src/dem/__init__.py` | — | | | | not scored | | no function: mutmut mutates only functions' bodies |" \
         not in text    # dem/__init__.py has one
     flags = {t["module"]: t["has_function"] for t in built}
-    assert flags["src/potcal/unscored.py"] and flags["src/dem/__init__.py"] and not flags["src/potcal/a.py"]
+    assert flags["src/potcal/unscored.py"] and flags["src/dem/__init__.py"] and not flags["src/potcal/sub/b.py"]
     bare = [dict(t, has_function=False) if t["module"] == "src/potcal/unscored.py" else t for t in built]
     assert ("| `src/potcal/unscored.py` | — | | | | not scored | | no function: mutmut mutates only functions' bodies |"
             in table.render(bare))
-    assert "| `src/potcal/a.py` | a.json | 20 | 15 | 2 | 83.3 % |  |" in text
+    assert "| `src/potcal/a.py` | a.json | 21 | 15 | 2 | 78.9 % |  |" in text
+    assert "1 survived, not equivalent, 1 no tests, 1 killed by a test added after, 1 its line since removed" in text
     assert "| `src/dem/k.py` | kernels_k.json | 5 | 3 | 1 | 75.0 % |" in text
     assert "6 modules; 4 scored, 1 of them at or above 90 % in every results file; 2 not scored." in text
 

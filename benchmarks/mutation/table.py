@@ -11,7 +11,8 @@ and the score killed / (tested - equivalent).  Not counted as tested: the mutant
 of the same source file scores by name (its ``functions``, e.g. selection.py's analyse()).  Every other
 mutant that is not killed (survived, no tests, timeout, suspicious) counts against the score; a survivor
 that an equivalent.json entry with ``killed_by`` (a test's node id) names instead of a ``reason`` is
-classified as killed by a test added after the run, and still counts against the score as run.  Where the
+classified as killed by a test added after the run, and still counts against the score as run; so does a
+survivor no entry names whose line the module no longer has ("its line since removed": the mutant is gone).  Where the
 mutants were a random draw from a larger population the score comes with its 95 % (Wilson) interval.  A row
 is marked where its result may be out of date (git): the results file is not committed, or the module changed
 after it (a later commit, or uncommitted changes).
@@ -83,8 +84,10 @@ def _matches_kernel(entry, mutant):
     return all(entry.get(k) == mutant.get(k) for k in ("function", "source", "original", "replacement"))
 
 
-def score_result(name: str, r: dict, triage: dict, judged_elsewhere=frozenset()) -> dict:
-    """One results file's row: tested, killed, equivalent, score, its interval where sampled."""
+def score_result(name: str, r: dict, triage: dict, judged_elsewhere=frozenset(), source: str | None = None) -> dict:
+    """One results file's row: tested, killed, equivalent, score, its interval where sampled.  ``source``: the
+    mutated files' text now; a run.py survivor that no entry classifies and whose line is no longer in it is
+    counted as "its line since removed" (the mutant no longer exists; it still counts against the score)."""
     if isinstance(r.get("mutants"), list):   # kernels.py: one row per mutant
         rows = r["mutants"]
         known = triage.get(f"kernels_{r['module']}", [])
@@ -112,8 +115,13 @@ def score_result(name: str, r: dict, triage: dict, judged_elsewhere=frozenset())
         population, drawn = r.get("population"), r["mutants"]
         other = {s: r.get(s, 0) or 0 for s in ("survived", "no tests", "timeout", "suspicious")}
         other["no tests"] -= len(elsewhere)
-        other["survived"] -= equivalent + killed_after
+        # survivors no entry classifies whose line the module no longer has: that mutant is gone
+        gone = 0 if source is None else sum(
+            1 for sv in r.get("survivors", []) if not any(_matches_run(e, sv) for e in known)
+            and sv.get("removed", "").strip() and sv["removed"].strip() not in source)
+        other["survived"] -= equivalent + killed_after + gone
         other["killed by a test added after"] = killed_after
+        other["its line since removed"] = gone
         excluded = len(elsewhere)
         excluded_why = f"no tests here, their functions ({', '.join(sorted(judged_elsewhere))}) scored elsewhere" \
             if elsewhere else ""
@@ -178,7 +186,9 @@ def build(root: Path = ROOT, results: Path = HERE / "results", equivalent: Path 
             # functions another results file of this path scores by name: their "no tests" mutants are its
             elsewhere = frozenset(f for m, o in scoring.items() if m != n and o.get("functions")
                                   and not r.get("functions") for f in o["functions"])
-            row = score_result(n, r, triage, elsewhere)
+            mutated = [q for q in sorted(root.glob("src/**/*.py")) if _covers(r.get("mutated", []),
+                                                                             q.relative_to(root).as_posix())]
+            row = score_result(n, r, triage, elsewhere, "\n".join(q.read_text() for q in mutated))
             row["stale"] = staleness(root, path, results / f"{n}.json")
             rows.append(row)
         table.append({"module": path, "rows": rows, "has_function": _has_function(root / path)})
