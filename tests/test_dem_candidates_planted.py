@@ -5,10 +5,10 @@ recalibrated to the planted pot's force and rebound at the calibration height. T
 (its design dropped on the calibrated model), must name what was planted, and name nothing when the
 "measured" pot is the model itself on another packing.
 
-Not here (measured, and left open): a scan rate planted through the sensor on this coarse pot is found at its
-value (20 ms) but fails the goodness of fit, because a 25-100 Hz reading of its short pulse depends on the
-pulse's fine shape, which the recalibrated model does not reproduce to the errors; the pair (plate limit and
-scan rate) is therefore not named either."""
+Two effects are planted as a plate limit with a slow scan: both act on every height. Not planted together: a
+plate limit with sensel saturation (0.1 and 0.12 MPa, measured): a plate that yields at 0.1 MPa keeps every
+sensel below 0.12 MPa, so the saturation hardly reads and the plate limit alone is named (six heights
+as well as four), which is the right answer for those sheets."""
 import math
 
 import numpy as np
@@ -86,6 +86,28 @@ def test_nothing_planted_names_nothing(pots):
     assert verdict["verdict"] != "named", rows[:3]
 
 
+
+
+@pytest.mark.parametrize("plate_MPa", [0.1, float(np.nextafter(0.1, 1.0))], ids=["0.1", "0.1+ulp"])
+def test_two_effects_planted_in_the_dem_are_both_named(pots, plate_MPa):
+    """A plate limit at 0.1 MPa in the engine and the mat scanning every 20 ms (50 Hz), read off the planted
+    pot's own plate contacts. Neither alone fits (the scan alone reads the 350 mm pot low but leaves the lower
+    heights' shape); the stage scores the pair on its joint design (the scan read off each plate design
+    point's own drops) and names it, the limit within a factor 2 and the scan within 25 % of what was
+    planted. The planted limit moved by one ulp names the same (round-off does not decide it).
+    The sheets' own standard error (2.5 %): at 1 % the pair's fit, which rests on a design point of the
+    five-point plate design, misses by more than the errors for one noise draw of two (chi2 36 on 1: the joint
+    design's bilinear interpolation between plate points, measured)."""
+    plate, scan = dc.BY_NAME["plate_yield_pressure"], dc.BY_NAME["sensor_scan_rate"]
+    f, e = _truth(pots, 1, physical=(plate, plate_MPa), measurement=(scan, 20.0))
+    verdict, rows = _blind_stage(pots, f * np.exp(0.025 * NOISE), e, se=0.025, n_grid=5)
+    assert verdict["verdict"] == "named" and verdict["cause"] == f"{plate.name}+{scan.name}", rows[:3]
+    limit, interval = verdict["theta"]
+    assert math.log(limit / 0.1) == pytest.approx(0.0, abs=math.log(2.0))
+    assert math.log(interval / 20.0) == pytest.approx(0.0, abs=math.log(1.25))
+    # each alone is far worse: the second parameter earns its penalty
+    alone = {r["candidate"]: r["evidence_nats"] for r in rows if r["kind"] != "pair"}
+    assert verdict["evidence_nats"] - max(alone[plate.name], alone[scan.name]) > 2 * math.log(100.0)
 
 
 _EXTENSION = """
