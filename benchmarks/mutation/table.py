@@ -106,19 +106,22 @@ def score_result(name: str, r: dict, triage: dict, judged_elsewhere=frozenset(),
         elsewhere = [n for n in not_covered if _function(n) in judged_elsewhere]
         tested = r["mutants"] - len(elsewhere)
         killed = r["killed"]
-        equivalent = sum(1 for sv in r.get("survivors", []) if any(_matches_run(e, sv) and "killed_by" not in e
-                                                                    for e in known))
-        # survivors a test added after the run kills (entries with "killed_by": that test): classified, and
-        # still counted against the score as run
-        killed_after = sum(1 for sv in r.get("survivors", []) if any(_matches_run(e, sv) and "killed_by" in e
-                                                                      for e in known))
+        # each survivor once: equivalent (an entry with a reason); killed by a test added after the run (an
+        # entry with "killed_by": still counted against the score as run); its line gone from the module (no
+        # entry, and the mutated files no longer hold its removed line); else unclassified
+        equivalent = killed_after = gone = 0
+        for sv in r.get("survivors", []):
+            entries = [e for e in known if _matches_run(e, sv)]
+            if entries:
+                if any("killed_by" not in e for e in entries):
+                    equivalent += 1
+                else:
+                    killed_after += 1
+            elif source is not None and sv.get("removed", "").strip() and sv["removed"].strip() not in source:
+                gone += 1
         population, drawn = r.get("population"), r["mutants"]
         other = {s: r.get(s, 0) or 0 for s in ("survived", "no tests", "timeout", "suspicious")}
         other["no tests"] -= len(elsewhere)
-        # survivors no entry classifies whose line the module no longer has: that mutant is gone
-        gone = 0 if source is None else sum(
-            1 for sv in r.get("survivors", []) if not any(_matches_run(e, sv) for e in known)
-            and sv.get("removed", "").strip() and sv["removed"].strip() not in source)
         other["survived"] -= equivalent + killed_after + gone
         other["killed by a test added after"] = killed_after
         other["its line since removed"] = gone
@@ -146,7 +149,6 @@ def _git(root: Path, *args) -> str | None:
 
 def _has_function(path: Path) -> bool:
     """Whether a module defines a function or a method (mutmut has nothing to mutate otherwise)."""
-    import ast
     tree = ast.parse(path.read_text())
     return any(isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) for n in ast.walk(tree))
 
@@ -178,6 +180,11 @@ def build(root: Path = ROOT, results: Path = HERE / "results", equivalent: Path 
     """Per module (path), the rows of the results files that score it (empty: not scored)."""
     triage = json.loads(equivalent.read_text()) if equivalent.exists() else {}
     files = {p.stem: json.loads(p.read_text()) for p in sorted(results.glob("*.json"))}
+    sources = sorted(root.glob("src/**/*.py"))
+    # each results file's mutated files as they are now, read once (a glob scores several modules)
+    source_text = {n: "\n".join(q.read_text() for q in sources
+                                if _covers(r.get("mutated", []), q.relative_to(root).as_posix()))
+                   for n, r in files.items()}
     table = []
     for path in modules(root, packages):
         scoring = {n: r for n, r in files.items() if _covers(r.get("mutated", []), path)}
@@ -186,9 +193,7 @@ def build(root: Path = ROOT, results: Path = HERE / "results", equivalent: Path 
             # functions another results file of this path scores by name: their "no tests" mutants are its
             elsewhere = frozenset(f for m, o in scoring.items() if m != n and o.get("functions")
                                   and not r.get("functions") for f in o["functions"])
-            mutated = [q for q in sorted(root.glob("src/**/*.py")) if _covers(r.get("mutated", []),
-                                                                             q.relative_to(root).as_posix())]
-            row = score_result(n, r, triage, elsewhere, "\n".join(q.read_text() for q in mutated))
+            row = score_result(n, r, triage, elsewhere, source_text[n])
             row["stale"] = staleness(root, path, results / f"{n}.json")
             rows.append(row)
         table.append({"module": path, "rows": rows, "has_function": _has_function(root / path)})
