@@ -6,9 +6,8 @@ recalibrated to the planted pot's force and rebound at the calibration height. T
 "measured" pot is the model itself on another packing.
 
 Two effects are planted as a plate limit with a slow scan: both act on every height. Not planted together: a
-plate limit with sensel saturation (0.1 and 0.12 MPa, measured): a plate that yields at 0.1 MPa keeps every
-sensel below 0.12 MPa, so the saturation hardly reads and the plate limit alone is named (six heights
-as well as four), which is the right answer for those sheets."""
+plate limit with sensel saturation (0.1 and 0.12 MPa): a plate that yields at 0.1 MPa keeps the pressure under
+each sensel below 0.12 MPa, so the saturation hardly reads."""
 import math
 
 import numpy as np
@@ -91,13 +90,10 @@ def test_nothing_planted_names_nothing(pots):
 @pytest.mark.parametrize("plate_MPa", [0.1, float(np.nextafter(0.1, 1.0))], ids=["0.1", "0.1+ulp"])
 def test_two_effects_planted_in_the_dem_are_both_named(pots, plate_MPa):
     """A plate limit at 0.1 MPa in the engine and the mat scanning every 20 ms (50 Hz), read off the planted
-    pot's own plate contacts. Neither alone fits (measured at these errors: chi2 56 on 2 for the scan alone, 900-970
-    on 2 for the plate limit alone); the stage scores the pair on its joint design (the scan read off each plate design
-    point's own drops) and names it, the limit within a factor 2 and the scan within 25 % of what was
-    planted. The planted limit moved by one ulp names the same (round-off does not decide it).
-    The sheets' own standard error (2.5 %): at 1 % the pair's fit, which rests on a design point of the
-    five-point plate design, misses by more than the errors for one of three noise draws tried (chi2 36 on 1: the joint
-    design's bilinear interpolation between plate points, measured)."""
+    pot's own plate contacts. The stage scores the pair on its joint design (the scan read off each plate
+    design point's own drops) and names it, the limit within a factor 2 and the scan within 25 % of what was
+    planted, with more than 2 ln 100 over either alone. The planted limit moved by one ulp names the same
+    (round-off does not decide it). At the sheets' own standard error (2.5 %)."""
     plate, scan = dc.BY_NAME["plate_yield_pressure"], dc.BY_NAME["sensor_scan_rate"]
     f, e = _truth(pots, 1, physical=(plate, plate_MPa), measurement=(scan, 20.0))
     verdict, rows = _blind_stage(pots, f * np.exp(0.025 * NOISE), e, se=0.025, n_grid=5)
